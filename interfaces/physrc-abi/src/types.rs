@@ -39,7 +39,7 @@ impl Status {
 
 impl fmt::Display for Status {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
+        f.pad(match self {
             Status::Ok => "OK",
             Status::Warning => "WARNING",
             Status::Discard => "DISCARD",
@@ -70,7 +70,7 @@ macro_rules! code_enum {
 
         impl fmt::Display for $name {
             fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.as_str())
+                f.pad(self.as_str())
             }
         }
     };
@@ -102,3 +102,19 @@ code_enum!(
         Local = ffi::PHYSRC_CAUSALITY_LOCAL => "local",
     }
 );
+
+#[cfg(feature = "serde")]
+mod serde_impls {
+    use super::{Causality, Role, Status, VarType};
+
+    macro_rules! as_str_serialize {
+        ($($t:ty),+) => {$(
+            impl serde::Serialize for $t {
+                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                    s.serialize_str(&self.to_string())
+                }
+            }
+        )+};
+    }
+    as_str_serialize!(Role, VarType, Causality, Status);
+}

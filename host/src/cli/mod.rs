@@ -1,0 +1,51 @@
+//! Command-line interface: argument parsing and one module per subcommand.
+//! Subcommands print for people by default; `--json` where offered is for
+//! tools and scripts.
+
+mod inspect;
+mod list;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "physrc",
+    version,
+    about = "Co-simulation host for physical reservoir computing"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the plugins found on the search path and their components.
+    List(list::Args),
+    /// Show a component's descriptor and variable table.
+    Inspect(inspect::Args),
+    /// Drive one component with parameters and inputs; write its outputs as CSV.
+    Simulate(simulate::Args),
+}
+
+/// Parse arguments, run the subcommand, map errors to an exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::List(args) => list::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Simulate(args) => simulate::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Errors of the CLI layer: a message for the user.
+pub type CliResult = Result<ExitCode, anyhow::Error>;

@@ -1,0 +1,201 @@
+//! Loading a plugin library: open it with RTLD_NOW, resolve the entry
+//! symbol, check the ABI version and struct sizes, and copy out the
+//! component descriptors. The library stays mapped as long as any
+//! [`Component`] or instance made from it lives.
+
+use super::descriptor::{read_descriptor, ComponentDesc};
+use super::PluginError;
+use physrc_abi::ffi;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A loaded plugin library.
+pub struct Library {
+    path: PathBuf,
+    abi_version: ffi::physrc_version_t,
+    components: Vec<(ComponentDesc, *const ffi::physrc_component_t)>,
+    // Dropped last: the pointers above point into it.
+    _lib: libloading::Library,
+}
+
+// SAFETY: the ABI requires entry, factory and descriptors to be immutable
+// and callable from any thread; instances carry their own serialization.
+unsafe impl Send for Library {}
+unsafe impl Sync for Library {}
+
+/// One component of a loaded library. Cheap to clone; keeps the library alive.
+#[derive(Clone)]
+pub struct Component {
+    library: Arc<Library>,
+    index: usize,
+}
+
+impl Library {
+    /// Load the library at `path` and read its components.
+    pub fn open(path: &Path) -> Result<Arc<Library>, PluginError> {
+        let fail = |reason: String| PluginError::Load {
+            path: path.to_path_buf(),
+            reason,
+        };
+        #[cfg(unix)]
+        let lib: libloading::Library = {
+            use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
+            // SAFETY: loading runs the library's initializers; plugins are
+            // trusted code by definition.
+            unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
+                .map_err(|e| fail(e.to_string()))?
+                .into()
+        };
+        #[cfg(not(unix))]
+        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| fail(e.to_string()))?;
+
+        // SAFETY: the symbol's type is fixed by the ABI.
+        let get_entry: ffi::physrc_get_entry_fn = unsafe {
+            *lib.get::<ffi::physrc_get_entry_fn>(ffi::PHYSRC_ENTRY_SYMBOL)
+                .map_err(|_| fail("no 'physrc_get_entry' symbol: not a physrc plugin".into()))?
+        };
+        // SAFETY: see the header: returns a static entry or NULL.
+        let entry = unsafe { get_entry() };
+        if entry.is_null() {
+            return Err(fail("physrc_get_entry returned NULL".into()));
+        }
+        // Read the version before trusting the rest of the struct's layout.
+        let entry_size = unsafe { (*entry).struct_size } as usize;
+        if entry_size < size_of::<u32>() + size_of::<ffi::physrc_version_t>() {
+            return Err(fail(format!(
+                "entry struct_size {entry_size} is too small to hold a version"
+            )));
+        }
+        let version = unsafe { (*entry).abi_version };
+        if version.major != ffi::PHYSRC_ABI_MAJOR {
+            return Err(PluginError::AbiMismatch {
+                path: path.to_path_buf(),
+                found: format!("{}.{}.{}", version.major, version.minor, version.patch),
+                expected: ffi::PHYSRC_ABI_MAJOR,
+            });
+        }
+        if entry_size < size_of::<ffi::physrc_entry_t>() {
+            return Err(fail(format!(
+                "entry struct_size is {entry_size}, ABI {} needs at least {}",
+                ffi::PHYSRC_ABI_MAJOR,
+                size_of::<ffi::physrc_entry_t>()
+            )));
+        }
+        let entry = unsafe { &*entry };
+        let (Some(count), Some(get)) = (entry.component_count, entry.component) else {
+            return Err(fail("entry has a NULL factory function".into()));
+        };
+        let mut components = Vec::new();
+        for i in 0..count() {
+            let c = get(i);
+            if c.is_null() {
+                return Err(fail(format!("component {i} of {} is NULL", count())));
+            }
+            let size = unsafe { (*c).struct_size } as usize;
+            if size < size_of::<ffi::physrc_component_t>() {
+                return Err(fail(format!(
+                    "component {i}: struct_size is {size}, ABI 1 needs at least {}",
+                    size_of::<ffi::physrc_component_t>()
+                )));
+            }
+            let desc = unsafe { read_descriptor((*c).descriptor) }
+                .map_err(|e| fail(format!("component {i}: {e}")))?;
+            let table = unsafe { &*c };
+            let missing = [
+                ("instantiate", table.instantiate.is_none()),
+                ("free_instance", table.free_instance.is_none()),
+                ("set_f64", table.set_f64.is_none()),
+                ("get_f64", table.get_f64.is_none()),
+                ("set_i64", table.set_i64.is_none()),
+                ("get_i64", table.get_i64.is_none()),
+                ("enter_initialization", table.enter_initialization.is_none()),
+                ("exit_initialization", table.exit_initialization.is_none()),
+                ("do_step", table.do_step.is_none()),
+                ("terminate", table.terminate.is_none()),
+                ("reset", table.reset.is_none()),
+                ("last_error", table.last_error.is_none()),
+            ];
+            if let Some((name, _)) = missing.iter().find(|(_, m)| *m) {
+                return Err(fail(format!(
+                    "component '{}': required function '{name}' is NULL",
+                    desc.id
+                )));
+            }
+            if desc.supports_state()
+                && (table.state_size.is_none()
+                    || table.get_state.is_none()
+                    || table.set_state.is_none())
+            {
+                return Err(fail(format!(
+                    "component '{}' advertises state snapshots but a state function is NULL",
+                    desc.id
+                )));
+            }
+            components.push((desc, c));
+        }
+        Ok(Arc::new(Library {
+            path: path.to_path_buf(),
+            abi_version: version,
+            components,
+            _lib: lib,
+        }))
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn abi_version(&self) -> (u32, u32, u32) {
+        (
+            self.abi_version.major,
+            self.abi_version.minor,
+            self.abi_version.patch,
+        )
+    }
+
+    /// All components of the library.
+    pub fn components(self: &Arc<Self>) -> Vec<Component> {
+        (0..self.components.len())
+            .map(|index| Component {
+                library: Arc::clone(self),
+                index,
+            })
+            .collect()
+    }
+}
+
+impl Component {
+    pub fn desc(&self) -> &ComponentDesc {
+        &self.library.components[self.index].0
+    }
+
+    pub fn id(&self) -> &str {
+        &self.desc().id
+    }
+
+    pub fn library(&self) -> &Arc<Library> {
+        &self.library
+    }
+
+    /// The raw function table; valid while `self` lives.
+    pub(crate) fn raw(&self) -> &ffi::physrc_component_t {
+        // SAFETY: checked non-NULL and large enough in `open`; static in the
+        // library, which `self` keeps loaded.
+        unsafe { &*self.library.components[self.index].1 }
+    }
+
+    pub(crate) fn raw_ptr(&self) -> *const ffi::physrc_component_t {
+        self.library.components[self.index].1
+    }
+}
+
+impl std::fmt::Debug for Component {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Component({} from {})",
+            self.id(),
+            self.library.path.display()
+        )
+    }
+}

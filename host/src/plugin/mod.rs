@@ -1,0 +1,182 @@
+//! Finding, loading and calling plugins. Everything the host does through
+//! the C ABI lives below this module; the rest of the host sees safe types.
+
+mod descriptor;
+mod instance;
+mod library;
+
+pub use descriptor::{parse_address, ComponentDesc, Start, VarDesc};
+pub use instance::{CallError, CallResult, Instance};
+pub use library::{Component, Library};
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Why a plugin could not be found or loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum PluginError {
+    #[error("cannot load plugin {}: {reason}", path.display())]
+    Load { path: PathBuf, reason: String },
+    #[error(
+        "plugin {} was built for physrc ABI {found}, this host speaks ABI {expected}.x: rebuild the plugin against interfaces/include/physrc.h",
+        path.display()
+    )]
+    AbiMismatch {
+        path: PathBuf,
+        found: String,
+        expected: u32,
+    },
+    #[error("no plugin with a component '{name}' on the search path ({searched}); found: {found}")]
+    NotFound {
+        name: String,
+        searched: String,
+        found: String,
+    },
+    #[error("plugin library {} holds {} components ({}); name one by id", path.display(), ids.len(), ids.join(", "))]
+    Ambiguous { path: PathBuf, ids: Vec<String> },
+}
+
+/// File name suffix of shared libraries on this platform.
+pub const LIBRARY_SUFFIX: &str = std::env::consts::DLL_SUFFIX;
+
+/// The folders where plugins are looked up by id, in priority order.
+#[derive(Debug, Clone, Default)]
+pub struct SearchPath {
+    pub dirs: Vec<PathBuf>,
+}
+
+impl SearchPath {
+    /// The standard search path: `extra` first (a scenario's folder), then
+    /// every entry of `PHYSRC_PLUGIN_PATH`, then the folder of the running
+    /// `physrc` binary.
+    pub fn standard(extra: Option<&Path>) -> SearchPath {
+        let mut dirs = Vec::new();
+        if let Some(dir) = extra {
+            dirs.push(dir.to_path_buf());
+        }
+        if let Some(var) = std::env::var_os("PHYSRC_PLUGIN_PATH") {
+            dirs.extend(std::env::split_paths(&var).filter(|p| !p.as_os_str().is_empty()));
+        }
+        if let Some(dir) = std::env::current_exe()
+            .ok()
+            .and_then(|p| p.parent().map(Path::to_path_buf))
+        {
+            dirs.push(dir);
+        }
+        let mut unique: Vec<PathBuf> = Vec::new();
+        for d in dirs {
+            if !unique.contains(&d) {
+                unique.push(d);
+            }
+        }
+        SearchPath { dirs: unique }
+    }
+
+    /// Every shared library in the search folders, in priority order.
+    pub fn candidates(&self) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        for dir in &self.dirs {
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                continue;
+            };
+            let mut files: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && p.to_string_lossy().ends_with(LIBRARY_SUFFIX))
+                .collect();
+            files.sort();
+            out.extend(files);
+        }
+        out
+    }
+
+    /// Load every plugin on the path. Files that are not physrc plugins are
+    /// skipped; broken plugins are returned as errors so `list` can show them.
+    pub fn discover(&self) -> Vec<Result<Arc<Library>, PluginError>> {
+        self.candidates()
+            .into_iter()
+            .filter_map(|path| match Library::open(&path) {
+                Err(PluginError::Load { reason, .. }) if reason.contains("not a physrc plugin") => {
+                    None
+                }
+                other => Some(other),
+            })
+            .collect()
+    }
+
+    /// Resolve a plugin named by path (contains a path separator or ends in
+    /// the library suffix) or by component id.
+    pub fn resolve(&self, name: &str) -> Result<Component, PluginError> {
+        if looks_like_path(name) {
+            let library = Library::open(Path::new(name))?;
+            let components = library.components();
+            return match components.len() {
+                1 => Ok(components.into_iter().next().expect("one component")),
+                _ => Err(PluginError::Ambiguous {
+                    path: library.path().to_path_buf(),
+                    ids: components.iter().map(|c| c.id().to_string()).collect(),
+                }),
+            };
+        }
+        // Fast path: the conventional file name of a crate named like the id.
+        let conventional = format!(
+            "{}{}{}",
+            std::env::consts::DLL_PREFIX,
+            name.replace('-', "_"),
+            LIBRARY_SUFFIX
+        );
+        for dir in &self.dirs {
+            let path = dir.join(&conventional);
+            if path.is_file() {
+                if let Ok(library) = Library::open(&path) {
+                    if let Some(c) = library.components().into_iter().find(|c| c.id() == name) {
+                        return Ok(c);
+                    }
+                }
+            }
+        }
+        let mut found = Vec::new();
+        for library in self.discover() {
+            match library {
+                Ok(library) => {
+                    for c in library.components() {
+                        if c.id() == name {
+                            return Ok(c);
+                        }
+                        found.push(c.id().to_string());
+                    }
+                }
+                Err(PluginError::AbiMismatch { .. }) | Err(_) => {}
+            }
+        }
+        found.sort();
+        found.dedup();
+        Err(PluginError::NotFound {
+            name: name.to_string(),
+            searched: self
+                .dirs
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(":"),
+            found: if found.is_empty() {
+                "none".into()
+            } else {
+                found.join(", ")
+            },
+        })
+    }
+
+    /// Resolve every component of a library given by path, or the one
+    /// component with the given id.
+    pub fn resolve_all(&self, name: &str) -> Result<Vec<Component>, PluginError> {
+        if looks_like_path(name) {
+            Ok(Library::open(Path::new(name))?.components())
+        } else {
+            self.resolve(name).map(|c| vec![c])
+        }
+    }
+}
+
+pub fn looks_like_path(name: &str) -> bool {
+    name.contains(std::path::MAIN_SEPARATOR) || name.contains('/') || name.ends_with(LIBRARY_SUFFIX)
+}
