@@ -4,7 +4,9 @@
 
 mod inspect;
 mod list;
+mod run;
 mod simulate;
+mod trial;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +30,11 @@ enum Command {
     Inspect(inspect::Args),
     /// Drive one component with parameters and inputs; write its outputs as CSV.
     Simulate(simulate::Args),
+    /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
+    Run(run::Args),
+    /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
+    #[command(hide = true)]
+    Trial(trial::Args),
 }
 
 /// Parse arguments, run the subcommand, map errors to an exit status.
@@ -37,6 +44,8 @@ pub fn main() -> ExitCode {
         Command::List(args) => list::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Run(args) => run::run_cmd(args),
+        Command::Trial(args) => trial::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,160 @@
+//! `physrc run`: run a scenario (one point or a sweep), then print its
+//! scores and write the summary, figures and report.
+
+use super::CliResult;
+use crate::experiment::{TrialRecord, TrialStatus};
+use crate::run::{run, RunOptions, Shard};
+use crate::scenario::Scenario;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Output folder (default: the scenario's `output`, or runs/<name>).
+    #[arg(long)]
+    output: Option<PathBuf>,
+    /// Trials run at once (default: all cores).
+    #[arg(long, short = 'j')]
+    jobs: Option<usize>,
+    /// Run only slice K of N of the trials (for batch schedulers); join with `physrc merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Append to an output folder that holds another scenario's results.
+    #[arg(long)]
+    force: bool,
+    /// Run each trial in a worker subprocess, so a crashing plugin loses only its trial.
+    #[arg(long)]
+    isolate: bool,
+    /// No progress output.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+pub fn run_cmd(args: Args) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let options = RunOptions {
+        output: args.output,
+        jobs,
+        shard: args.shard,
+        force: args.force,
+        isolate: args.isolate || scenario.base.run.isolate.unwrap_or(false),
+        quiet: args.quiet,
+    };
+    let summary = run(&scenario, &options)?;
+    if summary.records.len() <= 2 * scenario.base.sweep.trials as usize {
+        print_point_table(&summary.records);
+    }
+    let complete = summary.records.len() == summary.total;
+    if args.shard.is_none() && complete {
+        crate::report::write_all(&summary.output, !args.quiet)?;
+    }
+    println!(
+        "{} trial(s) run, {} skipped (already done), {} failed this run; results in {}",
+        summary.ran,
+        summary.skipped,
+        summary.failed,
+        summary.output.display()
+    );
+    if summary.interrupted {
+        eprintln!(
+            "interrupted: finished trials are saved. Resume with: physrc run {}{}",
+            args.scenario.display(),
+            options
+                .output
+                .as_ref()
+                .map(|o| format!(" --output {}", o.display()))
+                .unwrap_or_default()
+        );
+        return Ok(ExitCode::from(130));
+    }
+    let failed_total = summary
+        .records
+        .iter()
+        .filter(|r| r.status == TrialStatus::Failed)
+        .count();
+    if failed_total > 0 {
+        eprintln!("{failed_total} trial(s) failed; see the 'error' field of their records in trials.jsonl");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = values.collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// The scores of the trials of one point, averaged, each beside its baselines.
+pub fn print_point_table(records: &[TrialRecord]) {
+    let ok: Vec<&TrialRecord> = records
+        .iter()
+        .filter(|r| r.status == TrialStatus::Ok)
+        .collect();
+    let Some(first) = ok.first() else {
+        println!("no successful trials to report");
+        return;
+    };
+    println!(
+        "\n{} — A = {}, τ = {} s, {} trial(s){}",
+        first.scenario,
+        first.amplitude,
+        first.tau,
+        ok.len(),
+        if first.point_label != "base" {
+            format!(" at {}", first.point_label)
+        } else {
+            String::new()
+        }
+    );
+    if !first.targets.is_empty() {
+        println!(
+            "\n{:<10} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>9}",
+            "target",
+            "NMSE_paper",
+            "(mean-only)",
+            "(input-only)",
+            "NMSE_var",
+            "(mean)",
+            "(input)",
+            "λ"
+        );
+        for (i, t) in first.targets.iter().enumerate() {
+            let m = |f: &dyn Fn(&TrialRecord) -> f64| mean(ok.iter().map(|r| f(r)));
+            println!(
+                "{:<10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10.4} {:>10.4} {:>10.4} {:>9.1e}",
+                t.name,
+                m(&|r| r.targets[i].readout.nmse_paper),
+                m(&|r| r.targets[i].mean_only.nmse_paper),
+                m(&|r| r.targets[i].input_only.nmse_paper),
+                m(&|r| r.targets[i].readout.nmse_var),
+                m(&|r| r.targets[i].mean_only.nmse_var),
+                m(&|r| r.targets[i].input_only.nmse_var),
+                m(&|r| r.targets[i].lambda),
+            );
+        }
+    }
+    for (i, c) in first.capacities.iter().enumerate() {
+        println!("\n{} capacities (Σ over {} delays of MF)", c.task, c.delays);
+        println!("{:<6} {:>10} {:>12}", "degree", "C_n", "(input-only)");
+        for n in 0..c.degrees {
+            println!(
+                "{:<6} {:>10.4} {:>12.4}",
+                format!("C_{}", n + 1),
+                mean(ok.iter().map(|r| r.capacities[i].capacity[n])),
+                mean(ok.iter().map(|r| r.capacities[i].input_only_capacity[n]))
+            );
+        }
+        let total = mean(ok.iter().map(|r| r.capacities[i].capacity.iter().sum()));
+        println!("{:<6} {:>10.4}", "total", total);
+    }
+    println!();
+}

@@ -1,0 +1,86 @@
+//! One trial of the paper's method, end to end: resolve the plan, simulate,
+//! fit and score, and produce the trial record. Failures become records with
+//! status `failed` and the reason; they never abort the caller.
+
+mod plan;
+mod record;
+mod score;
+mod simulate;
+
+pub use plan::{plan, Assignment, Plan, TaskPlan};
+pub use record::{CapacityResult, TargetResult, Timings, TrialRecord, TrialStatus};
+pub use score::{score, Scores};
+pub use simulate::{simulate, SimError, TrialData};
+
+use crate::scenario::{Point, Scenario};
+use std::time::Instant;
+
+/// What a trial left behind besides its record (for dumps and figures).
+pub struct TrialOutcome {
+    pub record: TrialRecord,
+    pub data: Option<TrialData>,
+    pub scores: Option<Scores>,
+}
+
+/// Run trial `trial` of `point` with its derived seed.
+pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) -> TrialOutcome {
+    let seed = scenario.trial_seed(point, trial);
+    let mut record = TrialRecord {
+        scenario: scenario.name(),
+        scenario_hash: scenario.hash.clone(),
+        point_index: point.index,
+        point: point.values.iter().cloned().collect(),
+        point_label: point.label(),
+        trial,
+        seed,
+        status: TrialStatus::Failed,
+        error: None,
+        amplitude: point.spec.drive.amplitude,
+        tau: point.spec.timing.tau,
+        input_seed: None,
+        weights: Vec::new(),
+        targets: Vec::new(),
+        capacities: Vec::new(),
+        timings: Timings::default(),
+        physrc_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let started = Instant::now();
+    let data = match simulate(plan, seed) {
+        Ok(data) => data,
+        Err(e) => {
+            record.error = Some(format!("simulation failed {e}"));
+            record.timings.simulate_s = started.elapsed().as_secs_f64();
+            return TrialOutcome {
+                record,
+                data: None,
+                scores: None,
+            };
+        }
+    };
+    record.timings.simulate_s = started.elapsed().as_secs_f64();
+    record.input_seed = plan.input_seed_vr.map(|_| data.input_seed);
+    record.weights = data.weights.clone();
+    let fitting = Instant::now();
+    match score(plan, &data) {
+        Ok(scores) => {
+            record.timings.fit_s = fitting.elapsed().as_secs_f64();
+            record.status = TrialStatus::Ok;
+            record.targets = scores.targets.clone();
+            record.capacities = scores.capacities.clone();
+            TrialOutcome {
+                record,
+                data: Some(data),
+                scores: Some(scores),
+            }
+        }
+        Err(e) => {
+            record.timings.fit_s = fitting.elapsed().as_secs_f64();
+            record.error = Some(format!("readout failed: {e}"));
+            TrialOutcome {
+                record,
+                data: Some(data),
+                scores: None,
+            }
+        }
+    }
+}

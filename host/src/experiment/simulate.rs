@@ -1,0 +1,162 @@
+//! One trial's co-simulation: the host as master steps the input generator,
+//! the model (S sub-steps per hold time τ, sampling readout nodes at the end
+//! of each) and the tasks, through washout, train and eval in one continuous
+//! run, and collects inputs, nodes and targets.
+
+use super::plan::{Assignment, Plan};
+use crate::plugin::{CallError, Instance};
+use nalgebra::DMatrix;
+use physrc_prng::Xoshiro256StarStar;
+
+/// Everything one trial produced before the readout is fitted.
+#[derive(Debug, Clone)]
+pub struct TrialData {
+    /// u_k, one per step.
+    pub u: Vec<f64>,
+    /// Row k: the S samples of every node during step k, sample-major.
+    pub nodes: DMatrix<f64>,
+    /// Row k: every task target y_k (for input u_k).
+    pub targets: DMatrix<f64>,
+    /// Input-layer weights w_j, one per driven input.
+    pub weights: Vec<f64>,
+    /// The seed handed to the input generator.
+    pub input_seed: i64,
+}
+
+/// Why a trial's simulation stopped.
+#[derive(Debug, Clone)]
+pub struct SimError {
+    /// The timestep at which it failed (None: during set-up).
+    pub step: Option<usize>,
+    pub error: CallError,
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.step {
+            Some(k) => write!(f, "at step {k}: {}", self.error),
+            None => write!(f, "during set-up: {}", self.error),
+        }
+    }
+}
+
+fn apply(inst: &mut Instance, assignments: &[Assignment]) -> Result<(), CallError> {
+    for a in assignments {
+        match a {
+            Assignment::F64(vr, v) => inst.set_f64(&[*vr], v)?,
+            Assignment::I64(vr, v) => inst.set_i64(&[*vr], v)?,
+        };
+    }
+    Ok(())
+}
+
+fn start(inst: &mut Instance, assignments: &[Assignment]) -> Result<(), CallError> {
+    apply(inst, assignments)?;
+    inst.enter_initialization(0.0)?;
+    inst.exit_initialization()?;
+    Ok(())
+}
+
+/// Run the whole trial. `seed` decides the input weights and the input
+/// generator's stream; nothing else is random on the host side.
+pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
+    let setup = |error| SimError { step: None, error };
+    let spec = &plan.spec;
+    let mut rng = Xoshiro256StarStar::seed_from_u64(seed);
+    let weights: Vec<f64> = plan
+        .driven
+        .iter()
+        .map(|_| rng.uniform(0.0, 1.0) * spec.drive.amplitude)
+        .collect();
+    let input_seed = (rng.next_u64() >> 1) as i64;
+
+    let mut model = Instance::new(&plan.model, "model").map_err(setup)?;
+    start(&mut model, &plan.model_parameters).map_err(setup)?;
+    let mut input = Instance::new(&plan.input, "input").map_err(setup)?;
+    let mut input_params = plan.input_parameters.clone();
+    if let Some(vr) = plan.input_seed_vr {
+        input_params.push(Assignment::I64(vr, vec![input_seed]));
+    }
+    start(&mut input, &input_params).map_err(setup)?;
+    let mut tasks = Vec::with_capacity(plan.tasks.len());
+    for (i, task) in plan.tasks.iter().enumerate() {
+        let mut inst = Instance::new(&task.component, &format!("task{i}")).map_err(setup)?;
+        start(&mut inst, &task.parameters).map_err(setup)?;
+        tasks.push(inst);
+    }
+
+    let steps = spec.phases.total();
+    let samples = spec.timing.samples_per_step as usize;
+    let per_sample = plan.nodes_per_sample();
+    let tau = spec.timing.tau;
+    let h = tau / samples as f64;
+    let mut u = Vec::with_capacity(steps);
+    let mut nodes = DMatrix::zeros(steps, samples * per_sample);
+    let mut targets = DMatrix::zeros(steps, plan.target_count());
+
+    let mut model_inputs = plan.model_inputs.clone();
+    let mut readings: Vec<Vec<f64>> = plan
+        .nodes
+        .iter()
+        .map(|(_, len, _)| vec![0.0; *len])
+        .collect();
+    let mut task_buffers: Vec<Vec<Vec<f64>>> = plan
+        .tasks
+        .iter()
+        .map(|t| t.outputs.iter().map(|(_, len)| vec![0.0; *len]).collect())
+        .collect();
+    let mut uk = [0.0];
+
+    for k in 0..steps {
+        let at = |error| SimError {
+            step: Some(k),
+            error,
+        };
+        input.get_f64(&[plan.input_u_vr], &mut uk).map_err(at)?;
+        u.push(uk[0]);
+        for (&(slot, element), w) in plan.driven.iter().zip(&weights) {
+            model_inputs[slot].1[element] = spec.drive.offset + w * uk[0] * spec.drive.unit;
+        }
+        for (vr, values) in &model_inputs {
+            model.set_f64(&[*vr], values).map_err(at)?;
+        }
+        for j in 0..samples {
+            // Time from integers, so a long run does not accumulate rounding.
+            let t = (k * samples + j) as f64 * h;
+            model.do_step(t, h).map_err(at)?;
+            let mut col = j * per_sample;
+            for ((vr, _, elements), buffer) in plan.nodes.iter().zip(readings.iter_mut()) {
+                model.get_f64(&[*vr], buffer).map_err(at)?;
+                for &e in elements {
+                    nodes[(k, col)] = buffer[e];
+                    col += 1;
+                }
+            }
+        }
+        let mut col = 0;
+        for ((task, inst), buffers) in plan
+            .tasks
+            .iter()
+            .zip(tasks.iter_mut())
+            .zip(task_buffers.iter_mut())
+        {
+            inst.set_f64(&[task.input_vr], &uk).map_err(at)?;
+            inst.do_step(k as f64 * tau, tau).map_err(at)?;
+            for ((vr, _), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
+                inst.get_f64(&[*vr], buffer).map_err(at)?;
+                for &v in buffer.iter() {
+                    targets[(k, col)] = v;
+                    col += 1;
+                }
+            }
+        }
+        input.do_step(k as f64 * tau, tau).map_err(at)?;
+    }
+    Ok(TrialData {
+        u,
+        nodes,
+        targets,
+        weights,
+        input_seed,
+    })
+}

@@ -1,0 +1,12 @@
+//! physrc: the co-simulation host. It loads plugins through the C ABI in
+//! `interfaces/`, drives them through a trial's phases, fits the linear
+//! readout and scores it. It knows nothing of arm physics.
+
+pub mod cli;
+pub mod experiment;
+pub mod metrics;
+pub mod plugin;
+pub mod readout;
+pub mod report;
+pub mod run;
+pub mod scenario;

@@ -1,0 +1,194 @@
+//! The typed contents of a scenario file (one grid point of it). Field docs
+//! here are the reference for the file format; README's scenario section
+//! mirrors them.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A whole scenario after any sweep overrides are applied.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Short name; defaults to the file stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Root of every trial's seed.
+    pub seed: u64,
+    /// Output folder, relative to the working directory; default `runs/<name>`.
+    #[serde(default)]
+    pub output: Option<String>,
+    /// The body: a plugin of role `model`.
+    pub model: PluginSpec,
+    /// The input generator: a plugin of role `input` with output `u`. If it
+    /// has an i64 parameter `seed`, the host sets it per trial.
+    pub input: PluginSpec,
+    pub drive: Drive,
+    pub timing: Timing,
+    pub readout: Readout,
+    #[serde(default)]
+    pub phases: Phases,
+    /// Tasks whose outputs are the readout's targets.
+    #[serde(rename = "task", default)]
+    pub tasks: Vec<TaskSpec>,
+    #[serde(default)]
+    pub sweep: Sweep,
+    #[serde(default)]
+    pub dump: Dump,
+    #[serde(default)]
+    pub run: RunOptions,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PluginSpec {
+    /// Component id (`cc-arm`) or path to a plugin library (relative to the scenario file).
+    pub plugin: String,
+    /// Parameter values by variable name; arrays set every element.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, toml::Value>,
+}
+
+/// The input layer: how u_k becomes model inputs.
+/// Driven input j receives `offset + w_j · u_k · unit`, with w_j drawn
+/// uniform in (0, amplitude) once per trial.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// Model inputs to drive, as `name` or `name[i]`.
+    pub inputs: Vec<String>,
+    /// A: upper bound of the input weights.
+    pub amplitude: f64,
+    #[serde(default)]
+    pub offset: f64,
+    #[serde(default = "one")]
+    pub unit: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Hold time τ of one input step (s).
+    pub tau: f64,
+    /// Readout samples per step, at kτ + jτ/S, j = 1..S.
+    #[serde(default = "ten")]
+    pub samples_per_step: u32,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Readout {
+    /// Model outputs read as nodes: `name`, `name[i]` or `name[a..b]` (half-open).
+    pub nodes: Vec<String>,
+    /// Ridge λ: a number >= 0, or "auto" for per-target cross-validation.
+    #[serde(default = "auto")]
+    pub lambda: toml::Value,
+    /// Folds of the contiguous-block cross-validation when λ is "auto".
+    #[serde(default = "five")]
+    pub folds: usize,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phases {
+    pub washout: usize,
+    pub train: usize,
+    pub eval: usize,
+}
+
+impl Default for Phases {
+    fn default() -> Phases {
+        Phases {
+            washout: 500,
+            train: 2000,
+            eval: 2500,
+        }
+    }
+}
+
+impl Phases {
+    pub fn total(&self) -> usize {
+        self.washout + self.train + self.eval
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    pub plugin: String,
+    #[serde(default)]
+    pub parameters: BTreeMap<String, toml::Value>,
+    /// Names of the task's output elements, in order (e.g. NARMA2..NARMA10);
+    /// default `<task>.<output>[i]`.
+    #[serde(default)]
+    pub names: Vec<String>,
+    /// Treat the output as a memory-capacity grid: element (n−1)·delays + d
+    /// is degree n at delay d; C_n = Σ_d MF.
+    #[serde(default)]
+    pub capacity: Option<CapacityGrid>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CapacityGrid {
+    pub degrees: usize,
+    pub delays: usize,
+}
+
+/// A grid over any scenario value, and trials per point.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    #[serde(default = "one_u32")]
+    pub trials: u32,
+    /// Dotted key path → values, e.g. `"timing.tau" = [0.125, 1]`.
+    #[serde(default)]
+    pub grid: BTreeMap<String, Vec<toml::Value>>,
+}
+
+impl Default for Sweep {
+    fn default() -> Sweep {
+        Sweep {
+            trials: 1,
+            grid: BTreeMap::new(),
+        }
+    }
+}
+
+/// Optional dumps of a trial's raw data for re-fitting elsewhere.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dump {
+    /// Write inputs, nodes and targets of each trial as CSV.
+    #[serde(default)]
+    pub csv: bool,
+    /// Which trials to dump: "first" (default: the first trial of each point) or "all".
+    #[serde(default)]
+    pub which: Option<String>,
+}
+
+/// How trials are executed.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunOptions {
+    /// Run each trial in a worker subprocess so a crashing plugin loses only its trial.
+    #[serde(default)]
+    pub isolate: Option<bool>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn one_u32() -> u32 {
+    1
+}
+fn ten() -> u32 {
+    10
+}
+fn five() -> usize {
+    5
+}
+fn auto() -> toml::Value {
+    toml::Value::String("auto".into())
+}
