@@ -174,7 +174,7 @@ fn write_row(
     columns: &[Column],
     t: f64,
 ) -> anyhow::Result<()> {
-    write!(out, "{t}")?;
+    write!(out, "{t:?}")?;
     // Read each variable once per row even when several of its elements are columns.
     let mut cache: Vec<(u32, Vec<f64>, Vec<i64>)> = Vec::new();
     for c in columns {
@@ -204,7 +204,7 @@ fn write_row(
             }
         };
         match c.var_type {
-            VarType::F64 => write!(out, ",{}", cache[pos].1[c.element])?,
+            VarType::F64 => write!(out, ",{:?}", cache[pos].1[c.element])?,
             VarType::I64 => write!(out, ",{}", cache[pos].2[c.element])?,
         }
     }

@@ -31,8 +31,12 @@ pub struct CapacityResult {
     pub task: String,
     pub degrees: usize,
     pub delays: usize,
-    /// C_n = Σ_d MF_{n,d}, n = 1..degrees.
+    /// C_n = Σ_d MF_{n,d} over the significant terms (MF >= `mf_threshold`), n = 1..degrees.
     pub capacity: Vec<f64>,
+    /// C_n summed over every delay, significant or not.
+    pub capacity_raw: Vec<f64>,
+    /// Significance threshold on MF (see `score::MF_SIGNIFICANCE_CHI2`).
+    pub mf_threshold: f64,
     pub input_only_capacity: Vec<f64>,
     pub mean_only_capacity: Vec<f64>,
     /// MF_{n,d} of the readout, `[degree][delay]`.

@@ -22,6 +22,19 @@ fn score_all(target: &DMatrix<f64>, output: &DMatrix<f64>) -> Vec<TargetScore> {
         .collect()
 }
 
+/// χ²₁ quantile at 1 − 10⁻⁴. Out of sample, a target unrelated to the
+/// nodes has eval-phase MF ≈ χ²₁ / T_eval, so summing raw MF over hundreds
+/// of (degree, delay) targets adds ~0.2 of pure estimation noise to the
+/// capacities. As in the information-processing-capacity literature, MF
+/// values below this significance threshold count as zero in C_n; raw sums
+/// are kept beside them.
+pub const MF_SIGNIFICANCE_CHI2: f64 = 15.137;
+
+/// The MF below which a capacity term is not significant, for `eval` steps.
+pub fn mf_threshold(eval: usize) -> f64 {
+    MF_SIGNIFICANCE_CHI2 / eval as f64
+}
+
 pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
     let p = &plan.spec.phases;
     let (train0, eval0, end) = (p.washout, p.washout + p.train, p.total());
@@ -70,8 +83,14 @@ pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
                         })
                         .collect()
                 };
-                let sum =
-                    |m: &[Vec<f64>]| m.iter().map(|row| row.iter().sum()).collect::<Vec<f64>>();
+                let threshold = mf_threshold(p.eval);
+                let sum = |m: &[Vec<f64>]| {
+                    m.iter()
+                        .map(|row| row.iter().filter(|&&v| v >= threshold).fold(0.0, |a, v| a + v))
+                        .collect::<Vec<f64>>()
+                };
+                let raw_sum =
+                    |m: &[Vec<f64>]| m.iter().map(|row| row.iter().fold(0.0, |a, v| a + v)).collect::<Vec<f64>>();
                 let readout_mf = mf(&readout);
                 let input_mf = mf(&input_scores);
                 let lambdas = &ridge.lambdas()[range.clone()];
@@ -80,6 +99,8 @@ pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
                     degrees: grid.degrees,
                     delays: grid.delays,
                     capacity: sum(&readout_mf),
+                    capacity_raw: raw_sum(&readout_mf),
+                    mf_threshold: threshold,
                     input_only_capacity: sum(&input_mf),
                     mean_only_capacity: sum(&mf(&mean_scores)),
                     mf: readout_mf,
