@@ -2,6 +2,8 @@
 //! Subcommands print for people by default; `--json` where offered is for
 //! tools and scripts.
 
+mod bench;
+mod check;
 mod inspect;
 mod list;
 mod run;
@@ -30,8 +32,12 @@ enum Command {
     Inspect(inspect::Args),
     /// Drive one component with parameters and inputs; write its outputs as CSV.
     Simulate(simulate::Args),
+    /// Check a plugin against the ABI contract (each check in its own process).
+    Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// Measure the real-time factor of model plugins and project the paper sweep's wall time.
+    Bench(bench::Args),
     /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
     #[command(hide = true)]
     Trial(trial::Args),
@@ -44,8 +50,10 @@ pub fn main() -> ExitCode {
         Command::List(args) => list::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Check(args) => check::run(args),
         Command::Run(args) => run::run_cmd(args),
         Command::Trial(args) => trial::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(code) => code,

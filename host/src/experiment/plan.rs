@@ -136,6 +136,25 @@ pub fn plan(
         }
     }
 
+    if let Some(weights) = &spec.drive.weights {
+        if weights.len() != driven.len() {
+            return Err(err(
+                "drive.weights",
+                format!(
+                    "{} weights given for {} driven inputs",
+                    weights.len(),
+                    driven.len()
+                ),
+            ));
+        }
+        if let Some(w) = weights.iter().find(|w| !w.is_finite()) {
+            return Err(err(
+                "drive.weights",
+                format!("weights must be finite, got {w}"),
+            ));
+        }
+    }
+
     let mut nodes = Vec::new();
     let mut node_names = Vec::new();
     for (i, text) in spec.readout.nodes.iter().enumerate() {

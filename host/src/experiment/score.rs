@@ -86,11 +86,18 @@ pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
                 let threshold = mf_threshold(p.eval);
                 let sum = |m: &[Vec<f64>]| {
                     m.iter()
-                        .map(|row| row.iter().filter(|&&v| v >= threshold).fold(0.0, |a, v| a + v))
+                        .map(|row| {
+                            row.iter()
+                                .filter(|&&v| v >= threshold)
+                                .fold(0.0, |a, v| a + v)
+                        })
                         .collect::<Vec<f64>>()
                 };
-                let raw_sum =
-                    |m: &[Vec<f64>]| m.iter().map(|row| row.iter().fold(0.0, |a, v| a + v)).collect::<Vec<f64>>();
+                let raw_sum = |m: &[Vec<f64>]| {
+                    m.iter()
+                        .map(|row| row.iter().fold(0.0, |a, v| a + v))
+                        .collect::<Vec<f64>>()
+                };
                 let readout_mf = mf(&readout);
                 let input_mf = mf(&input_scores);
                 let lambdas = &ridge.lambdas()[range.clone()];

@@ -63,11 +63,16 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
     let setup = |error| SimError { step: None, error };
     let spec = &plan.spec;
     let mut rng = Xoshiro256StarStar::seed_from_u64(seed);
-    let weights: Vec<f64> = plan
+    // Draw the weights even when fixed ones are given, so the input seed
+    // below does not depend on that choice.
+    let mut weights: Vec<f64> = plan
         .driven
         .iter()
         .map(|_| rng.uniform(0.0, 1.0) * spec.drive.amplitude)
         .collect();
+    if let Some(fixed) = &spec.drive.weights {
+        weights.clone_from(fixed);
+    }
     let input_seed = (rng.next_u64() >> 1) as i64;
 
     let mut model = Instance::new(&plan.model, "model").map_err(setup)?;

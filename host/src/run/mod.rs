@@ -3,6 +3,7 @@
 //! worker subprocesses), append each record as it finishes, and stop
 //! cleanly on SIGINT/SIGTERM.
 
+mod dump;
 pub mod output;
 mod progress;
 pub mod series;
@@ -130,6 +131,24 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             (isolated_trial(scenario, point, job.trial), None)
         } else {
             let outcome = run_trial(scenario, point, &plans[job.point], job.trial);
+            let dump = &point.spec.dump;
+            if dump.csv && (job.trial == 0 || dump.which.as_deref() == Some("all")) {
+                if let Some(data) = &outcome.data {
+                    if let Err(e) = dump::write(
+                        &out_path,
+                        &point.label(),
+                        job.trial,
+                        &plans[job.point],
+                        data,
+                    ) {
+                        eprintln!(
+                            "warning: cannot write the dump of trial {} at {}: {e}",
+                            job.trial,
+                            point.label()
+                        );
+                    }
+                }
+            }
             let series = if job.trial == 0 {
                 series::extract(&plans[job.point], &outcome)
             } else {

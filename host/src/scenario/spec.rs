@@ -64,6 +64,10 @@ pub struct Drive {
     pub offset: f64,
     #[serde(default = "one")]
     pub unit: f64,
+    /// Fixed weights, one per driven input, instead of drawing them; for
+    /// replaying one trial's input layer or for test reservoirs.
+    #[serde(default)]
+    pub weights: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

@@ -1,0 +1,254 @@
+//! The paper's findings, decided from an aggregated table: for each, whether
+//! this run reproduces it, with the numbers that decide it. Pure functions
+//! of the aggregates (no I/O), so each criterion is unit-tested on synthetic
+//! tables where it holds and where it does not.
+//!
+//! Findings 1–4 are decided on the paper's NMSE (NMSE_paper) and, as a
+//! second opinion, on NMSE_var; 5–8 on the capacities.
+
+mod capacity;
+mod nmse;
+#[cfg(test)]
+mod tests;
+
+use super::aggregate::PointAgg;
+use super::grid::{num, Grid};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    Reproduced,
+    NotReproduced,
+    NotTestable,
+}
+
+impl Verdict {
+    pub fn text(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::NotReproduced => "not reproduced",
+            Verdict::NotTestable => "not testable",
+        }
+    }
+}
+
+/// One decision and its numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    pub verdict: Verdict,
+    pub evidence: String,
+}
+
+impl Check {
+    fn decided(holds: bool, evidence: String) -> Check {
+        Check {
+            verdict: if holds {
+                Verdict::Reproduced
+            } else {
+                Verdict::NotReproduced
+            },
+            evidence,
+        }
+    }
+
+    fn untestable(why: impl Into<String>) -> Check {
+        Check {
+            verdict: Verdict::NotTestable,
+            evidence: why.into(),
+        }
+    }
+}
+
+/// One of the paper's findings, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    pub id: u8,
+    /// What the paper found.
+    pub claim: &'static str,
+    /// How this run decides it.
+    pub criterion: &'static str,
+    /// On NMSE_paper (1–4) or the capacities (5–8).
+    pub check: Check,
+    /// The same criterion on NMSE_var (findings 1–4 only).
+    pub var_check: Option<Check>,
+}
+
+/// Which NMSE a criterion reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    Paper,
+    Var,
+}
+
+impl Metric {
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Paper => "NMSE_paper",
+            Metric::Var => "NMSE_var",
+        }
+    }
+
+    /// Mean over trials of this NMSE of `target` at `p` (NaN if absent).
+    pub fn of(self, p: &PointAgg, target: &str) -> f64 {
+        p.target(target).map_or(f64::NAN, |t| match self {
+            Metric::Paper => t.readout.nmse_paper.mean,
+            Metric::Var => t.readout.nmse_var.mean,
+        })
+    }
+}
+
+/// Check every finding on the points of one slice (one value of any grid
+/// axes other than A and τ). Points without successful trials are ignored.
+pub fn evaluate(points: &[&PointAgg]) -> Vec<Finding> {
+    let ok: Vec<&PointAgg> = points.iter().copied().filter(|p| p.ok > 0).collect();
+    let grid = Grid::new(&ok);
+    let narma = narma_targets(&ok);
+    let both = |f: &dyn Fn(&Grid, &[String], Metric) -> Check| {
+        (f(&grid, &narma, Metric::Paper), Some(f(&grid, &narma, Metric::Var)))
+    };
+    let mut out = Vec::new();
+    let mut push = |id, claim, criterion, (check, var_check): (Check, Option<Check>)| {
+        out.push(Finding {
+            id,
+            claim,
+            criterion,
+            check,
+            var_check,
+        })
+    };
+    push(
+        1,
+        "NARMA3 performs best (lowest NMSE) at τ = 1",
+        "the (A, τ) cell with the lowest mean NMSE of NARMA3 has τ = 1",
+        both(&|g, _, m| nmse::narma3_best_at_1(g, m)),
+    );
+    push(
+        2,
+        "the other NARMA orders perform best at τ = 0.125",
+        "for every NARMA target other than NARMA3, the cell with the lowest mean NMSE has τ = 0.125",
+        both(&|g, n, m| nmse::others_best_at_0125(g, n, m)),
+    );
+    push(
+        3,
+        "NARMA2 also performs well (not necessarily best) at τ = 1",
+        "ranking the τ values by NARMA2's lowest mean NMSE over A, τ = 1 is within the best max(2, ⌊n_τ/2⌋) (needs ≥ 3 τ values)",
+        both(&|g, _, m| nmse::narma2_good_at_1(g, m)),
+    );
+    push(
+        4,
+        "τ affects performance more than A",
+        "mean over NARMA targets of the range of log10 mean NMSE over τ (per A, averaged) exceeds the range over A (per τ, averaged)",
+        both(&|g, n, m| nmse::tau_dominates(g, n, m)),
+    );
+    push(
+        5,
+        "C_n ≈ 0 for n > 6 everywhere",
+        "mean C_n < 0.1 for every degree n ≥ 7 at every point",
+        (capacity::high_degrees_vanish(&grid), None),
+    );
+    push(
+        6,
+        "highest C_1 at τ = 0.125 and highest C_2 at τ = 0.5",
+        "the cell with the highest mean C_1 has τ = 0.125 and the cell with the highest mean C_2 has τ = 0.5",
+        (capacity::c1_c2_peaks(&grid), None),
+    );
+    push(
+        7,
+        "C_n for n > 3 is highest at τ > 1 with A > 4",
+        "for most degrees n = 4..6, the cell with the highest mean C_n has τ > 1 and A > 4",
+        (capacity::high_degree_region(&grid), None),
+    );
+    push(
+        8,
+        "there (τ > 1, A > 4) the memory function is dominated by d = 0",
+        "over the cells with τ > 1 and A > 4, Σ mean MF_{n,0} / Σ mean C_n > 0.5 for every degree n = 4..6 with nonzero capacity",
+        (capacity::delay_zero_dominates(&grid), None),
+    );
+    out
+}
+
+/// NARMA targets present (named `NARMA<n>`), by order n.
+fn narma_targets(points: &[&PointAgg]) -> Vec<String> {
+    let mut names: Vec<(u32, String)> = Vec::new();
+    for p in points {
+        for t in &p.targets {
+            if let Some(n) = narma_order(&t.name) {
+                if !names.iter().any(|(_, s)| s == &t.name) {
+                    names.push((n, t.name.clone()));
+                }
+            }
+        }
+    }
+    names.sort();
+    names.into_iter().map(|(_, s)| s).collect()
+}
+
+pub fn narma_order(name: &str) -> Option<u32> {
+    name.strip_prefix("NARMA")?.parse().ok()
+}
+
+/// "A = 6, τ = 1".
+fn at(grid: &Grid, ia: usize, it: usize) -> String {
+    format!("A = {}, τ = {}", num(grid.amps[ia]), num(grid.taus[it]))
+}
+
+fn list(values: &[f64]) -> String {
+    values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")
+}
+
+/// Why a criterion over τ cannot be decided, if it cannot.
+fn needs_taus(grid: &Grid, required: &[f64], min_values: usize) -> Option<Check> {
+    if grid.taus.len() < min_values.max(2) {
+        return Some(Check::untestable(format!(
+            "needs a τ axis with ≥ {} values; this run has τ = {}",
+            min_values.max(2),
+            if grid.taus.is_empty() {
+                "(none)".into()
+            } else {
+                list(&grid.taus)
+            }
+        )));
+    }
+    let missing: Vec<f64> = required
+        .iter()
+        .copied()
+        .filter(|t| grid.tau_index(*t).is_none())
+        .collect();
+    if !missing.is_empty() {
+        return Some(Check::untestable(format!(
+            "needs τ = {} in the grid; this run has τ = {}",
+            list(&missing),
+            list(&grid.taus)
+        )));
+    }
+    None
+}
+
+/// The cell with the lowest finite `f`.
+fn argmin(grid: &Grid, f: impl Fn(&PointAgg) -> f64) -> Option<(usize, usize, f64)> {
+    extreme(grid, f, |a, b| a < b)
+}
+
+/// The cell with the highest finite `f`.
+fn argmax(grid: &Grid, f: impl Fn(&PointAgg) -> f64) -> Option<(usize, usize, f64)> {
+    extreme(grid, f, |a, b| a > b)
+}
+
+fn extreme(
+    grid: &Grid,
+    f: impl Fn(&PointAgg) -> f64,
+    better: impl Fn(f64, f64) -> bool,
+) -> Option<(usize, usize, f64)> {
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (ia, it, p) in grid.cells() {
+        let v = f(p);
+        if v.is_finite() && best.is_none_or(|(_, _, b)| better(v, b)) {
+            best = Some((ia, it, v));
+        }
+    }
+    best
+}
+
+/// Numbers in evidence text.
+fn sci(x: f64) -> String {
+    format!("{x:.3e}")
+}

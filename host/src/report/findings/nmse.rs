@@ -1,0 +1,158 @@
+//! Findings 1–4: where the NARMA tasks perform best, and whether τ matters
+//! more than A.
+
+use super::{argmin, at, needs_taus, sci, Check, Metric};
+use crate::report::grid::{num, Grid};
+
+/// Finding 1: NARMA3's best cell has τ = 1.
+pub fn narma3_best_at_1(grid: &Grid, m: Metric) -> Check {
+    if let Some(c) = needs_taus(grid, &[1.0], 2) {
+        return c;
+    }
+    let Some((ia, it, best)) = argmin(grid, |p| m.of(p, "NARMA3")) else {
+        return Check::untestable("needs target NARMA3 with finite scores");
+    };
+    let t1 = grid.tau_index(1.0).expect("checked");
+    let at_1 = best_over_amps(grid, t1, "NARMA3", m);
+    Check::decided(
+        it == t1,
+        format!(
+            "lowest {} {} at {}; best at τ = 1: {}",
+            m.name(),
+            sci(best),
+            at(grid, ia, it),
+            sci(at_1)
+        ),
+    )
+}
+
+/// Finding 2: every NARMA target but NARMA3 has its best cell at τ = 0.125.
+pub fn others_best_at_0125(grid: &Grid, narma: &[String], m: Metric) -> Check {
+    if let Some(c) = needs_taus(grid, &[0.125], 2) {
+        return c;
+    }
+    let others: Vec<&String> = narma.iter().filter(|n| n.as_str() != "NARMA3").collect();
+    let target_it = grid.tau_index(0.125).expect("checked");
+    let mut parts = Vec::new();
+    let mut hits = 0;
+    for name in &others {
+        if let Some((ia, it, v)) = argmin(grid, |p| m.of(p, name)) {
+            hits += usize::from(it == target_it);
+            parts.push(format!(
+                "{name}: τ = {} ({} at A = {})",
+                num(grid.taus[it]),
+                sci(v),
+                num(grid.amps[ia])
+            ));
+        }
+    }
+    if parts.is_empty() {
+        return Check::untestable("needs NARMA targets other than NARMA3 with finite scores");
+    }
+    Check::decided(
+        hits == parts.len(),
+        format!(
+            "{hits} of {} best at τ = 0.125 — {}",
+            parts.len(),
+            parts.join("; ")
+        ),
+    )
+}
+
+/// Finding 3: τ = 1 ranks among the best τ values for NARMA2.
+pub fn narma2_good_at_1(grid: &Grid, m: Metric) -> Check {
+    if let Some(c) = needs_taus(grid, &[1.0], 3) {
+        return c;
+    }
+    let per_tau: Vec<(usize, f64)> = (0..grid.taus.len())
+        .map(|it| (it, best_over_amps(grid, it, "NARMA2", m)))
+        .filter(|(_, v)| v.is_finite())
+        .collect();
+    let t1 = grid.tau_index(1.0).expect("checked");
+    let Some(&(_, at_1)) = per_tau.iter().find(|(it, _)| *it == t1) else {
+        return Check::untestable("needs target NARMA2 with finite scores at τ = 1");
+    };
+    let rank = 1 + per_tau.iter().filter(|(_, v)| *v < at_1).count();
+    let allowed = (per_tau.len() / 2).max(2);
+    let (best_it, best) = per_tau
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("τ = 1 is present");
+    Check::decided(
+        rank <= allowed,
+        format!(
+            "τ = 1 ranks {rank} of {} (needs ≤ {allowed}): lowest {} over A at τ = 1 is {}; best τ = {} with {}",
+            per_tau.len(),
+            m.name(),
+            sci(at_1),
+            num(grid.taus[best_it]),
+            sci(best)
+        ),
+    )
+}
+
+/// Finding 4: the spread of log NMSE across τ exceeds the spread across A.
+pub fn tau_dominates(grid: &Grid, narma: &[String], m: Metric) -> Check {
+    if grid.amps.len() < 2 || grid.taus.len() < 2 {
+        return Check::untestable(format!(
+            "needs ≥ 2 values of both A and τ; this run has {} A value(s) and {} τ value(s)",
+            grid.amps.len(),
+            grid.taus.len()
+        ));
+    }
+    let (mut sum_tau, mut sum_amp, mut count, mut tau_wins) = (0.0, 0.0, 0usize, 0usize);
+    for name in narma {
+        let logs = grid.matrix(|p| {
+            let v = m.of(p, name);
+            if v > 0.0 {
+                v.log10()
+            } else {
+                f64::NAN
+            }
+        });
+        // Range over τ within each A column, and over A within each τ row.
+        let over_tau = mean_range((0..grid.amps.len()).map(|ia| logs.iter().map(|row| row[ia]).collect()));
+        let over_amp = mean_range(logs.iter().cloned());
+        if let (Some(rt), Some(ra)) = (over_tau, over_amp) {
+            sum_tau += rt;
+            sum_amp += ra;
+            count += 1;
+            tau_wins += usize::from(rt > ra);
+        }
+    }
+    if count == 0 {
+        return Check::untestable("needs NARMA targets with positive scores in ≥ 2 cells of a row and of a column");
+    }
+    let (rt, ra) = (sum_tau / count as f64, sum_amp / count as f64);
+    Check::decided(
+        rt > ra,
+        format!(
+            "mean range of log10 {} over τ {rt:.3} vs over A {ra:.3} decades; τ spreads more for {tau_wins} of {count} targets",
+            m.name()
+        ),
+    )
+}
+
+/// Lowest mean NMSE of `target` over A at τ index `it` (NaN if none).
+fn best_over_amps(grid: &Grid, it: usize, target: &str, m: Metric) -> f64 {
+    (0..grid.amps.len())
+        .filter_map(|ia| grid.get(ia, it))
+        .map(|p| m.of(p, target))
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::min)
+}
+
+/// Mean over lines of (max − min) of their finite values, over lines with ≥ 2.
+fn mean_range(lines: impl Iterator<Item = Vec<f64>>) -> Option<f64> {
+    let ranges: Vec<f64> = lines
+        .filter_map(|line| {
+            let v: Vec<f64> = line.into_iter().filter(|x| x.is_finite()).collect();
+            (v.len() >= 2).then(|| {
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                    - v.iter().copied().fold(f64::INFINITY, f64::min)
+            })
+        })
+        .collect();
+    (!ranges.is_empty()).then(|| ranges.iter().sum::<f64>() / ranges.len() as f64)
+}

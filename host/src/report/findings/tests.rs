@@ -1,0 +1,258 @@
+//! The findings' criteria on synthetic aggregates: a paper-like grid where
+//! all hold, then one perturbation per finding that breaks it.
+
+use super::*;
+use crate::report::aggregate::{CapacityAgg, ScoreAgg, TargetAgg, AMPLITUDE_KEY, TAU_KEY};
+use crate::report::stats::Stat;
+use std::collections::BTreeMap;
+
+const AMPS: [f64; 6] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+const TAUS: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0];
+const NARMA: [&str; 4] = ["NARMA2", "NARMA3", "NARMA4", "NARMA5"];
+const DEGREES: usize = 8;
+
+fn stat(mean: f64) -> Stat {
+    Stat { mean, std: 0.0, n: 3 }
+}
+
+fn score(paper: f64, var: f64) -> ScoreAgg {
+    ScoreAgg {
+        nmse_paper: stat(paper),
+        nmse_var: stat(var),
+        mf: stat(0.5),
+    }
+}
+
+type Nmse<'a> = &'a dyn Fn(&str, f64, f64) -> (f64, f64);
+type Cap<'a> = &'a dyn Fn(usize, f64, f64) -> f64;
+
+/// A synthetic point: NMSE (paper, var) per NARMA target, C_n per degree,
+/// and MF split as `mf0` of C_n at d = 0 and the rest at d = 1.
+fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f64) -> PointAgg {
+    let mut point = BTreeMap::new();
+    point.insert(AMPLITUDE_KEY.to_string(), toml::Value::Float(a));
+    point.insert(TAU_KEY.to_string(), toml::Value::Float(tau));
+    let caps: Vec<f64> = (1..=DEGREES).map(|n| cap(n, a, tau)).collect();
+    PointAgg {
+        index,
+        label: format!("A={a},tau={tau}"),
+        point,
+        amplitude: a,
+        tau,
+        ok: 3,
+        failed: 0,
+        errors: vec![],
+        targets: NARMA
+            .iter()
+            .map(|name| {
+                let (p, v) = nmse(name, a, tau);
+                TargetAgg {
+                    name: name.to_string(),
+                    task: "narma".into(),
+                    readout: score(p, v),
+                    mean_only: score(1e-2, 1.0),
+                    input_only: score(5e-3, 0.6),
+                }
+            })
+            .collect(),
+        capacities: vec![CapacityAgg {
+            task: "legendre".into(),
+            degrees: DEGREES,
+            delays: 3,
+            capacity: caps.iter().map(|&c| stat(c)).collect(),
+            input_only: caps.iter().map(|_| stat(0.0)).collect(),
+            mean_only: caps.iter().map(|_| stat(0.0)).collect(),
+            mf: caps
+                .iter()
+                .map(|&c| vec![stat(mf0 * c), stat((1.0 - mf0) * c), stat(0.0)])
+                .collect(),
+        }],
+    }
+}
+
+fn l2(tau: f64) -> f64 {
+    tau.log2()
+}
+
+/// Paper-like NMSE: NARMA3 best at τ = 1; the others at τ = 0.125, NARMA2
+/// with a second dip at τ = 1; A matters little. NMSE_var is 1000× larger
+/// and shaped the same.
+fn paper_nmse(name: &str, a: f64, tau: f64) -> (f64, f64) {
+    let decades = match name {
+        "NARMA3" => l2(tau).abs(),
+        "NARMA2" => (l2(tau) + 3.0).min(0.5 + l2(tau).abs()),
+        _ => l2(tau) + 3.0,
+    } + 0.01 * (6.0 - a);
+    let v = 1e-4 * 10f64.powf(decades / 2.0);
+    (v, 1000.0 * v)
+}
+
+/// Paper-like capacities: C_1 peaks at τ = 0.125, C_2 at τ = 0.5, C_4..6 at
+/// A = 6, τ = 4; C_n ≈ 0 for n ≥ 7.
+fn paper_cap(n: usize, a: f64, tau: f64) -> f64 {
+    match n {
+        1 => 5.0 - (l2(tau) + 3.0).abs() * 0.5 + 0.01 * a,
+        2 => 2.0 - (l2(tau) + 1.0).abs() * 0.2,
+        3 => 0.5,
+        4..=6 => 0.02 * a * tau,
+        _ => 0.01,
+    }
+}
+
+fn grid_with(nmse: Nmse, cap: Cap, mf0: f64) -> Vec<PointAgg> {
+    let mut v = Vec::new();
+    for &tau in &TAUS {
+        for &a in &AMPS {
+            v.push(point(v.len(), a, tau, nmse, cap, mf0));
+        }
+    }
+    v
+}
+
+fn verdicts(points: &[PointAgg]) -> Vec<(Verdict, Option<Verdict>)> {
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    evaluate(&refs)
+        .into_iter()
+        .map(|f| (f.check.verdict, f.var_check.map(|c| c.verdict)))
+        .collect()
+}
+
+fn verdict(points: &[PointAgg], id: u8) -> Verdict {
+    verdicts(points)[id as usize - 1].0
+}
+
+#[test]
+fn paper_like_grid_reproduces_every_finding() {
+    let points = grid_with(&paper_nmse, &paper_cap, 0.8);
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    for f in evaluate(&refs) {
+        assert_eq!(f.check.verdict, Verdict::Reproduced, "finding {}: {}", f.id, f.check.evidence);
+        if let Some(v) = f.var_check {
+            assert_eq!(v.verdict, Verdict::Reproduced, "finding {} (var): {}", f.id, v.evidence);
+        }
+    }
+}
+
+#[test]
+fn finding_1_fails_when_narma3_is_best_elsewhere() {
+    let nmse = |name: &str, a: f64, tau: f64| {
+        let (p, v) = paper_nmse(name, a, tau);
+        if name == "NARMA3" && tau == 2.0 { (p * 1e-3, v) } else { (p, v) }
+    };
+    let points = grid_with(&nmse, &paper_cap, 0.8);
+    let v = verdicts(&points);
+    assert_eq!(v[0], (Verdict::NotReproduced, Some(Verdict::Reproduced)));
+}
+
+#[test]
+fn finding_2_fails_when_one_order_is_best_elsewhere() {
+    let nmse = |name: &str, a: f64, tau: f64| {
+        let (p, v) = paper_nmse(name, a, tau);
+        if name == "NARMA5" && tau == 0.25 && a == 3.0 { (p * 1e-3, v * 1e-3) } else { (p, v) }
+    };
+    let points = grid_with(&nmse, &paper_cap, 0.8);
+    assert_eq!(verdicts(&points)[1], (Verdict::NotReproduced, Some(Verdict::NotReproduced)));
+}
+
+#[test]
+fn finding_3_fails_when_narma2_is_poor_at_tau_1() {
+    let nmse = |name: &str, a: f64, tau: f64| {
+        let (p, v) = paper_nmse(name, a, tau);
+        if name == "NARMA2" && tau == 1.0 { (p * 1e3, v * 1e3) } else { (p, v) }
+    };
+    let points = grid_with(&nmse, &paper_cap, 0.8);
+    assert_eq!(verdict(&points, 3), Verdict::NotReproduced);
+    // The others do not depend on it.
+    assert_eq!(verdict(&points, 1), Verdict::Reproduced);
+}
+
+#[test]
+fn finding_4_fails_when_amplitude_dominates() {
+    let nmse = |name: &str, a: f64, tau: f64| {
+        let (p, v) = paper_nmse(name, a, tau);
+        let f = 10f64.powf(2.0 * a);
+        (p * f, v * f)
+    };
+    let points = grid_with(&nmse, &paper_cap, 0.8);
+    assert_eq!(verdict(&points, 4), Verdict::NotReproduced);
+}
+
+#[test]
+fn finding_5_fails_when_a_high_degree_has_capacity() {
+    let cap = |n: usize, a: f64, tau: f64| if n == 8 && a == 2.0 { 0.3 } else { paper_cap(n, a, tau) };
+    let points = grid_with(&paper_nmse, &cap, 0.8);
+    assert_eq!(verdict(&points, 5), Verdict::NotReproduced);
+    assert_eq!(verdict(&points, 6), Verdict::Reproduced);
+}
+
+#[test]
+fn finding_6_fails_when_c2_peaks_at_another_tau() {
+    let cap = |n: usize, a: f64, tau: f64| if n == 2 && tau == 4.0 { 9.0 } else { paper_cap(n, a, tau) };
+    let points = grid_with(&paper_nmse, &cap, 0.8);
+    assert_eq!(verdict(&points, 6), Verdict::NotReproduced);
+}
+
+#[test]
+fn finding_7_fails_when_high_degrees_peak_at_short_tau() {
+    let cap = |n: usize, a: f64, tau: f64| match n {
+        4..=6 => 0.02 * a / tau,
+        _ => paper_cap(n, a, tau),
+    };
+    let points = grid_with(&paper_nmse, &cap, 0.8);
+    assert_eq!(verdict(&points, 7), Verdict::NotReproduced);
+    // Finding 8 looks only inside the region, where d = 0 still dominates.
+    assert_eq!(verdict(&points, 8), Verdict::Reproduced);
+}
+
+#[test]
+fn finding_8_fails_when_memory_is_spread_over_delays() {
+    let points = grid_with(&paper_nmse, &paper_cap, 0.3);
+    assert_eq!(verdict(&points, 8), Verdict::NotReproduced);
+    assert_eq!(verdict(&points, 7), Verdict::Reproduced);
+}
+
+#[test]
+fn a_single_point_tests_only_finding_5() {
+    let points = vec![point(0, 6.0, 1.0, &paper_nmse, &paper_cap, 0.8)];
+    let v = verdicts(&points);
+    for (i, (paper, var)) in v.iter().enumerate() {
+        if i == 4 {
+            assert_eq!(*paper, Verdict::Reproduced);
+        } else {
+            assert_eq!(*paper, Verdict::NotTestable, "finding {}", i + 1);
+        }
+        if i < 4 {
+            assert_eq!(*var, Some(Verdict::NotTestable));
+        } else {
+            assert_eq!(*var, None);
+        }
+    }
+}
+
+#[test]
+fn a_tau_axis_without_the_needed_values_is_not_testable() {
+    let points: Vec<PointAgg> = [2.0, 3.0]
+        .iter()
+        .enumerate()
+        .map(|(i, &tau)| point(i, 6.0, tau, &paper_nmse, &paper_cap, 0.8))
+        .collect();
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    let f = evaluate(&refs);
+    assert_eq!(f[0].check.verdict, Verdict::NotTestable);
+    assert!(f[0].check.evidence.contains("τ = 1"), "{}", f[0].check.evidence);
+    assert_eq!(f[3].check.verdict, Verdict::NotTestable);
+    // All cells are in the region: finding 7 needs cells outside it; 8 does not.
+    assert_eq!(f[6].check.verdict, Verdict::NotTestable);
+    assert_eq!(f[7].check.verdict, Verdict::Reproduced);
+}
+
+#[test]
+fn failed_points_are_ignored() {
+    let mut points = grid_with(&paper_nmse, &paper_cap, 0.8);
+    // A failed point (no successful trial) carrying a misleading value.
+    let mut bad = point(99, 6.0, 4.0, &|_, _, _| (1e-12, 1e-12), &paper_cap, 0.8);
+    bad.ok = 0;
+    bad.failed = 3;
+    points.insert(0, bad);
+    assert_eq!(verdict(&points, 1), Verdict::Reproduced);
+}

@@ -1,0 +1,176 @@
+//! Ground truth for the readout and metrics pipeline: reservoirs whose
+//! scores are known before the run (a delay line, the exact NARMA2
+//! regressors, pure noise, an echo state network), run end to end through
+//! `physrc run` as a user would.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Once;
+
+fn target_profile_dir() -> PathBuf {
+    // .../target/<profile>/deps/<test-binary>
+    let exe = std::env::current_exe().expect("test binary path");
+    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(workspace_root());
+    c
+}
+
+/// Build the workspace (binary + plugins) and the oracle reservoirs once.
+fn build() -> (PathBuf, PathBuf) {
+    static ONCE: Once = Once::new();
+    let profile_dir = target_profile_dir();
+    let target = profile_dir.parent().expect("target").to_path_buf();
+    let release = !cfg!(debug_assertions);
+    let oracles = target.join("reservoirs").join(if release { "release" } else { "debug" });
+    ONCE.call_once(|| {
+        let mut ws = cargo();
+        ws.args(["build", "--workspace", "--quiet"]);
+        if release {
+            ws.arg("--release");
+        }
+        assert!(ws.status().expect("cargo runs").success(), "cargo build --workspace failed");
+        let mut or = cargo();
+        or.args(["build", "--quiet", "--manifest-path", "tests/reservoirs/Cargo.toml", "--target-dir"])
+            .arg(target.join("reservoirs"));
+        if release {
+            or.arg("--release");
+        }
+        assert!(or.status().expect("cargo runs").success(), "building the oracle reservoirs failed");
+    });
+    (profile_dir.join("physrc"), oracles)
+}
+
+const NARMA_NAMES: &str =
+    r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
+
+/// A scenario around a model, with NARMA and Legendre tasks.
+fn scenario(model: &str, model_params: &str, drive: &str, nodes: &str, lambda: &str) -> String {
+    format!(
+        r#"seed = 11
+[model]
+plugin = "{model}"
+parameters = {{ {model_params} }}
+[input]
+plugin = "random-input"
+[drive]
+{drive}
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = [{nodes}]
+lambda = {lambda}
+[[task]]
+plugin = "narma"
+{NARMA_NAMES}
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+"#
+    )
+}
+
+/// Run a scenario and return its one trial record.
+fn run(name: &str, text: &str) -> Value {
+    let (physrc, oracles) = build();
+    let dir = tempdir(name);
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let result = Command::new(physrc)
+        .arg("run")
+        .arg(&file)
+        .arg("--output")
+        .arg(&out)
+        .arg("--quiet")
+        .env("PHYSRC_PLUGIN_PATH", oracles)
+        .output()
+        .expect("physrc runs");
+    assert!(result.status.success(), "physrc run failed: {}", String::from_utf8_lossy(&result.stderr));
+    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
+    let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
+    assert_eq!(record["status"], "ok", "{record}");
+    record
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let dir = target_profile_dir().join("test-runs").join(format!("ground-truth-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn capacity(record: &Value, field: &str) -> Vec<f64> {
+    record["capacities"][0][field].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
+fn target<'a>(record: &'a Value, name: &str) -> &'a Value {
+    record["targets"].as_array().unwrap().iter().find(|t| t["name"] == name).expect("target present")
+}
+
+#[test]
+fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
+    let text = scenario("delay-line", "taps = 64", "inputs = [\"u\"]\namplitude = 1.0", "\"y\"", "\"auto\"");
+    let record = run("delay-line", &text);
+    let c = capacity(&record, "capacity");
+    assert!((c[0] - 51.0).abs() < 0.01, "C_1 = {}", c[0]);
+    let higher: f64 = c[1..].iter().sum();
+    assert!(higher <= 0.05, "C_2..C_10 = {higher}");
+}
+
+#[test]
+fn narma2_regressors_fit_narma2_exactly() {
+    // Weight 1 so the oracle sees u_k itself; λ = 0: plain least squares.
+    let text = scenario(
+        "narma2-regressors",
+        "scale = 0.2",
+        "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]",
+        "\"x\"",
+        "0",
+    );
+    let record = run("narma2", &text);
+    let nmse = target(&record, "NARMA2")["readout"]["nmse_var"].as_f64().unwrap();
+    assert!(nmse < 1e-8, "NARMA2 NMSE_var = {nmse}");
+    // The same nodes cannot emulate NARMA3: the check discriminates.
+    let nmse3 = target(&record, "NARMA3")["readout"]["nmse_var"].as_f64().unwrap();
+    assert!(nmse3 > 1e-3, "NARMA3 NMSE_var = {nmse3}");
+}
+
+#[test]
+fn input_independent_noise_has_no_memory() {
+    let text = scenario("noise", "seed = 5", "inputs = [\"u\"]\namplitude = 1.0", "\"x\"", "\"auto\"");
+    let record = run("noise", &text);
+    let raw = capacity(&record, "capacity_raw");
+    let c = capacity(&record, "capacity");
+    assert!(raw[0] < 0.1, "raw C_1 summed over delays = {}", raw[0]);
+    assert!(c[0] < 0.1, "C_1 = {}", c[0]);
+    // The mean-only baseline predicts a constant, so its MF is exactly 0.
+    assert_eq!(target(&record, "NARMA2")["mean_only"]["mf"].as_f64(), Some(0.0));
+}
+
+#[test]
+fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
+    let text = scenario(
+        "esn",
+        "n = 100, spectral_radius = 0.9, seed = 3",
+        "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5",
+        "\"x[0..100]\"",
+        "\"auto\"",
+    );
+    let record = run("esn", &text);
+    let c = capacity(&record, "capacity");
+    assert!((5.0..=40.0).contains(&c[0]), "ESN C_1 = {}", c[0]);
+    let narma2 = target(&record, "NARMA2");
+    let esn = narma2["readout"]["nmse_var"].as_f64().unwrap();
+    let input_only = narma2["input_only"]["nmse_var"].as_f64().unwrap();
+    assert!(esn < 0.5 * input_only, "ESN NARMA2 NMSE_var {esn} vs input-only {input_only}");
+}
