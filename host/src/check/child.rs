@@ -5,6 +5,7 @@
 
 use super::{find, CheckResult, LOAD};
 use crate::plugin::{Library, SearchPath};
+use physrc_abi::ffi;
 use std::io::Write;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -80,7 +81,10 @@ fn load(plugin: &str) -> CheckResult {
         }
         ids.push(c.id());
     }
-    emit("library", &library.path().display().to_string());
+    // Absolute, so the per-check children (and dlopen) find the same file.
+    let path = std::fs::canonicalize(library.path()).unwrap_or_else(|_| library.path().into());
+    factory_bounds(&path)?;
+    emit("library", &path.display().to_string());
     for id in &ids {
         emit("component", id);
     }
@@ -96,6 +100,35 @@ fn load(plugin: &str) -> CheckResult {
         ));
     }
     Ok(note)
+}
+
+/// What the loader does not ask: the factory returns NULL past its count,
+/// and the entry is the same static struct on every call.
+fn factory_bounds(path: &Path) -> Result<(), String> {
+    mark("calling the factory out of range");
+    // SAFETY: the library is already loaded (this only adds a reference)
+    // and the loader has validated the symbol's entry.
+    let lib = unsafe { libloading::Library::new(path) }.map_err(|e| e.to_string())?;
+    let get_entry = unsafe { lib.get::<ffi::physrc_get_entry_fn>(ffi::PHYSRC_ENTRY_SYMBOL) }
+        .map_err(|e| e.to_string())?;
+    let (first, second) = unsafe { (get_entry(), get_entry()) };
+    if first != second {
+        return Err(
+            "physrc_get_entry returns a different entry on each call (it must be static)".into(),
+        );
+    }
+    // SAFETY: validated by the loader: non-NULL, both factory functions set.
+    let entry = unsafe { &*first };
+    let (Some(count), Some(component)) = (entry.component_count, entry.component) else {
+        return Err("entry has a NULL factory function".into());
+    };
+    let n = count();
+    if !component(n).is_null() {
+        return Err(format!(
+            "component({n}) returned non-NULL, but component_count is {n} (out of range must be NULL)"
+        ));
+    }
+    Ok(())
 }
 
 fn run_check(name: &str, component: Option<&str>, path: &str) -> CheckResult {

@@ -31,6 +31,7 @@ pub struct Port {
     pub var_type: VarType,
     /// Start values (f64 variables only).
     pub start: Vec<f64>,
+    pub unit: String,
 }
 
 impl Port {
@@ -67,6 +68,7 @@ impl Io {
                 crate::plugin::Start::F64(s) => s.clone(),
                 crate::plugin::Start::I64(_) => Vec::new(),
             },
+            unit: v.unit.clone(),
         };
         Io {
             inputs: desc
@@ -79,15 +81,18 @@ impl Io {
     }
 
     /// The value of input `port` at step `k` of sequence `seed`: `u` is
-    /// uniform on [0, 1) (the paper's input); anything else varies within
-    /// half its magnitude above its start value, a range every plausible
-    /// input (a pressure, a force, a gain) tolerates.
+    /// uniform on [0, 1) (the paper's input); a pressure (unit Pa) spans
+    /// 200 kPa above its start, enough to drive a pneumatic actuator past
+    /// its dead zone; anything else varies within half its magnitude above
+    /// its start value, a range any plausible input (a force, a gain) tolerates.
     fn input_value(port: &Port, element: usize, seed: u64, k: usize, lane: usize) -> f64 {
         let r = unit(seed, k, lane);
+        let start = port.start.get(element).copied().unwrap_or(0.0);
         if port.name == "u" {
             r
+        } else if port.unit == "Pa" {
+            start + 2e5 * r
         } else {
-            let start = port.start.get(element).copied().unwrap_or(0.0);
             start + 0.5 * (start.abs() + 1.0) * r
         }
     }

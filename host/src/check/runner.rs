@@ -199,7 +199,12 @@ fn parse_protocol(stdout: impl Read) -> ChildReport {
     let mut report = ChildReport::default();
     for line in BufReader::new(stdout).lines() {
         let Ok(line) = line else { break };
-        let Some(rest) = line.strip_prefix(PREFIX).and_then(|r| r.strip_prefix(' ')) else {
+        // Searched, not matched at the start: plugin output without a
+        // trailing newline may precede a protocol line.
+        let Some(rest) = line
+            .find(PREFIX)
+            .and_then(|at| line[at + PREFIX.len()..].strip_prefix(' '))
+        else {
             continue;
         };
         let (kind, text) = rest.split_once(' ').unwrap_or((rest, ""));
@@ -234,41 +239,61 @@ impl ChildReport {
         if let Some(e) = &self.spawn_error {
             return Verdict::Fail(e.clone());
         }
+        match (&self.result, self.abnormal_end(timeout)) {
+            (Some((true, note)), None) => Verdict::Pass(note.clone()),
+            (Some((false, reason)), None) => Verdict::Fail(reason.clone()),
+            (None, None) => Verdict::Fail(format!(
+                "checker error: the check process printed no result{}",
+                self.stderr_suffix()
+            )),
+            (None, Some(end)) => Verdict::Fail(end),
+            // The check had finished; the process died on the way out
+            // (a plugin's destructor, for example).
+            (Some((true, _)), Some(end)) => Verdict::Fail(end),
+            (Some((false, reason)), Some(end)) => Verdict::Fail(format!("{reason}; then {end}")),
+        }
+    }
+
+    /// How the process ended, if not by exiting normally.
+    fn abnormal_end(&self, timeout: Duration) -> Option<String> {
         let during = match (&self.result, &self.last_mark) {
             (Some(_), _) => " after the check finished (at process exit)".to_string(),
             (None, Some(mark)) => format!(" in {mark}"),
             (None, None) => String::new(),
         };
-        let stderr = self
-            .stderr_last
-            .as_ref()
-            .map(|l| format!("; stderr: {l}"))
-            .unwrap_or_default();
         let Some(status) = self.status else {
-            return Verdict::Fail(format!(
+            return Some(format!(
                 "timed out after {} s{during}",
                 timeout.as_secs_f64()
             ));
         };
         if let Some(signal) = signal_of(&status) {
             let name = signal_name(signal);
-            return Verdict::Fail(if name == "SIGABRT" {
-                format!("aborted: signal {signal} ({name}){during}{stderr}")
+            let what = if name == "SIGABRT" {
+                "aborted"
             } else {
-                format!("crashed: signal {signal} ({name}){during}{stderr}")
-            });
+                "crashed"
+            };
+            return Some(format!(
+                "{what}: signal {signal} ({name}){during}{}",
+                self.stderr_suffix()
+            ));
         }
         if !status.success() {
             let code = status.code().map_or("?".into(), |c| c.to_string());
-            return Verdict::Fail(format!("exited with status {code}{during}{stderr}"));
+            return Some(format!(
+                "exited with status {code}{during}{}",
+                self.stderr_suffix()
+            ));
         }
-        match &self.result {
-            Some((true, note)) => Verdict::Pass(note.clone()),
-            Some((false, reason)) => Verdict::Fail(reason.clone()),
-            None => Verdict::Fail(format!(
-                "checker error: the check process printed no result{stderr}"
-            )),
-        }
+        None
+    }
+
+    fn stderr_suffix(&self) -> String {
+        self.stderr_last
+            .as_ref()
+            .map(|l| format!("; stderr: {l}"))
+            .unwrap_or_default()
     }
 }
 

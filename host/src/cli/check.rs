@@ -3,6 +3,7 @@
 use super::CliResult;
 use crate::check::{self, Options, Verdict};
 use anyhow::Context;
+use std::io::Write;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -55,7 +56,11 @@ pub fn run(args: Args) -> CliResult {
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
     let started = Instant::now();
-    let outcomes = check::check_plugin(&plugin, &options, |outcome| println!("{outcome}"));
+    // Written, not println!: a closed pipe (`| head`) must not panic the checker.
+    let mut stdout = std::io::stdout();
+    let outcomes = check::check_plugin(&plugin, &options, |outcome| {
+        let _ = writeln!(stdout, "{outcome}");
+    });
     let count = |f: fn(&Verdict) -> bool| outcomes.iter().filter(|o| f(&o.verdict)).count();
     let passed = count(|v| matches!(v, Verdict::Pass(_)));
     let failed = count(|v| matches!(v, Verdict::Fail(_)));
@@ -65,7 +70,8 @@ pub fn run(args: Args) -> CliResult {
     } else {
         String::new()
     };
-    println!(
+    let _ = writeln!(
+        stdout,
         "summary: {plugin}: {passed} passed, {failed} failed{skipped} ({:.1} s)",
         started.elapsed().as_secs_f64()
     );

@@ -37,17 +37,27 @@ impl Library {
             path: path.to_path_buf(),
             reason,
         };
+        // dlopen searches the system library path for a bare file name;
+        // the user meant the file in the current folder.
+        let local;
+        let load_path = if path.parent() == Some(Path::new("")) {
+            local = Path::new(".").join(path);
+            &local
+        } else {
+            path
+        };
         #[cfg(unix)]
         let lib: libloading::Library = {
             use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
             // SAFETY: loading runs the library's initializers; plugins are
             // trusted code by definition.
-            unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
+            unsafe { UnixLibrary::open(Some(load_path), RTLD_NOW | RTLD_LOCAL) }
                 .map_err(|e| fail(e.to_string()))?
                 .into()
         };
         #[cfg(not(unix))]
-        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| fail(e.to_string()))?;
+        let lib =
+            unsafe { libloading::Library::new(load_path) }.map_err(|e| fail(e.to_string()))?;
 
         // SAFETY: the symbol's type is fixed by the ABI.
         let get_entry: ffi::physrc_get_entry_fn = unsafe {

@@ -1,0 +1,157 @@
+//! The `physrc` command line as a user runs it: list, inspect, simulate,
+//! and clear errors for bad input.
+
+use physrc_tests::{run_physrc, scratch};
+
+#[test]
+fn list_shows_the_reference_plugins() {
+    let out = run_physrc(["list"]);
+    assert!(out.success(), "physrc list failed: {out:?}");
+    for id in ["delay-line", "random-input"] {
+        assert!(
+            out.stdout
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(id)),
+            "`physrc list` does not show {id}:\n{}",
+            out.stdout
+        );
+    }
+}
+
+#[test]
+fn inspect_json_has_the_variable_table() {
+    let out = run_physrc(["inspect", "delay-line", "--json"]);
+    assert!(out.success(), "physrc inspect failed: {out:?}");
+    let json: serde_json::Value = serde_json::from_str(&out.stdout)
+        .unwrap_or_else(|e| panic!("inspect --json is not JSON ({e}):\n{}", out.stdout));
+    assert_eq!(json["id"], "delay-line");
+    assert_eq!(json["role"], "model");
+    let vars = json["variables"].as_array().expect("a variables array");
+    let var = |name: &str| {
+        vars.iter()
+            .find(|v| v["name"] == name)
+            .unwrap_or_else(|| panic!("no variable '{name}' in {json}"))
+    };
+    assert_eq!(var("taps")["causality"], "parameter");
+    assert_eq!(var("taps")["type"], "i64");
+    assert_eq!(var("taps")["start"], serde_json::json!([51]));
+    assert_eq!(var("u")["causality"], "input");
+    assert_eq!(var("y")["causality"], "output");
+    assert_eq!(var("y")["length"], 64);
+    for v in vars {
+        for key in [
+            "value_ref",
+            "type",
+            "causality",
+            "length",
+            "start",
+            "unit",
+            "description",
+        ] {
+            assert!(v.get(key).is_some(), "variable {v} lacks '{key}'");
+        }
+    }
+}
+
+#[test]
+fn simulate_delay_line_prints_the_shifted_input() {
+    let dir = scratch("simulate-delay");
+    let csv = dir.join("u.csv");
+    std::fs::write(&csv, "time,u\n0,0.5\n1,0.25\n2,-1\n3,2\n4,0.125\n").unwrap();
+    let out = run_physrc([
+        "simulate".as_ref(),
+        "delay-line".as_ref(),
+        "--set".as_ref(),
+        "taps=3".as_ref(),
+        "--input".as_ref(),
+        csv.as_os_str(),
+        "--stop-time".as_ref(),
+        "5".as_ref(),
+        "--step".as_ref(),
+        "1".as_ref(),
+        "--outputs".as_ref(),
+        "y[0],y[1],y[2]".as_ref(),
+    ] as [&std::ffi::OsStr; 12]);
+    assert!(out.success(), "physrc simulate failed: {out:?}");
+    assert_eq!(
+        out.stdout,
+        "time,y[0],y[1],y[2]\n\
+         0.0,0.0,0.0,0.0\n\
+         1.0,0.5,0.0,0.0\n\
+         2.0,0.25,0.5,0.0\n\
+         3.0,-1.0,0.25,0.5\n\
+         4.0,2.0,-1.0,0.25\n\
+         5.0,0.125,2.0,-1.0\n"
+    );
+}
+
+/// `physrc simulate delay-line` with extra arguments and an input table.
+fn simulate_with(test: &str, table: &str, extra: &[&str]) -> physrc_tests::Output {
+    let dir = scratch(test);
+    let csv = dir.join("u.csv");
+    std::fs::write(&csv, table).unwrap();
+    let mut args: Vec<std::ffi::OsString> = ["simulate", "delay-line", "--input"]
+        .iter()
+        .map(Into::into)
+        .collect();
+    args.push(csv.into_os_string());
+    args.extend(
+        ["--stop-time", "2", "--step", "1"]
+            .iter()
+            .chain(extra)
+            .map(Into::into),
+    );
+    run_physrc(args)
+}
+
+#[test]
+fn unknown_variable_in_set_is_named() {
+    let out = simulate_with("set-unknown", "time,u\n0,1\n", &["--set", "tapz=3"]);
+    assert!(
+        !out.success(),
+        "an unknown --set variable was accepted: {out:?}"
+    );
+    assert!(
+        out.stderr.contains("tapz") && out.stderr.contains("no variable"),
+        "the error does not name the unknown variable 'tapz':\n{}",
+        out.stderr
+    );
+}
+
+#[test]
+fn malformed_csv_names_file_line_and_column() {
+    let out = simulate_with("csv-bad-number", "time,u\n0,1\n1,abc\n", &[]);
+    assert!(!out.success(), "a malformed CSV was accepted: {out:?}");
+    assert!(
+        out.stderr.contains("u.csv:3")
+            && out.stderr.contains("column 2")
+            && out.stderr.contains("'abc'"),
+        "the error does not point at u.csv line 3, column 2, 'abc':\n{}",
+        out.stderr
+    );
+}
+
+#[test]
+fn csv_column_of_unknown_variable_is_named() {
+    let out = simulate_with("csv-unknown-column", "time,v\n0,1\n", &[]);
+    assert!(
+        !out.success(),
+        "an unknown CSV column was accepted: {out:?}"
+    );
+    assert!(
+        out.stderr.contains("u.csv:1") && out.stderr.contains("'v'"),
+        "the error does not name the file, line and unknown column 'v':\n{}",
+        out.stderr
+    );
+}
+
+#[test]
+fn csv_row_with_missing_values_is_named() {
+    let out = simulate_with("csv-short-row", "time,u\n0,1\n1\n", &[]);
+    assert!(!out.success(), "a short CSV row was accepted: {out:?}");
+    assert!(
+        out.stderr.contains("u.csv:3"),
+        "the error does not point at u.csv line 3:\n{}",
+        out.stderr
+    );
+}
