@@ -135,17 +135,12 @@ impl SearchPath {
             }
         }
         let mut found = Vec::new();
-        for library in self.discover() {
-            match library {
-                Ok(library) => {
-                    for c in library.components() {
-                        if c.id() == name {
-                            return Ok(c);
-                        }
-                        found.push(c.id().to_string());
-                    }
+        for library in self.discover().into_iter().flatten() {
+            for c in library.components() {
+                if c.id() == name {
+                    return Ok(c);
                 }
-                Err(PluginError::AbiMismatch { .. }) | Err(_) => {}
+                found.push(c.id().to_string());
             }
         }
         found.sort();

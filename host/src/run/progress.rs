@@ -76,7 +76,7 @@ impl Progress {
             }
         } else if !self.quiet {
             let step = (s.total / 20).max(1);
-            if s.done % step == 0
+            if s.done.is_multiple_of(step)
                 || s.done == s.total
                 || s.last_line.elapsed() > Duration::from_secs(30)
             {
@@ -89,6 +89,14 @@ impl Progress {
                 );
                 s.last_line = Instant::now();
             }
+        }
+    }
+
+    /// A line for the user that does not garble the bar.
+    pub fn message(&self, text: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(text),
+            None => eprintln!("{text}"),
         }
     }
 
