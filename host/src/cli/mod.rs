@@ -6,6 +6,8 @@ mod bench;
 mod check;
 mod inspect;
 mod list;
+mod merge;
+mod report;
 mod run;
 mod simulate;
 mod trial;
@@ -38,6 +40,10 @@ enum Command {
     Run(run::Args),
     /// Measure the real-time factor of model plugins and project the paper sweep's wall time.
     Bench(bench::Args),
+    /// Rebuild a run's summary.csv, figures and report.md from its trial log.
+    Report(report::Args),
+    /// Join the output folders of a sharded run into one, checked for missing trials.
+    Merge(merge::Args),
     /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
     #[command(hide = true)]
     Trial(trial::Args),
@@ -52,6 +58,8 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run_cmd(args),
+        Command::Report(args) => report::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Trial(args) => trial::run(args),
         Command::Bench(args) => bench::run(args),
     };

@@ -43,8 +43,12 @@ pub struct CapacityAgg {
     pub task: String,
     pub degrees: usize,
     pub delays: usize,
-    /// C_n, n = 1..degrees (index n − 1).
+    /// C_n, n = 1..degrees (index n − 1), over the significant MF terms.
     pub capacity: Vec<Stat>,
+    /// C_n summed over every delay, significant or not.
+    pub raw: Vec<Stat>,
+    /// The significance threshold on MF (of the first successful trial).
+    pub mf_threshold: f64,
     pub input_only: Vec<Stat>,
     pub mean_only: Vec<Stat>,
     /// MF of the readout, `[degree − 1][delay]`.
@@ -130,7 +134,8 @@ pub struct Slice<'a> {
 
 impl Table {
     /// Aggregate `records`. A record whose (point, trial) repeats an earlier
-    /// one is counted in `duplicates` and otherwise ignored.
+    /// one is counted in `duplicates` and otherwise ignored. The result does
+    /// not depend on the order of the records (bit for bit).
     pub fn from_records(records: &[TrialRecord]) -> Table {
         let mut seen = BTreeSet::new();
         let mut duplicates = 0;
@@ -138,11 +143,18 @@ impl Table {
         let mut keys = BTreeSet::new();
         let mut targets: Vec<(String, String)> = Vec::new();
         let mut capacities: Vec<CapacityShape> = Vec::new();
+        // The first record of each (point, trial) in log order, then in
+        // trial order, so the means do not depend on finishing order.
+        let mut unique: Vec<&TrialRecord> = Vec::with_capacity(records.len());
         for r in records {
-            if !seen.insert(r.key()) {
+            if seen.insert(r.key()) {
+                unique.push(r);
+            } else {
                 duplicates += 1;
-                continue;
             }
+        }
+        unique.sort_by_key(|r| (r.point_index, r.trial));
+        for r in unique {
             keys.extend(r.point.keys().cloned());
             for t in &r.targets {
                 if !targets.iter().any(|(n, _)| n == &t.name) {
@@ -277,7 +289,10 @@ fn aggregate_capacity(shape: &CapacityShape, ok: &[&TrialRecord]) -> CapacityAgg
     let per_degree = |pick: &dyn Fn(&crate::experiment::CapacityResult) -> &Vec<f64>| {
         (0..*degrees)
             .map(|n| {
-                let v: Vec<f64> = found.iter().filter_map(|c| pick(c).get(n).copied()).collect();
+                let v: Vec<f64> = found
+                    .iter()
+                    .filter_map(|c| pick(c).get(n).copied())
+                    .collect();
                 Stat::of(&v)
             })
             .collect::<Vec<_>>()
@@ -300,6 +315,8 @@ fn aggregate_capacity(shape: &CapacityShape, ok: &[&TrialRecord]) -> CapacityAgg
         degrees: *degrees,
         delays: *delays,
         capacity: per_degree(&|c| &c.capacity),
+        raw: per_degree(&|c| &c.capacity_raw),
+        mf_threshold: found.first().map_or(f64::NAN, |c| c.mf_threshold),
         input_only: per_degree(&|c| &c.input_only_capacity),
         mean_only: per_degree(&|c| &c.mean_only_capacity),
         mf,
@@ -322,7 +339,13 @@ pub(crate) mod tests {
 
     /// A record at (A, τ) with NARMA2 readout NMSE_paper `nmse` and a
     /// two-degree, two-delay capacity whose MF is `mf`.
-    pub fn record(a: f64, tau: f64, trial: u32, nmse: Option<f64>, mf: [[f64; 2]; 2]) -> TrialRecord {
+    pub fn record(
+        a: f64,
+        tau: f64,
+        trial: u32,
+        nmse: Option<f64>,
+        mf: [[f64; 2]; 2],
+    ) -> TrialRecord {
         let mut point = BTreeMap::new();
         point.insert(AMPLITUDE_KEY.to_string(), toml::Value::Float(a));
         point.insert(TAU_KEY.to_string(), toml::Value::Float(tau));
@@ -336,7 +359,11 @@ pub(crate) mod tests {
             point_label: label,
             trial,
             seed: trial as u64,
-            status: if ok { TrialStatus::Ok } else { TrialStatus::Failed },
+            status: if ok {
+                TrialStatus::Ok
+            } else {
+                TrialStatus::Failed
+            },
             error: (!ok).then(|| "plugin crashed".to_string()),
             amplitude: a,
             tau,
@@ -360,6 +387,8 @@ pub(crate) mod tests {
                     degrees: 2,
                     delays: 2,
                     capacity: mf.iter().map(|r| r.iter().sum()).collect(),
+                    capacity_raw: mf.iter().map(|r| r.iter().sum::<f64>() + 0.01).collect(),
+                    mf_threshold: 0.006,
                     input_only_capacity: vec![0.5, 0.0],
                     mean_only_capacity: vec![0.0, 0.0],
                     mf: mf.iter().map(|r| r.to_vec()).collect(),
@@ -412,6 +441,30 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_order_of_the_log_does_not_change_a_bit() {
+        let mf = [[0.1, 0.2], [0.3, 0.0]];
+        // Summed forwards and backwards these differ in the last bit.
+        let values = [0.2, 0.7, 3.3, 0.7, 1.0 / 3.0];
+        let records: Vec<TrialRecord> = values
+            .iter()
+            .enumerate()
+            .map(|(t, &x)| record(1.0, 1.0, t as u32, Some(x), mf))
+            .collect();
+        let mut reversed = records.clone();
+        reversed.reverse();
+        let (a, b) = (
+            Table::from_records(&records),
+            Table::from_records(&reversed),
+        );
+        let bits = |t: &Table| {
+            let s = t.points[0].targets[0].readout.nmse_paper;
+            (s.mean.to_bits(), s.std.to_bits())
+        };
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(a, b);
+    }
+
+    #[test]
     fn duplicates_are_counted_once() {
         let mf = [[1.0, 0.0], [0.0, 0.0]];
         let r = record(1.0, 1.0, 0, Some(1.0), mf);
@@ -425,9 +478,11 @@ pub(crate) mod tests {
         let mf = [[1.0, 0.0], [0.0, 0.0]];
         let mut a = record(1.0, 1.0, 0, Some(1.0), mf);
         let mut b = a.clone();
-        a.point.insert("model.parameters.rho".into(), toml::Value::Float(0.5));
+        a.point
+            .insert("model.parameters.rho".into(), toml::Value::Float(0.5));
         a.point_label.push_str(",rho=0.5");
-        b.point.insert("model.parameters.rho".into(), toml::Value::Float(0.9));
+        b.point
+            .insert("model.parameters.rho".into(), toml::Value::Float(0.9));
         b.point_label.push_str(",rho=0.9");
         b.point_index = 1;
         let t = Table::from_records(&[a, b]);

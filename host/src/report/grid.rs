@@ -35,14 +35,18 @@ impl<'a> Grid<'a> {
             let ia = amps.iter().position(|a| same(*a, p.amplitude));
             let it = taus.iter().position(|t| same(*t, p.tau));
             if let (Some(ia), Some(it)) = (ia, it) {
-                cells[it][ia].get_or_insert(p);
+                cells[it][ia].get_or_insert(*p);
             }
         }
         Grid { amps, taus, cells }
     }
 
     pub fn get(&self, ia: usize, it: usize) -> Option<&'a PointAgg> {
-        self.cells.get(it).and_then(|row| row.get(ia)).copied().flatten()
+        self.cells
+            .get(it)
+            .and_then(|row| row.get(ia))
+            .copied()
+            .flatten()
     }
 
     /// Every occupied cell as (amp index, tau index, point).

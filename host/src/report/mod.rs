@@ -1,9 +1,91 @@
 //! Summaries, figures and the Markdown report of a run, rebuilt from the
-//! trial log alone.
+//! trial log alone (`trials.jsonl`, plus `series.jsonl` for the time-series
+//! figure): `summary.csv`, `figures/*.svg`, `report.md`. Also the joining
+//! of shard folders (`physrc merge`).
 
-use std::path::Path;
+pub mod aggregate;
+pub mod figures;
+pub mod findings;
+pub mod grid;
+pub mod markdown;
+pub mod merge;
+pub mod series;
+pub mod stats;
+pub mod summary;
 
-/// Write everything derived from `dir/trials.jsonl`.
-pub fn write_all(_dir: &Path, _verbose: bool) -> anyhow::Result<()> {
-    Ok(())
+use crate::run::output::{SERIES, TRIALS};
+use anyhow::{bail, Context};
+use std::path::{Path, PathBuf};
+
+/// What [`write_all`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub report: PathBuf,
+    pub summary: PathBuf,
+    pub figures: Vec<PathBuf>,
+    pub ok: usize,
+    pub failed: usize,
+}
+
+/// Write everything derived from `dir/trials.jsonl`: `summary.csv`, the
+/// figures in `figures/`, and `report.md`. With `verbose`, say where.
+pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
+    let trials = dir.join(TRIALS);
+    if !trials.exists() {
+        bail!(
+            "{} has no {TRIALS}: not a run's output folder",
+            dir.display()
+        );
+    }
+    let records = crate::run::output::read_records(&trials)?;
+    let (series, bad_series) = series::read(&dir.join(SERIES))?;
+    let table = aggregate::Table::from_records(&records);
+    let expected = expected(dir);
+
+    let summary_path = dir.join(summary::FILE);
+    std::fs::write(&summary_path, summary::csv(&table))
+        .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    let figures = figures::write(dir, &table, &series)?;
+    let text = markdown::render(&markdown::Inputs {
+        table: &table,
+        figures: &figures,
+        expected: expected.as_ref(),
+        version: env!("CARGO_PKG_VERSION"),
+        series_lines: series.len(),
+        bad_series_lines: bad_series,
+    });
+    let report = dir.join(markdown::FILE);
+    std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
+    let written = Written {
+        report,
+        summary: summary_path,
+        figures: figures.iter().map(|f| dir.join(&f.file)).collect(),
+        ok: table.ok(),
+        failed: table.failed(),
+    };
+    if verbose {
+        eprintln!(
+            "report: {} ({} trial(s) ok, {} failed; {} figure(s) in {}; {})",
+            written.report.display(),
+            written.ok,
+            written.failed,
+            written.figures.len(),
+            dir.join(figures::FOLDER).display(),
+            summary::FILE
+        );
+    }
+    Ok(written)
+}
+
+/// Trials per point that the folder's copy of its scenario expects; None
+/// if there is no readable copy.
+fn expected(dir: &Path) -> Option<markdown::Expected> {
+    let path = dir.join("scenario.toml");
+    let text = std::fs::read_to_string(&path).ok()?;
+    let scenario = crate::scenario::Scenario::parse(&path, &text).ok()?;
+    let points = scenario.points().ok()?;
+    let trials = scenario.base.sweep.trials;
+    Some(markdown::Expected {
+        trials: points.iter().map(|p| (p.label(), trials)).collect(),
+    })
 }

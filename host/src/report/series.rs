@@ -34,7 +34,12 @@ impl Series {
     /// Target names, NARMA targets by order first, then the rest by name.
     pub fn target_names(&self) -> Vec<&str> {
         let mut names: Vec<&str> = self.targets.keys().map(String::as_str).collect();
-        names.sort_by_key(|n| (super::findings::narma_order(n).unwrap_or(u32::MAX), n.to_string()));
+        names.sort_by_key(|n| {
+            (
+                super::findings::narma_order(n).unwrap_or(u32::MAX),
+                n.to_string(),
+            )
+        });
         names
     }
 }
@@ -61,10 +66,18 @@ pub fn read(path: &Path) -> anyhow::Result<(Vec<Series>, usize)> {
 /// The series closest to the paper's Fig. 2 point (A = 6, τ = 1): nearest
 /// τ on a log scale first, then nearest A.
 pub fn pick(series: &[Series]) -> Option<&Series> {
-    series.iter().min_by(|a, b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal))
+    series.iter().min_by(|a, b| {
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    })
 }
 
 fn key(s: &Series) -> (f64, f64, usize) {
-    let tau = if s.tau > 0.0 { s.tau.ln().abs() } else { f64::INFINITY };
+    let tau = if s.tau > 0.0 {
+        s.tau.ln().abs()
+    } else {
+        f64::INFINITY
+    };
     (tau, (s.amplitude - 6.0).abs(), s.point_index)
 }

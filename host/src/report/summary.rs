@@ -38,7 +38,6 @@ pub fn csv(table: &Table) -> String {
         );
         prefix.push(number(p.amplitude));
         prefix.push(number(p.tau));
-        let mut rows = 0;
         let mut row = |task: &str, target: &str, metric: &str, s: &Stat| {
             let mut cells = prefix.clone();
             cells.extend([
@@ -51,7 +50,6 @@ pub fn csv(table: &Table) -> String {
                 p.failed.to_string(),
             ]);
             line(&mut out, &cells);
-            rows += 1;
         };
         for t in &p.targets {
             for (prefix, s) in [
@@ -68,11 +66,12 @@ pub fn csv(table: &Table) -> String {
             for n in 0..c.degrees {
                 let target = format!("C_{}", n + 1);
                 row(&c.task, &target, "C_n", &c.capacity[n]);
+                row(&c.task, &target, "C_n_raw", &c.raw[n]);
                 row(&c.task, &target, "input_only_C_n", &c.input_only[n]);
                 row(&c.task, &target, "mean_only_C_n", &c.mean_only[n]);
             }
         }
-        if rows == 0 {
+        if p.targets.is_empty() && p.capacities.is_empty() {
             // No scores anywhere (e.g. every trial failed): still one row, so
             // the failures are counted.
             row("", "", "", &Stat::EMPTY);
@@ -89,10 +88,13 @@ fn metrics(s: &ScoreAgg) -> [(&'static str, &Stat); 3] {
     ]
 }
 
-/// Round-trip text; empty for NaN (no value), `inf`/`-inf` as such.
+/// Round-trip text (exponent form for very small or large values); empty
+/// for NaN (no value), `inf`/`-inf` as such.
 fn number(x: f64) -> String {
     if x.is_nan() {
         String::new()
+    } else if x != 0.0 && x.is_finite() && !(1e-4..1e15).contains(&x.abs()) {
+        format!("{x:e}")
     } else {
         format!("{x}")
     }
@@ -130,8 +132,8 @@ mod tests {
             lines[0],
             "point_label,drive.amplitude,timing.tau,amplitude,tau,task,target,metric,mean,std,n,failed"
         );
-        // 3 scores × 3 kinds for NARMA2 + 3 rows × 2 degrees of capacity.
-        assert_eq!(lines.len(), 1 + 9 + 6);
+        // 3 scores × 3 kinds for NARMA2 + 4 rows × 2 degrees of capacity.
+        assert_eq!(lines.len(), 1 + 9 + 8);
         let nmse = lines
             .iter()
             .find(|l| l.contains(",NARMA2,nmse_paper,"))
@@ -141,9 +143,18 @@ mod tests {
             "{nmse}"
         );
         assert!(nmse.starts_with("\"drive.amplitude=1.0,timing.tau=1.0\",1.0,1.0,1,1,"));
-        assert!(lines.iter().any(|l| l.contains(",input_only_nmse_var,2.5,0,2,1")));
-        assert!(lines.iter().any(|l| l.contains(",legendre,C_1,C_n,1.5,0,2,1")));
-        assert!(lines.iter().any(|l| l.contains(",legendre,C_2,input_only_C_n,0,0,2,1")));
+        assert!(lines
+            .iter()
+            .any(|l| l.contains(",input_only_nmse_var,2.5,0,2,1")));
+        assert!(lines
+            .iter()
+            .any(|l| l.contains(",legendre,C_1,C_n,1.5,0,2,1")));
+        assert!(lines
+            .iter()
+            .any(|l| l.contains(",legendre,C_1,C_n_raw,1.51")));
+        assert!(lines
+            .iter()
+            .any(|l| l.contains(",legendre,C_2,input_only_C_n,0,0,2,1")));
     }
 
     #[test]

@@ -18,7 +18,11 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
 
 /// Viridis at `t` in [0, 1] (clamped).
 pub fn viridis(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (VIRIDIS.len() - 1) as f64;
     let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
     let f = x - i as f64;
@@ -79,8 +83,13 @@ impl Scale {
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         } else if hi - lo < 1e-12 {
-            let pad = if log { 0.5 } else { 0.5 * lo.abs().max(1e-3) };
-            (lo, hi) = (lo - pad, hi + pad);
+            // One value: show it at the bottom of a short range.
+            let pad = if log || lo == 0.0 {
+                1.0
+            } else {
+                0.5 * lo.abs()
+            };
+            hi = lo + pad;
         }
         Scale { log, lo, hi }
     }
@@ -113,7 +122,7 @@ mod tests {
         assert_eq!(s.position(1e-3), Some(0.5));
         assert_eq!(s.position(0.0), None);
         let flat = Scale::fit([2.0, 2.0].into_iter(), false);
-        assert!(flat.lo < 2.0 && flat.hi > 2.0);
+        assert!(flat.lo == 2.0 && flat.hi > 2.0);
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
     }

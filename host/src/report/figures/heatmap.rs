@@ -1,6 +1,7 @@
 //! A heat-map panel over two categorical axes, with the value printed in
 //! each cell and a colour bar beside it.
 
+use super::axis::Axis;
 use super::colour::{text_on, viridis, Scale, MISSING};
 use super::Area;
 use plotters::prelude::*;
@@ -14,6 +15,8 @@ pub struct HeatMap {
     pub y_ticks: Vec<String>,
     /// `[y][x]`; NaN where there is no value.
     pub values: Vec<Vec<f64>>,
+    /// `[y][x]`: a second line per cell (e.g. failed trials), or empty.
+    pub notes: Vec<Vec<String>>,
     pub log: bool,
     pub format: fn(f64) -> String,
 }
@@ -32,10 +35,11 @@ pub fn draw(area: &Area, h: &HeatMap) -> anyhow::Result<()> {
         .x_label_area_size(42)
         .y_label_area_size(62)
         .build_cartesian_2d(
-            (0f64..nx as f64).with_key_points(centres(nx)),
-            (0f64..ny as f64).with_key_points(centres(ny)),
+            Axis::new(0f64..nx as f64, centres(nx)),
+            Axis::new(0f64..ny as f64, centres(ny)),
         )?;
-    let tick = |ticks: &[String], v: f64| ticks.get(v.floor() as usize).cloned().unwrap_or_default();
+    let tick =
+        |ticks: &[String], v: f64| ticks.get(v.floor() as usize).cloned().unwrap_or_default();
     chart
         .configure_mesh()
         .disable_mesh()
@@ -46,7 +50,7 @@ pub fn draw(area: &Area, h: &HeatMap) -> anyhow::Result<()> {
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
-    let font = if nx > 8 || ny > 10 { 9 } else { 11 };
+    let font = if nx > 8 || ny > 10 { 10 } else { 13 };
     for (j, row) in h.values.iter().enumerate() {
         for (i, &v) in row.iter().enumerate() {
             let (x, y) = (i as f64, j as f64);
@@ -55,11 +59,32 @@ pub fn draw(area: &Area, h: &HeatMap) -> anyhow::Result<()> {
                 [(x, y), (x + 1.0, y + 1.0)],
                 fill.filled(),
             )))?;
-            let label = if v.is_nan() { "n/a".to_string() } else { (h.format)(v) };
+            let label = if v.is_nan() {
+                "n/a".to_string()
+            } else {
+                (h.format)(v)
+            };
+            let note = h
+                .notes
+                .get(j)
+                .and_then(|r| r.get(i))
+                .filter(|n| !n.is_empty());
+            let ink = text_on(fill);
             let style = TextStyle::from(("sans-serif", font).into_font())
-                .color(&text_on(fill))
+                .color(&ink)
                 .pos(Pos::new(HPos::Center, VPos::Center));
-            chart.draw_series(std::iter::once(Text::new(label, (x + 0.5, y + 0.5), style)))?;
+            let at = if note.is_some() { 0.62 } else { 0.5 };
+            chart.draw_series(std::iter::once(Text::new(label, (x + 0.5, y + at), style)))?;
+            if let Some(n) = note {
+                let small = TextStyle::from(("sans-serif", font - 2).into_font())
+                    .color(&ink)
+                    .pos(Pos::new(HPos::Center, VPos::Center));
+                chart.draw_series(std::iter::once(Text::new(
+                    n.clone(),
+                    (x + 0.5, y + 0.34),
+                    small,
+                )))?;
+            }
         }
     }
     colour_bar(&bar, &scale, h.format)
@@ -74,13 +99,19 @@ fn colour_bar(area: &Area, scale: &Scale, format: fn(f64) -> String) -> anyhow::
         .margin_left(6)
         .margin_right(4)
         .set_label_area_size(LabelAreaPosition::Right, 58)
-        .build_cartesian_2d(0f64..1f64, (scale.lo..scale.hi).with_key_points(ticks))?;
+        .build_cartesian_2d(0f64..1f64, Axis::new(scale.lo..scale.hi, ticks))?;
     let log = scale.log;
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_label_formatter(&|v| if log { format(10f64.powf(*v)) } else { format(*v) })
+        .y_label_formatter(&|v| {
+            if log {
+                format(10f64.powf(*v))
+            } else {
+                format(*v)
+            }
+        })
         .label_style(("sans-serif", 11))
         .draw()?;
     let steps = 64;
@@ -108,5 +139,21 @@ fn bar_ticks(scale: &Scale) -> Vec<f64> {
     }
     (0..5)
         .map(|k| scale.lo + (scale.hi - scale.lo) * k as f64 / 4.0)
+        .collect()
+}
+
+/// Per cell of `grid`: "all N failed", "no trials", "k failed" or "".
+pub fn notes(grid: &crate::report::grid::Grid) -> Vec<Vec<String>> {
+    (0..grid.taus.len())
+        .map(|it| {
+            (0..grid.amps.len())
+                .map(|ia| match grid.get(ia, it) {
+                    None => "no trials".to_string(),
+                    Some(p) if p.ok == 0 => format!("all {} failed", p.failed),
+                    Some(p) if p.failed > 0 => format!("{} failed", p.failed),
+                    Some(_) => String::new(),
+                })
+                .collect()
+        })
         .collect()
 }

@@ -3,7 +3,7 @@
 //! or a one-point summary; when every slice is one point, a line over the
 //! other axes instead.
 
-use crate::report::aggregate::{value_text, PointAgg, Table};
+use crate::report::aggregate::{value_text, PointAgg, Table, AMPLITUDE_KEY, TAU_KEY};
 use crate::report::grid::{num, Grid};
 
 pub enum Shape<'a> {
@@ -61,7 +61,10 @@ pub fn layouts(table: &Table) -> Vec<Layout<'_>> {
                 .collect();
             (key.clone(), ticks)
         } else {
-            ("grid point".to_string(), points.iter().map(|p| p.slice_label()).collect())
+            (
+                "grid point".to_string(),
+                points.iter().map(|p| p.slice_label()).collect(),
+            )
         };
         return vec![Layout {
             slice: String::new(),
@@ -92,14 +95,18 @@ pub fn layouts(table: &Table) -> Vec<Layout<'_>> {
                     .map(|p| num(if by_amp { p.amplitude } else { p.tau }))
                     .collect();
                 let axis = if by_amp { "A" } else { "τ (s)" }.to_string();
-                Shape::Line { axis, ticks, points }
+                Shape::Line {
+                    axis,
+                    ticks,
+                    points,
+                }
             } else {
                 Shape::Single(s.points[0])
             };
             let suffix = if s.label.is_empty() {
                 String::new()
             } else {
-                format!("__{}", super::file_safe(&s.label))
+                format!("__{}", super::file_safe(&short_slice(s.points[0])))
             };
             Layout {
                 slice: s.label,
@@ -109,4 +116,14 @@ pub fn layouts(table: &Table) -> Vec<Layout<'_>> {
             }
         })
         .collect()
+}
+
+/// `spectral_radius-0.9`: the other axes by the last part of their key.
+fn short_slice(p: &PointAgg) -> String {
+    p.point
+        .iter()
+        .filter(|(k, _)| k.as_str() != AMPLITUDE_KEY && k.as_str() != TAU_KEY)
+        .map(|(k, v)| format!("{}-{}", k.rsplit('.').next().unwrap_or(k), value_text(v)))
+        .collect::<Vec<_>>()
+        .join("_")
 }

@@ -1,6 +1,7 @@
 //! A line panel: series of mean ± std (error bars) over a numeric or
 //! categorical x axis, on a linear or log y axis, with a legend.
 
+use super::axis::Axis;
 use super::colour::palette;
 use super::Area;
 use plotters::prelude::*;
@@ -32,7 +33,12 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         }
     };
     // Ranges from the means and the error-bar ends that can be shown.
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for l in &p.lines {
         for &(x, m, s) in &l.points {
             if let Some(ym) = ty(m) {
@@ -66,8 +72,14 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         None => nice_ticks(x0, x1, 8),
     };
     let y_keys: Vec<f64> = if p.log_y {
-        let decades: Vec<f64> = (y0.ceil() as i64..=y1.floor() as i64).map(|d| d as f64).collect();
-        if decades.len() >= 2 { decades } else { nice_ticks(y0, y1, 5) }
+        let decades: Vec<f64> = (y0.ceil() as i64..=y1.floor() as i64)
+            .map(|d| d as f64)
+            .collect();
+        if decades.len() >= 2 {
+            decades
+        } else {
+            nice_ticks(y0, y1, 5)
+        }
     } else {
         nice_ticks(y0, y1, 6)
     };
@@ -76,7 +88,7 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(66)
-        .build_cartesian_2d((x0..x1).with_key_points(x_keys), (y0..y1).with_key_points(y_keys))?;
+        .build_cartesian_2d(Axis::new(x0..x1, x_keys), Axis::new(y0..y1, y_keys))?;
     let log = p.log_y;
     let x_fmt = |v: &f64| match &p.x_ticks {
         Some(t) => t.get(v.round() as usize).cloned().unwrap_or_default(),
@@ -89,7 +101,15 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
         .x_label_formatter(&x_fmt)
-        .y_label_formatter(&|v| if log { format!("{:.0e}", 10f64.powf(*v)) } else { short(*v) })
+        .y_label_formatter(&|v| {
+            if !log {
+                short(*v)
+            } else if (v - v.round()).abs() < 1e-9 {
+                format!("{:.0e}", 10f64.powf(*v))
+            } else {
+                format!("{:.1e}", 10f64.powf(*v))
+            }
+        })
         .label_style(("sans-serif", 12))
         .axis_desc_style(("sans-serif", 13))
         .draw()?;
@@ -98,13 +118,30 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         let pts: Vec<(f64, f64, Option<f64>, Option<f64>)> = l
             .points
             .iter()
-            .filter_map(|&(x, m, s)| ty(m).map(|ym| (x, ym, ty(m + s), ty(m - s).or(Some(y0)).filter(|_| s.is_finite()))))
+            .filter_map(|&(x, m, s)| {
+                ty(m).map(|ym| {
+                    (
+                        x,
+                        ym,
+                        ty(m + s),
+                        ty(m - s).or(Some(y0)).filter(|_| s.is_finite()),
+                    )
+                })
+            })
             .collect();
         chart
-            .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                colour.stroke_width(2),
+            ))?
             .label(l.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-        chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 3, colour.filled())))?;
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+            });
+        chart.draw_series(
+            pts.iter()
+                .map(|p| Circle::new((p.0, p.1), 3, colour.filled())),
+        )?;
         let cap = 0.08 * (x1 - x0) / (pts.len().max(4) as f64);
         for &(x, _, hi, lo) in &pts {
             if let (Some(hi), Some(lo)) = (hi, lo) {

@@ -3,6 +3,7 @@
 //! time-series figure (Figs. 2–3). Grids without both an A and a τ axis
 //! get line plots over the axis they have, or a one-point summary.
 
+mod axis;
 mod capacity;
 mod colour;
 mod heatmap;
@@ -66,7 +67,8 @@ pub fn write(dir: &Path, table: &Table, series: &[Series]) -> anyhow::Result<Vec
         .with_context(|| format!("cannot create {}", folder.display()))?;
     for f in &figures {
         let path = dir.join(&f.file);
-        std::fs::write(&path, &f.svg).with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(&path, &f.svg)
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(figures)
 }
@@ -93,7 +95,13 @@ pub fn render(
 /// A file-name-safe version of a label.
 fn file_safe(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 

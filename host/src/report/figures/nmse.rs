@@ -16,8 +16,13 @@ fn sci(v: f64) -> String {
     format!("{v:.2e}")
 }
 
+/// Picks one statistic out of a score triple.
+type Pick = fn(&ScoreAgg) -> Stat;
+/// Picks the readout's or a baseline's scores of a target.
+type Which = fn(&TargetAgg) -> &ScoreAgg;
+
 /// (name, pick) of the two NMSEs.
-const METRICS: [(&str, fn(&ScoreAgg) -> Stat); 2] = [
+const METRICS: [(&str, Pick); 2] = [
     ("NMSE_paper", |s| s.nmse_paper),
     ("NMSE_var", |s| s.nmse_var),
 ];
@@ -32,11 +37,12 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                 let svg = render(2 * PANEL_W, h + 40, &title, |root| {
                     let panels = root.split_evenly((1, 2));
                     for (panel, (metric, pick)) in panels.iter().zip(METRICS) {
-                        let values = grid.matrix(|p| target(p, name).map_or(f64::NAN, |t| pick(&t.readout).mean));
-                        let baseline = median(
-                            grid.cells()
-                                .filter_map(|(_, _, p)| target(p, name).map(|t| pick(&t.mean_only).mean)),
-                        );
+                        let values = grid.matrix(|p| {
+                            target(p, name).map_or(f64::NAN, |t| pick(&t.readout).mean)
+                        });
+                        let baseline = median(grid.cells().filter_map(|(_, _, p)| {
+                            target(p, name).map(|t| pick(&t.mean_only).mean)
+                        }));
                         heatmap::draw(
                             panel,
                             &HeatMap {
@@ -46,6 +52,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                                 x_ticks: grid.amps.iter().map(|a| num(*a)).collect(),
                                 y_ticks: grid.taus.iter().map(|t| num(*t)).collect(),
                                 values,
+                                notes: heatmap::notes(grid),
                                 log: true,
                                 format: sci,
                             },
@@ -63,18 +70,24 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                 });
             }
         }
-        Shape::Line { axis, ticks, points } => {
+        Shape::Line {
+            axis,
+            ticks,
+            points,
+        } => {
             for (name, _) in &table.targets {
                 let title = format!("{name}: mean NMSE over {axis}{}", layout.title_suffix());
                 let svg = render(2 * PANEL_W, 420, &title, |root| {
                     let panels = root.split_evenly((1, 2));
                     for (panel, (metric, pick)) in panels.iter().zip(METRICS) {
-                        let line = |label: &str, which: fn(&TargetAgg) -> &ScoreAgg| Line {
+                        let line = |label: &str, which: Which| Line {
                             name: label.into(),
                             points: points
                                 .iter()
                                 .enumerate()
-                                .filter_map(|(i, p)| target(p, name).map(|t| (i as f64, pick(which(t)))))
+                                .filter_map(|(i, p)| {
+                                    target(p, name).map(|t| (i as f64, pick(which(t))))
+                                })
                                 .map(|(x, s)| (x, s.mean, s.std))
                                 .collect(),
                         };
@@ -107,11 +120,16 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                 return Ok(out);
             }
             let names: Vec<String> = table.targets.iter().map(|(n, _)| n.clone()).collect();
-            let title = format!("NMSE per target at A = {}, τ = {}{}", num(p.amplitude), num(p.tau), layout.title_suffix());
+            let title = format!(
+                "NMSE per target at A = {}, τ = {}{}",
+                num(p.amplitude),
+                num(p.tau),
+                layout.title_suffix()
+            );
             let svg = render(2 * PANEL_W, 420, &title, |root| {
                 let panels = root.split_evenly((1, 2));
                 for (panel, (metric, pick)) in panels.iter().zip(METRICS) {
-                    let line = |label: &str, which: fn(&TargetAgg) -> &ScoreAgg| Line {
+                    let line = |label: &str, which: Which| Line {
                         name: label.into(),
                         points: names
                             .iter()
@@ -145,7 +163,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
     Ok(out)
 }
 
-fn baselines(line: &dyn Fn(&str, fn(&TargetAgg) -> &ScoreAgg) -> Line) -> Vec<Line> {
+fn baselines(line: &dyn Fn(&str, Which) -> Line) -> Vec<Line> {
     vec![
         line("readout", |t| &t.readout),
         line("mean-only", |t| &t.mean_only),

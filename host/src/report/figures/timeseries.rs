@@ -3,6 +3,7 @@
 //! value beside the readout's output, over the first eval steps of trial 0
 //! of one point.
 
+use super::axis::Axis;
 use super::colour::palette;
 use super::{lines::nice_ticks, lines::short, render, Area};
 use crate::report::grid::num;
@@ -42,27 +43,42 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
         let x0 = s.first_step as f64;
         let x1 = x0 + s.u.len().max(1) as f64;
         // u_k held over step k: a step plot.
-        let u: Vec<(f64, f64)> = s
-            .u
-            .iter()
-            .enumerate()
-            .flat_map(|(k, &v)| [(x0 + k as f64, v), (x0 + k as f64 + 1.0, v)])
-            .collect();
-        panel(&panels[0], "input u", x0, x1, vec![("u".into(), u, palette(0))])?;
+        let u: Vec<(f64, f64)> =
+            s.u.iter()
+                .enumerate()
+                .flat_map(|(k, &v)| [(x0 + k as f64, v), (x0 + k as f64 + 1.0, v)])
+                .collect();
+        let last = panels.len() - 1;
+        panel(
+            &panels[0],
+            &format!("input u — {}", s.point_label),
+            x0,
+            x1,
+            vec![("u".into(), u, palette(0))],
+            last == 0,
+        )?;
         let spp = s.samples_per_step.max(1) as f64;
-        let nodes: Vec<(String, Vec<(f64, f64)>, RGBColor)> = s
+        let nodes: Vec<Trace> = s
             .nodes
             .iter()
             .enumerate()
             .map(|(i, node)| {
-                let (lo, hi) = node.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+                let (lo, hi) = node
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                        (a.min(v), b.max(v))
+                    });
                 let norm = |v: f64| if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
                 let pts = node
                     .iter()
                     .enumerate()
                     .map(|(j, &v)| (x0 + (j as f64 + 1.0) / spp, norm(v)))
                     .collect();
-                (s.node_names.get(i).cloned().unwrap_or_default(), pts, palette(i))
+                (
+                    s.node_names.get(i).cloned().unwrap_or_default(),
+                    pts,
+                    palette(i),
+                )
             })
             .collect();
         panel(
@@ -71,10 +87,16 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
             x0,
             x1,
             nodes,
+            last == 1,
         )?;
         for (k, name) in names.iter().enumerate() {
             let t = &s.targets[*name];
-            let at = |v: &[f64]| v.iter().enumerate().map(|(j, &y)| (x0 + j as f64 + 1.0, y)).collect::<Vec<_>>();
+            let at = |v: &[f64]| {
+                v.iter()
+                    .enumerate()
+                    .map(|(j, &y)| (x0 + j as f64 + 1.0, y))
+                    .collect::<Vec<_>>()
+            };
             panel(
                 &panels[2 + k],
                 &format!("{name}: target (black) and readout output (red)"),
@@ -84,6 +106,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
                     ("target".into(), at(&t.target), RGBColor(0, 0, 0)),
                     ("output".into(), at(&t.output), RGBColor(214, 39, 40)),
                 ],
+                last == 2 + k,
             )?;
         }
         Ok(())
@@ -92,7 +115,14 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
 
 type Trace = (String, Vec<(f64, f64)>, RGBColor);
 
-fn panel(area: &Area, caption: &str, x0: f64, x1: f64, traces: Vec<Trace>) -> anyhow::Result<()> {
+fn panel(
+    area: &Area,
+    caption: &str,
+    x0: f64,
+    x1: f64,
+    traces: Vec<Trace>,
+    bottom: bool,
+) -> anyhow::Result<()> {
     let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
     for (_, pts, _) in &traces {
         for &(_, y) in pts.iter().filter(|p| p.1.is_finite()) {
@@ -101,7 +131,11 @@ fn panel(area: &Area, caption: &str, x0: f64, x1: f64, traces: Vec<Trace>) -> an
         }
     }
     if !(y0.is_finite() && y1 > y0) {
-        (y0, y1) = if y0.is_finite() { (y0 - 0.5, y0 + 0.5) } else { (0.0, 1.0) };
+        (y0, y1) = if y0.is_finite() {
+            (y0 - 0.5, y0 + 0.5)
+        } else {
+            (0.0, 1.0)
+        };
     }
     let pad = 0.05 * (y1 - y0);
     let (y0, y1) = (y0 - pad, y1 + pad);
@@ -109,11 +143,11 @@ fn panel(area: &Area, caption: &str, x0: f64, x1: f64, traces: Vec<Trace>) -> an
         .caption(caption, ("sans-serif", 13))
         .margin(6)
         .margin_right(16)
-        .x_label_area_size(28)
+        .x_label_area_size(if bottom { 44 } else { 28 })
         .y_label_area_size(60)
         .build_cartesian_2d(
-            (x0..x1).with_key_points(nice_ticks(x0, x1, 10)),
-            (y0..y1).with_key_points(nice_ticks(y0, y1, 4)),
+            Axis::new(x0..x1, nice_ticks(x0, x1, 10)),
+            Axis::new(y0..y1, nice_ticks(y0, y1, 4)),
         )?;
     chart
         .configure_mesh()
@@ -121,13 +155,21 @@ fn panel(area: &Area, caption: &str, x0: f64, x1: f64, traces: Vec<Trace>) -> an
         .bold_line_style(RGBColor(235, 235, 235))
         .x_label_formatter(&|v| short(*v))
         .y_label_formatter(&|v| short(*v))
+        .x_desc(if bottom { "timestep k" } else { "" })
         .label_style(("sans-serif", 11))
         .draw()?;
     let many = traces.len() > 3;
     for (_, pts, colour) in traces {
         let stride = pts.len().div_ceil(MAX_POINTS).max(1);
-        let style = if many { colour.mix(0.55).stroke_width(1) } else { colour.stroke_width(1) };
-        chart.draw_series(LineSeries::new(pts.into_iter().step_by(stride).filter(|p| p.1.is_finite()), style))?;
+        let style = if many {
+            colour.mix(0.55).stroke_width(1)
+        } else {
+            colour.stroke_width(1)
+        };
+        chart.draw_series(LineSeries::new(
+            pts.into_iter().step_by(stride).filter(|p| p.1.is_finite()),
+            style,
+        ))?;
     }
     Ok(())
 }

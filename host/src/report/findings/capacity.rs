@@ -78,10 +78,18 @@ pub fn c1_c2_peaks(grid: &Grid) -> Check {
             "highest C_1 = {:.3} at {} ({}); highest C_2 = {:.3} at {} ({})",
             p1.2,
             at(grid, p1.0, p1.1),
-            if ok1 { "as the paper" } else { "paper: τ = 0.125" },
+            if ok1 {
+                "as the paper"
+            } else {
+                "paper: τ = 0.125"
+            },
             p2.2,
             at(grid, p2.0, p2.1),
-            if ok2 { "as the paper" } else { "paper: τ = 0.5" },
+            if ok2 {
+                "as the paper"
+            } else {
+                "paper: τ = 0.5"
+            },
         ),
     )
 }
@@ -99,7 +107,11 @@ fn region_check(grid: &Grid, need_outside: bool) -> Option<Check> {
     if inside == 0 || (need_outside && outside == 0) {
         return Some(Check::untestable(format!(
             "needs cells with τ > 1 and A > 4{}; this run has A = {}, τ = {}",
-            if need_outside { " and cells outside" } else { "" },
+            if need_outside {
+                " and cells outside it to compare with"
+            } else {
+                ""
+            },
             join(&grid.amps),
             join(&grid.taus)
         )));
@@ -176,7 +188,11 @@ pub fn delay_zero_dominates(grid: &Grid) -> Check {
         let (mut mf0, mut total) = (0.0, 0.0);
         for p in &region {
             if let Some(cp) = cap(p) {
-                let m0 = cp.mf.get(n - 1).and_then(|r| r.first()).map_or(f64::NAN, |s| s.mean);
+                let m0 = cp
+                    .mf
+                    .get(n - 1)
+                    .and_then(|r| r.first())
+                    .map_or(f64::NAN, |s| s.mean);
                 let cn = c(p, n);
                 if m0.is_finite() && cn.is_finite() {
                     mf0 += m0;

@@ -103,7 +103,10 @@ pub fn evaluate(points: &[&PointAgg]) -> Vec<Finding> {
     let grid = Grid::new(&ok);
     let narma = narma_targets(&ok);
     let both = |f: &dyn Fn(&Grid, &[String], Metric) -> Check| {
-        (f(&grid, &narma, Metric::Paper), Some(f(&grid, &narma, Metric::Var)))
+        (
+            f(&grid, &narma, Metric::Paper),
+            Some(f(&grid, &narma, Metric::Var)),
+        )
     };
     let mut out = Vec::new();
     let mut push = |id, claim, criterion, (check, var_check): (Check, Option<Check>)| {
@@ -192,7 +195,11 @@ fn at(grid: &Grid, ia: usize, it: usize) -> String {
 }
 
 fn list(values: &[f64]) -> String {
-    values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")
+    values
+        .iter()
+        .map(|v| num(*v))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Why a criterion over τ cannot be decided, if it cannot.

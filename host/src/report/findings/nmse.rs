@@ -13,15 +13,31 @@ pub fn narma3_best_at_1(grid: &Grid, m: Metric) -> Check {
         return Check::untestable("needs target NARMA3 with finite scores");
     };
     let t1 = grid.tau_index(1.0).expect("checked");
-    let at_1 = best_over_amps(grid, t1, "NARMA3", m);
+    let other = if it == t1 {
+        // The runner-up away from τ = 1.
+        let rest = argmin(grid, |p| {
+            if crate::report::grid::same(p.tau, 1.0) {
+                f64::NAN
+            } else {
+                m.of(p, "NARMA3")
+            }
+        });
+        rest.map_or(String::new(), |(ra, rt, v)| {
+            format!("; best away from τ = 1: {} at {}", sci(v), at(grid, ra, rt))
+        })
+    } else {
+        format!(
+            "; best at τ = 1: {}",
+            sci(best_over_amps(grid, t1, "NARMA3", m))
+        )
+    };
     Check::decided(
         it == t1,
         format!(
-            "lowest {} {} at {}; best at τ = 1: {}",
+            "lowest {} {} at {}{other}",
             m.name(),
             sci(best),
-            at(grid, ia, it),
-            sci(at_1)
+            at(grid, ia, it)
         ),
     )
 }
@@ -112,7 +128,8 @@ pub fn tau_dominates(grid: &Grid, narma: &[String], m: Metric) -> Check {
             }
         });
         // Range over τ within each A column, and over A within each τ row.
-        let over_tau = mean_range((0..grid.amps.len()).map(|ia| logs.iter().map(|row| row[ia]).collect()));
+        let over_tau =
+            mean_range((0..grid.amps.len()).map(|ia| logs.iter().map(|row| row[ia]).collect()));
         let over_amp = mean_range(logs.iter().cloned());
         if let (Some(rt), Some(ra)) = (over_tau, over_amp) {
             sum_tau += rt;
@@ -122,7 +139,9 @@ pub fn tau_dominates(grid: &Grid, narma: &[String], m: Metric) -> Check {
         }
     }
     if count == 0 {
-        return Check::untestable("needs NARMA targets with positive scores in ≥ 2 cells of a row and of a column");
+        return Check::untestable(
+            "needs NARMA targets with positive scores in ≥ 2 cells of a row and of a column",
+        );
     }
     let (rt, ra) = (sum_tau / count as f64, sum_amp / count as f64);
     Check::decided(

@@ -12,7 +12,11 @@ const NARMA: [&str; 4] = ["NARMA2", "NARMA3", "NARMA4", "NARMA5"];
 const DEGREES: usize = 8;
 
 fn stat(mean: f64) -> Stat {
-    Stat { mean, std: 0.0, n: 3 }
+    Stat {
+        mean,
+        std: 0.0,
+        n: 3,
+    }
 }
 
 fn score(paper: f64, var: f64) -> ScoreAgg {
@@ -60,6 +64,8 @@ fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f64) -> Poin
             degrees: DEGREES,
             delays: 3,
             capacity: caps.iter().map(|&c| stat(c)).collect(),
+            raw: caps.iter().map(|&c| stat(c + 0.02)).collect(),
+            mf_threshold: 0.006,
             input_only: caps.iter().map(|_| stat(0.0)).collect(),
             mean_only: caps.iter().map(|_| stat(0.0)).collect(),
             mf: caps
@@ -126,9 +132,21 @@ fn paper_like_grid_reproduces_every_finding() {
     let points = grid_with(&paper_nmse, &paper_cap, 0.8);
     let refs: Vec<&PointAgg> = points.iter().collect();
     for f in evaluate(&refs) {
-        assert_eq!(f.check.verdict, Verdict::Reproduced, "finding {}: {}", f.id, f.check.evidence);
+        assert_eq!(
+            f.check.verdict,
+            Verdict::Reproduced,
+            "finding {}: {}",
+            f.id,
+            f.check.evidence
+        );
         if let Some(v) = f.var_check {
-            assert_eq!(v.verdict, Verdict::Reproduced, "finding {} (var): {}", f.id, v.evidence);
+            assert_eq!(
+                v.verdict,
+                Verdict::Reproduced,
+                "finding {} (var): {}",
+                f.id,
+                v.evidence
+            );
         }
     }
 }
@@ -137,7 +155,11 @@ fn paper_like_grid_reproduces_every_finding() {
 fn finding_1_fails_when_narma3_is_best_elsewhere() {
     let nmse = |name: &str, a: f64, tau: f64| {
         let (p, v) = paper_nmse(name, a, tau);
-        if name == "NARMA3" && tau == 2.0 { (p * 1e-3, v) } else { (p, v) }
+        if name == "NARMA3" && tau == 2.0 {
+            (p * 1e-3, v)
+        } else {
+            (p, v)
+        }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
     let v = verdicts(&points);
@@ -148,17 +170,28 @@ fn finding_1_fails_when_narma3_is_best_elsewhere() {
 fn finding_2_fails_when_one_order_is_best_elsewhere() {
     let nmse = |name: &str, a: f64, tau: f64| {
         let (p, v) = paper_nmse(name, a, tau);
-        if name == "NARMA5" && tau == 0.25 && a == 3.0 { (p * 1e-3, v * 1e-3) } else { (p, v) }
+        if name == "NARMA5" && tau == 0.25 && a == 3.0 {
+            (p * 1e-3, v * 1e-3)
+        } else {
+            (p, v)
+        }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
-    assert_eq!(verdicts(&points)[1], (Verdict::NotReproduced, Some(Verdict::NotReproduced)));
+    assert_eq!(
+        verdicts(&points)[1],
+        (Verdict::NotReproduced, Some(Verdict::NotReproduced))
+    );
 }
 
 #[test]
 fn finding_3_fails_when_narma2_is_poor_at_tau_1() {
     let nmse = |name: &str, a: f64, tau: f64| {
         let (p, v) = paper_nmse(name, a, tau);
-        if name == "NARMA2" && tau == 1.0 { (p * 1e3, v * 1e3) } else { (p, v) }
+        if name == "NARMA2" && tau == 1.0 {
+            (p * 1e3, v * 1e3)
+        } else {
+            (p, v)
+        }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
     assert_eq!(verdict(&points, 3), Verdict::NotReproduced);
@@ -179,7 +212,13 @@ fn finding_4_fails_when_amplitude_dominates() {
 
 #[test]
 fn finding_5_fails_when_a_high_degree_has_capacity() {
-    let cap = |n: usize, a: f64, tau: f64| if n == 8 && a == 2.0 { 0.3 } else { paper_cap(n, a, tau) };
+    let cap = |n: usize, a: f64, tau: f64| {
+        if n == 8 && a == 2.0 {
+            0.3
+        } else {
+            paper_cap(n, a, tau)
+        }
+    };
     let points = grid_with(&paper_nmse, &cap, 0.8);
     assert_eq!(verdict(&points, 5), Verdict::NotReproduced);
     assert_eq!(verdict(&points, 6), Verdict::Reproduced);
@@ -187,7 +226,13 @@ fn finding_5_fails_when_a_high_degree_has_capacity() {
 
 #[test]
 fn finding_6_fails_when_c2_peaks_at_another_tau() {
-    let cap = |n: usize, a: f64, tau: f64| if n == 2 && tau == 4.0 { 9.0 } else { paper_cap(n, a, tau) };
+    let cap = |n: usize, a: f64, tau: f64| {
+        if n == 2 && tau == 4.0 {
+            9.0
+        } else {
+            paper_cap(n, a, tau)
+        }
+    };
     let points = grid_with(&paper_nmse, &cap, 0.8);
     assert_eq!(verdict(&points, 6), Verdict::NotReproduced);
 }
@@ -239,7 +284,11 @@ fn a_tau_axis_without_the_needed_values_is_not_testable() {
     let refs: Vec<&PointAgg> = points.iter().collect();
     let f = evaluate(&refs);
     assert_eq!(f[0].check.verdict, Verdict::NotTestable);
-    assert!(f[0].check.evidence.contains("τ = 1"), "{}", f[0].check.evidence);
+    assert!(
+        f[0].check.evidence.contains("τ = 1"),
+        "{}",
+        f[0].check.evidence
+    );
     assert_eq!(f[3].check.verdict, Verdict::NotTestable);
     // All cells are in the region: finding 7 needs cells outside it; 8 does not.
     assert_eq!(f[6].check.verdict, Verdict::NotTestable);
