@@ -3,51 +3,11 @@
 //! regressors, pure noise, an echo state network), run end to end through
 //! `physrc run` as a user would.
 
+mod common;
+
+use common::{build, tempdir};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::Once;
-
-fn target_profile_dir() -> PathBuf {
-    // .../target/<profile>/deps/<test-binary>
-    let exe = std::env::current_exe().expect("test binary path");
-    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
-}
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
-}
-
-fn cargo() -> Command {
-    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    c.current_dir(workspace_root());
-    c
-}
-
-/// Build the workspace (binary + plugins) and the oracle reservoirs once.
-fn build() -> (PathBuf, PathBuf) {
-    static ONCE: Once = Once::new();
-    let profile_dir = target_profile_dir();
-    let target = profile_dir.parent().expect("target").to_path_buf();
-    let release = !cfg!(debug_assertions);
-    let oracles = target.join("reservoirs").join(if release { "release" } else { "debug" });
-    ONCE.call_once(|| {
-        let mut ws = cargo();
-        ws.args(["build", "--workspace", "--quiet"]);
-        if release {
-            ws.arg("--release");
-        }
-        assert!(ws.status().expect("cargo runs").success(), "cargo build --workspace failed");
-        let mut or = cargo();
-        or.args(["build", "--quiet", "--manifest-path", "tests/reservoirs/Cargo.toml", "--target-dir"])
-            .arg(target.join("reservoirs"));
-        if release {
-            or.arg("--release");
-        }
-        assert!(or.status().expect("cargo runs").success(), "building the oracle reservoirs failed");
-    });
-    (profile_dir.join("physrc"), oracles)
-}
 
 const NARMA_NAMES: &str =
     r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
@@ -82,7 +42,7 @@ capacity = {{ degrees = 10, delays = 51 }}
 /// Run a scenario and return its one trial record.
 fn run(name: &str, text: &str) -> Value {
     let (physrc, oracles) = build();
-    let dir = tempdir(name);
+    let dir = tempdir(&format!("ground-truth-{name}"));
     let file = dir.join("scenario.toml");
     std::fs::write(&file, text).unwrap();
     let out = dir.join("out");
@@ -100,13 +60,6 @@ fn run(name: &str, text: &str) -> Value {
     let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
     assert_eq!(record["status"], "ok", "{record}");
     record
-}
-
-fn tempdir(name: &str) -> PathBuf {
-    let dir = target_profile_dir().join("test-runs").join(format!("ground-truth-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn capacity(record: &Value, field: &str) -> Vec<f64> {

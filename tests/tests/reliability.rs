@@ -1,0 +1,929 @@
+//! Reliability: every bad input gets one clear line of error, and every
+//! fault loses nothing. Bad scenarios; plugins that return NaN, fail, panic,
+//! abort or segfault (the `flaky` oracle); `--isolate`; SIGINT, SIGTERM and
+//! `kill -9` during a sweep; output folders of another scenario; and fuzzing
+//! of the scenario planner and of random ABI call sequences on every plugin.
+//!
+//! The fuzz tests run a short campaign by default. A long one by hand:
+//! `PHYSRC_FUZZ_CASES=20000 cargo test --release -p physrc-tests --test reliability fuzz`
+//! (`PHYSRC_FUZZ_SEED=<seed>` starts at a given case, to reproduce one).
+
+mod common;
+
+use common::{build, records, target_profile_dir, tempdir, workspace_root};
+use physrc::plugin::{CallError, Component, Instance, Library, SearchPath, Start, VarDesc};
+use physrc_abi::{Causality, Status, VarType};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// A fast scenario on the delay line; tests replace parts of it.
+const BASE: &str = r#"seed = 3
+[model]
+plugin = "delay-line"
+parameters = { taps = 8 }
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["y[0..8]"]
+lambda = 1e-6
+[phases]
+washout = 10
+train = 100
+eval = 100
+[[task]]
+plugin = "narma"
+[sweep]
+trials = 2
+"#;
+
+/// The flaky oracle: fails (as `fail_mode` says) on trials whose first input
+/// exceeds 0.5, after 20 good steps. Weight 1: the model sees u_k itself.
+fn flaky(modes: &str, trials: u32) -> String {
+    BASE.replace(
+        "plugin = \"delay-line\"\nparameters = { taps = 8 }",
+        "plugin = \"flaky\"\nparameters = { fail_after = 20, fail_above = 0.5 }",
+    )
+    .replace("inputs = [\"u\"]", "inputs = [\"u\"]\nweights = [1.0]")
+    .replace("nodes = [\"y[0..8]\"]", "nodes = [\"x\"]")
+    .replace(
+        "trials = 2",
+        &format!("trials = {trials}\ngrid = {{ \"model.parameters.fail_mode\" = [{modes}] }}"),
+    )
+}
+
+fn physrc_cmd() -> Command {
+    let (physrc, oracles) = build();
+    let mut cmd = Command::new(physrc);
+    cmd.env("PHYSRC_PLUGIN_PATH", oracles).env_remove("RUST_BACKTRACE");
+    cmd
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    physrc_cmd()
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("physrc runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn lines_of(path: &Path) -> usize {
+    std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
+}
+
+// ---------------------------------------------------------------- bad input
+
+/// One broken scenario: what to change in BASE, and what the error must say.
+struct Broken {
+    name: &'static str,
+    old: &'static str,
+    new: String,
+    /// `line:col: key '...'` (or just `line:col:` for syntax errors).
+    at: &'static str,
+    reason: &'static str,
+}
+
+fn broken(name: &'static str, old: &'static str, new: &str, at: &'static str, reason: &'static str) -> Broken {
+    Broken { name, old, new: new.to_string(), at, reason }
+}
+
+#[test]
+fn every_broken_scenario_gets_one_clear_line() {
+    let dir = tempdir("reliability-broken");
+    let wrong_major = physrc_tests::c_fixture("wrong-major");
+    let cases = [
+        broken("syntax", "tau = 1.0", "tau = 1.0.0", "11:10:", "invalid TOML: expected newline, `#` (in `tau = 1.0.0`)"),
+        broken("unknown-key", "samples_per_step = 1", "samples_per_step = 1\ntua = 2", "13:1: key 'timing.tua'", "unknown key `tua`, expected `tau` or `samples_per_step`"),
+        broken("wrong-type", "tau = 1.0", "tau = \"fast\"", "11:7: key 'timing.tau'", "invalid type: string \"fast\", expected a number"),
+        broken("tau-zero", "tau = 1.0", "tau = 0", "11:7: key 'timing.tau'", "the hold time must be > 0 s, got 0"),
+        broken("negative-amplitude", "amplitude = 1.0", "amplitude = -2", "9:13: key 'drive.amplitude'", "must be >= 0, got -2"),
+        broken("phases-too-long", "eval = 100", "eval = 2000000", "16:1: key 'phases'", "washout + train + eval = 2000110 exceeds 1000000 steps"),
+        broken("zero-train", "train = 100", "train = 0", "18:9: key 'phases.train'", "train and eval must be at least 1 step"),
+        broken("zero-samples", "samples_per_step = 1", "samples_per_step = 0", "12:20: key 'timing.samples_per_step'", "must be at least 1"),
+        broken("negative-lambda", "lambda = 1e-6", "lambda = -1", "15:10: key 'readout.lambda'", "must be a number >= 0 or \"auto\", got -1"),
+        broken("too-many-trials", "trials = 2", "trials = 1000000", "23:10: key 'sweep.trials'", "at most 100000 trials per point, got 1000000"),
+        broken("missing-input", "inputs = [\"u\"]", "inputs = [\"pressure[0]\"]", "8:11: key 'drive.inputs.0'", "component 'delay-line' has no variable 'pressure' (it has: taps, u, y)"),
+        broken("missing-output", "nodes = [\"y[0..8]\"]", "nodes = [\"tip[0..9]\"]", "14:10: key 'readout.nodes.0'", "component 'delay-line' has no variable 'tip'"),
+        broken("wrong-role", "plugin = \"random-input\"", "plugin = \"narma\"", "6:10: key 'input.plugin'", "'narma' is a task plugin, this slot needs an input plugin"),
+        broken("unknown-plugin", "plugin = \"delay-line\"", "plugin = \"dealy-line\"", "3:10: key 'model.plugin'", "no plugin with a component 'dealy-line' on the search path"),
+        broken("abi-major", "plugin = \"delay-line\"", &format!("plugin = \"{}\"", wrong_major.display()), "3:10: key 'model.plugin'", "was built for physrc ABI 2.0.0, this host speaks ABI 1.x"),
+        broken("grid-value", "trials = 2", "trials = 2\ngrid = { \"timing.tau\" = [1.0, -1.0] }", "24:31: key 'sweep.grid.timing.tau.1'", "the hold time must be > 0 s, got -1 (at grid point timing.tau=-1.0)"),
+        broken("unknown-parameter", "taps = 8", "tapz = 8", "4:23: key 'model.parameters.tapz'", "'delay-line' has no parameter 'tapz' (its parameters: taps)"),
+    ];
+    let mut report = String::new();
+    for case in &cases {
+        assert!(BASE.contains(case.old), "{}", case.name);
+        let file = format!("{}.toml", case.name);
+        std::fs::write(dir.join(&file), BASE.replacen(case.old, &case.new, 1)).unwrap();
+        let out = run_in(&dir, &["run", &file, "--output", "out", "-q"]);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {stderr}", case.name);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{}: not one line:\n{stderr}", case.name);
+        let expected = format!("error: {file}:{}", case.at);
+        assert!(stderr.starts_with(&expected), "{}: expected {expected:?}, got {stderr}", case.name);
+        assert!(stderr.contains(case.reason), "{}: expected {:?} in {stderr}", case.name, case.reason);
+        report.push_str(&stderr);
+    }
+    // The unknown plugin's message lists what was found and the likely id.
+    assert!(report.contains("found: cc-arm, cog-arm, delay-line, esn, flaky, legendre, narma, narma2-regressors, noise, random-input"), "{report}");
+    assert!(report.contains("did you mean 'delay-line'?"), "{report}");
+    assert!(!dir.join("out").exists(), "a refused scenario must not create its output folder");
+}
+
+#[test]
+fn a_library_of_another_abi_named_by_id_is_explained_not_just_missing() {
+    let dir = tempdir("reliability-abi-id");
+    let wrong_major = physrc_tests::c_fixture("wrong-major");
+    std::fs::write(dir.join("s.toml"), BASE.replace("plugin = \"delay-line\"\nparameters = { taps = 8 }", "plugin = \"wrong-major\"")).unwrap();
+    let out = physrc_cmd()
+        .current_dir(&dir)
+        .env("PHYSRC_PLUGIN_PATH", wrong_major.parent().unwrap())
+        .args(["run", "s.toml", "-q"])
+        .output()
+        .unwrap();
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.starts_with("error: s.toml:3:10: key 'model.plugin': plugin "), "{stderr}");
+    assert!(stderr.contains("libwrong_major.so was built for physrc ABI 2.0.0"), "{stderr}");
+}
+
+// ------------------------------------------------------------ runtime faults
+
+fn by_trial(records: &[Value]) -> Vec<(u64, u64, String, String)> {
+    records
+        .iter()
+        .map(|r| {
+            (
+                r["point_index"].as_u64().unwrap(),
+                r["trial"].as_u64().unwrap(),
+                r["status"].as_str().unwrap().to_string(),
+                r["error"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn failing_trials_are_recorded_and_the_sweep_goes_on() {
+    let dir = tempdir("reliability-faults");
+    // NaN output, panic, step error, divergence to inf, failed initialisation.
+    std::fs::write(dir.join("s.toml"), flaky("1, 2, 5, 6, 7", 6)).unwrap();
+    let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "a run with failures exits 1: {stderr}");
+    let rows = by_trial(&records(&dir.join("out")));
+    assert_eq!(rows.len(), 30, "every trial has a record");
+    let failed: Vec<_> = rows.iter().filter(|r| r.2 == "failed").collect();
+    let ok = rows.iter().filter(|r| r.2 == "ok").count();
+    // Which trials fail depends on each trial's seed (u_0 > 0.5): at every
+    // point but the last some fail and the others go on; the last fails all.
+    for point in 0..4 {
+        let n = rows.iter().filter(|r| r.0 == point && r.2 == "failed").count();
+        assert!((1..6).contains(&n), "point {point}: {rows:?}");
+    }
+    assert!(rows.iter().filter(|r| r.0 == 4).all(|r| r.2 == "failed"), "{rows:?}");
+    let reason = |point: u64| failed.iter().find(|r| r.0 == point).map(|r| r.3.clone()).unwrap();
+    assert!(reason(0).contains("at step 20: flaky: do_step returned DISCARD: step at t = 20 diverged: output 'x[0]' is NaN"), "{}", reason(0));
+    assert!(reason(1).contains("do_step returned FATAL: plugin panicked: flaky: panicking at step 21"), "{}", reason(1));
+    assert!(reason(2).contains("do_step returned DISCARD: step at t = 20 failed: flaky: step 21 fails"), "{}", reason(2));
+    assert!(reason(3).contains("diverged: output 'x[") && reason(3).ends_with("is inf"), "{}", reason(3));
+    assert!(reason(4).contains("during set-up: flaky: exit_initialization returned ERROR: fail_mode = 7"), "{}", reason(4));
+    assert_eq!(failed.len(), 30 - ok);
+    assert!(stderr.contains(&format!("{} trial(s) failed", failed.len())), "{stderr}");
+    // The summary counts the failures per point.
+    let summary = std::fs::read_to_string(dir.join("out/summary.csv")).unwrap();
+    assert!(summary.lines().next().unwrap().split(',').any(|c| c == "failed"), "{summary}");
+}
+
+/// The records of a run, without timings, as text per trial.
+fn comparable(dir: &Path) -> Vec<String> {
+    records(dir).iter().map(|r| r.to_string()).collect()
+}
+
+#[test]
+fn isolation_confines_aborts_and_segfaults_to_their_trial() {
+    let dir = tempdir("reliability-isolate");
+    // Modes: 0 never fails, 3 aborts, 4 segfaults; dumps and series on.
+    let scenario = flaky("0, 3, 4", 4) + "[dump]\ncsv = true\nwhich = \"all\"\n";
+    std::fs::write(dir.join("s.toml"), &scenario).unwrap();
+    let out = run_in(&dir, &["run", "s.toml", "--output", "iso", "-q", "-j", "2", "--isolate"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let rows = by_trial(&records(&dir.join("iso")));
+    assert_eq!(rows.len(), 12);
+    let crashed = |point: u64, what: &str| {
+        let reasons: Vec<&String> = rows.iter().filter(|r| r.0 == point && r.2 == "failed").map(|r| &r.3).collect();
+        assert!(!reasons.is_empty(), "point {point} has failures: {rows:?}");
+        for r in reasons {
+            assert!(r.starts_with(&format!("worker process crashed with {what}")), "{r}");
+        }
+    };
+    crashed(1, "signal 6 (SIGABRT)");
+    crashed(2, "signal 11 (SIGSEGV)");
+    assert!(rows.iter().filter(|r| r.0 == 0).all(|r| r.2 == "ok"), "{rows:?}");
+
+    // The trials that survive are the same as without isolation, and the
+    // workers' series and dumps arrive too. `[run] isolate = true` is the
+    // same switch as --isolate.
+    let with_dumps = flaky("0, 2", 4) + "[dump]\ncsv = true\nwhich = \"all\"\n";
+    for (sub, extra) in [("plain", ""), ("isolated", "[run]\nisolate = true\n")] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        std::fs::write(dir.join(sub).join("s.toml"), format!("{with_dumps}{extra}")).unwrap();
+        run_in(&dir.join(sub), &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+    }
+    assert_eq!(comparable(&dir.join("plain/out")), comparable(&dir.join("isolated/out")));
+    let series = |d: &str| {
+        let mut lines: Vec<String> = std::fs::read_to_string(dir.join(d).join("out/series.jsonl")).unwrap().lines().map(String::from).collect();
+        lines.sort();
+        lines
+    };
+    assert!(!series("plain").is_empty());
+    assert_eq!(series("plain"), series("isolated"));
+    let dumps = |d: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("out/dumps")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    };
+    assert_eq!(dumps("plain"), dumps("isolated"));
+    let first = &dumps("plain")[0];
+    assert_eq!(
+        std::fs::read(dir.join("plain/out/dumps").join(first)).unwrap(),
+        std::fs::read(dir.join("isolated/out/dumps").join(first)).unwrap()
+    );
+}
+
+// ----------------------------------------------------- interruption, resume
+
+/// A sweep of many short ESN trials: long enough to interrupt.
+fn resumable_scenario() -> String {
+    r#"seed = 9
+[model]
+plugin = "esn"
+parameters = { n = 20, seed = 4 }
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x[0..20]"]
+[phases]
+washout = 20
+train = 1500
+eval = 1500
+[[task]]
+plugin = "narma"
+[sweep]
+trials = 60
+grid = { "drive.amplitude" = [0.5, 1.0] }
+"#
+    .to_string()
+}
+
+/// The uninterrupted run everything interrupted is compared with.
+fn reference() -> &'static Vec<String> {
+    static REFERENCE: OnceLock<Vec<String>> = OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let dir = tempdir("reliability-reference");
+        std::fs::write(dir.join("s.toml"), resumable_scenario()).unwrap();
+        let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let records = comparable(&dir.join("out"));
+        assert_eq!(records.len(), 120);
+        records
+    })
+}
+
+/// Start a run in `dir` and wait until its log holds `at_least` records.
+fn start_and_wait(dir: &Path, extra: &[&str], at_least: usize) -> Child {
+    let mut child = physrc_cmd()
+        .current_dir(dir)
+        .args(["run", "s.toml", "--output", "out", "-j", "2"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = dir.join("out/trials.jsonl");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while lines_of(&log) < at_least {
+        assert!(Instant::now() < deadline, "the run did not get going");
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before it could be interrupted");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child
+}
+
+fn signal(child: &Child, name: &str) {
+    let ok = Command::new("kill").arg(format!("-{name}")).arg(child.id().to_string()).status().unwrap();
+    assert!(ok.success());
+}
+
+#[test]
+fn sigint_and_sigterm_stop_cleanly_and_the_same_command_resumes() {
+    for (name, isolate) in [("INT", false), ("TERM", true)] {
+        let dir = tempdir(&format!("reliability-sig{name}"));
+        std::fs::write(dir.join("s.toml"), resumable_scenario()).unwrap();
+        let extra: &[&str] = if isolate { &["--isolate"] } else { &[] };
+        let child = start_and_wait(&dir, extra, 10);
+        signal(&child, name);
+        let out = child.wait_with_output().unwrap();
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "SIG{name}: {stderr}");
+        assert!(stderr.contains("interrupted: "), "{stderr}");
+        assert!(stderr.contains("Resume with the same command:"), "{stderr}");
+        assert!(stderr.contains("run s.toml --output out -j 2"), "{stderr}");
+        let saved = lines_of(&dir.join("out/trials.jsonl"));
+        assert!((10..120).contains(&saved), "SIG{name}: {saved} records");
+        // No trial was recorded as failed by the interruption.
+        assert!(records(&dir.join("out")).iter().all(|r| r["status"] == "ok"));
+        let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        assert!(text(&out.stdout).contains(&format!("{saved} skipped")), "{}", text(&out.stdout));
+        assert_eq!(&comparable(&dir.join("out")), reference(), "SIG{name}");
+    }
+}
+
+#[test]
+fn kill_9_then_the_same_command_gives_the_uninterrupted_results() {
+    let dir = tempdir("reliability-kill9");
+    std::fs::write(dir.join("s.toml"), resumable_scenario()).unwrap();
+    for at_least in [5, 40] {
+        let mut child = start_and_wait(&dir, &[], at_least);
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    // A kill in the middle of an append leaves a torn last line.
+    let log = dir.join("out/trials.jsonl");
+    let mut text_now = std::fs::read_to_string(&log).unwrap();
+    let last = text_now.lines().last().unwrap().to_string();
+    text_now.push_str(&last[..last.len() / 2]);
+    std::fs::write(&log, text_now).unwrap();
+    let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("dropped an incomplete last line"), "{}", text(&out.stderr));
+    assert_eq!(&comparable(&dir.join("out")), reference());
+}
+
+// ------------------------------------------------------------ output folders
+
+#[test]
+fn an_output_folder_of_another_scenario_is_refused_unless_forced() {
+    let dir = tempdir("reliability-folder");
+    std::fs::write(dir.join("a.toml"), BASE).unwrap();
+    std::fs::write(dir.join("b.toml"), BASE.replace("tau = 1.0", "tau = 0.5")).unwrap();
+    // Cosmetic changes (comments, name, sweep) keep the hash: resume is fine.
+    std::fs::write(dir.join("a2.toml"), format!("# a comment\nname = \"a\"\n{}", BASE.replace("trials = 2", "trials = 3"))).unwrap();
+    assert!(run_in(&dir, &["run", "a.toml", "--output", "out", "-q"]).status.success());
+    let out = run_in(&dir, &["run", "a2.toml", "--output", "out", "-q"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("1 trial(s) run, 2 skipped"), "{}", text(&out.stdout));
+
+    let out = run_in(&dir, &["run", "b.toml", "--output", "out", "-q"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("out holds results of another scenario ('a', hash "), "{stderr}");
+    assert!(stderr.contains("this one is 'b', hash "), "{stderr}");
+    assert!(stderr.contains("--force"), "{stderr}");
+    assert_eq!(lines_of(&dir.join("out/trials.jsonl")), 3, "nothing appended");
+
+    // Without meta.json the trial log's own hash still protects the folder.
+    std::fs::remove_file(dir.join("out/meta.json")).unwrap();
+    let out = run_in(&dir, &["run", "b.toml", "--output", "out", "-q"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+
+    let out = run_in(&dir, &["run", "b.toml", "--output", "out", "-q", "--force"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let moved: Vec<PathBuf> = std::fs::read_dir(dir.join("out")).unwrap().map(|e| e.unwrap().path()).filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("previous-")).collect();
+    assert_eq!(moved.len(), 1, "{moved:?}");
+    assert_eq!(lines_of(&moved[0].join("trials.jsonl")), 3, "the old results are kept");
+    let now = records(&dir.join("out"));
+    assert_eq!(now.len(), 2);
+    assert!(now.iter().all(|r| r["tau"] == 0.5));
+}
+
+// ------------------------------------------------------------------- fuzzing
+
+/// Cases of a fuzz test: PHYSRC_FUZZ_CASES, else `default`.
+fn fuzz_cases(default: usize) -> usize {
+    std::env::var("PHYSRC_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+fn fuzz_seed() -> u64 {
+    std::env::var("PHYSRC_FUZZ_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0xab1)
+}
+
+/// Mutated scenarios, planned against the real plugins: a plan or one
+/// clear line, never a panic (the planner maps every key to plugin data).
+#[test]
+fn fuzz_scenario_planning_never_panics() {
+    let (physrc, oracles) = build();
+    let search = SearchPath { dirs: vec![physrc.parent().unwrap().to_path_buf(), oracles] };
+    let root = workspace_root();
+    let bases: Vec<String> = vec![
+        BASE.to_string(),
+        flaky("0, 1", 2),
+        resumable_scenario(),
+        std::fs::read_to_string(root.join("scenarios/quick.toml")).unwrap(),
+        std::fs::read_to_string(root.join("scenarios/esn.toml")).unwrap(),
+    ];
+    let first = fuzz_seed();
+    let mut planned = 0;
+    for case in 0..fuzz_cases(600) as u64 {
+        let seed = first.wrapping_add(case);
+        let base = &bases[(seed % bases.len() as u64) as usize];
+        let text = physrc::scenario::mutate::Mutator::new(seed).mutate(base);
+        let result = std::panic::catch_unwind(|| -> usize {
+            let Ok(scenario) = physrc::scenario::Scenario::parse(Path::new("fuzz.toml"), &text) else { return 0 };
+            if !scenario.point_count().is_ok_and(|n| n <= 16) {
+                return 0;
+            }
+            let Ok(points) = scenario.points() else { return 0 };
+            let mut n = 0;
+            for point in &points {
+                match physrc::experiment::plan(&scenario, point, &search) {
+                    Ok(_) => n += 1,
+                    Err(e) => assert!(!e.to_string().contains('\n'), "not one line: {e}"),
+                }
+            }
+            n
+        });
+        match result {
+            Ok(n) => planned += n,
+            Err(_) => panic!("case seed {seed} panicked; PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1 reproduces it. Text:\n{text}"),
+        }
+    }
+    assert!(planned > 0, "no mutated scenario was valid: the fuzz tests nothing");
+}
+
+/// Every plugin library of the workspace, the oracles and the C plugin.
+fn fuzz_libraries() -> Vec<PathBuf> {
+    let (physrc, oracles) = build();
+    let dir = physrc.parent().unwrap().to_path_buf();
+    let mut libraries: Vec<PathBuf> = physrc_tests::cdylib_plugins()
+        .into_iter()
+        .map(|(name, _)| dir.join(physrc_tests::library_file(&name)))
+        .collect();
+    libraries.push(oracles.join(physrc_tests::library_file("oracles")));
+    libraries.push(physrc_tests::c_lowpass());
+    libraries
+}
+
+/// Random ABI call sequences (set/get with valid and invalid references,
+/// counts and values; lifecycle calls in any order; state snapshots; reset)
+/// through the host's `Instance`, each library in a child process so that a
+/// crash or a hang is reported with the case that caused it.
+#[test]
+fn fuzz_abi_call_sequences_on_every_plugin() {
+    let exe = std::env::current_exe().unwrap();
+    let per_library = Duration::from_secs(std::env::var("PHYSRC_FUZZ_TIMEOUT").ok().and_then(|v| v.parse().ok()).unwrap_or(120));
+    let mut failures = Vec::new();
+    for library in fuzz_libraries() {
+        assert!(library.is_file(), "{} is missing", library.display());
+        let mut child = Command::new(&exe)
+            .args(["--exact", "fuzz_abi_child", "--nocapture", "--test-threads", "1"])
+            .env("PHYSRC_FUZZ_ABI_LIBRARY", &library)
+            .env_remove("RUST_BACKTRACE")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + per_library;
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break Some(status);
+            }
+            if Instant::now() > deadline {
+                child.kill().unwrap();
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let out = child.wait_with_output().unwrap();
+        let stdout = text(&out.stdout);
+        let last_case = stdout.lines().filter(|l| l.starts_with("fuzz case ")).last().unwrap_or("before the first case").to_string();
+        let verdict = match status {
+            None => Some(format!("hung (over {per_library:?}) at {last_case}")),
+            Some(s) if !s.success() => Some(format!("{s} at {last_case}:\n{}", text(&out.stderr).lines().filter(|l| !l.trim().is_empty()).take(12).collect::<Vec<_>>().join("\n"))),
+            Some(_) => {
+                assert!(stdout.contains("fuzz done"), "the child fuzzed nothing: {stdout}");
+                None
+            }
+        };
+        if let Some(v) = verdict {
+            failures.push(format!("{}: {v}", library.display()));
+        }
+    }
+    assert!(failures.is_empty(), "ABI fuzz findings:\n{}", failures.join("\n\n"));
+}
+
+/// The child side of the ABI fuzz (does nothing unless started by it).
+#[test]
+fn fuzz_abi_child() {
+    let Some(path) = std::env::var_os("PHYSRC_FUZZ_ABI_LIBRARY") else { return };
+    let library = Library::open(Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
+    let first = fuzz_seed();
+    let cases = fuzz_cases(40);
+    for component in library.components() {
+        for case in 0..cases as u64 {
+            let seed = first.wrapping_add(case);
+            println!("fuzz case {} seed {seed} (PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1)", component.id());
+            use std::io::Write;
+            std::io::stdout().flush().unwrap();
+            if let Err(violation) = Fuzzer::new(&component, seed).run() {
+                panic!("{} seed {seed}: {violation}", component.id());
+            }
+        }
+    }
+    println!("fuzz done");
+}
+
+/// splitmix64: enough randomness for call sequences.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64 <= p
+    }
+    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[self.below(items.len())]
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Instantiated,
+    Initialization,
+    Step,
+    Terminated,
+}
+
+/// One random call sequence on one fresh instance, checking the header's
+/// rules as it goes; then a reset and a normal run.
+struct Fuzzer<'a> {
+    component: &'a Component,
+    rng: Rng,
+    phase: Phase,
+    /// What the settable variables (parameters, inputs) must hold, as long
+    /// as it is known (a snapshot restore of foreign bytes forgets it).
+    shadow: Option<Vec<Vec<f64>>>,
+    /// A snapshot and the shadow at the time it was taken.
+    snapshot: Option<(Vec<u8>, Option<Vec<Vec<f64>>>)>,
+    log: Vec<String>,
+}
+
+fn start_values(var: &VarDesc) -> Vec<f64> {
+    match &var.start {
+        Start::F64(v) => v.clone(),
+        Start::I64(v) => v.iter().map(|&i| i as f64).collect(),
+    }
+}
+
+impl<'a> Fuzzer<'a> {
+    fn new(component: &'a Component, seed: u64) -> Fuzzer<'a> {
+        let mut fuzzer = Fuzzer { component, rng: Rng(seed), phase: Phase::Instantiated, shadow: None, snapshot: None, log: Vec::new() };
+        fuzzer.shadow = Some(fuzzer.vars().iter().map(start_values).collect());
+        fuzzer
+    }
+
+    fn vars(&self) -> &'a [VarDesc] {
+        &self.component.desc().variables
+    }
+
+    fn violation(&self, what: String) -> String {
+        let tail: Vec<&String> = self.log.iter().rev().take(12).collect::<Vec<_>>().into_iter().rev().collect();
+        format!("{what}\n  last calls:\n    {}", tail.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("\n    "))
+    }
+
+    /// Check one call's status against the rules; Ok(true) if it succeeded.
+    fn status(&mut self, call: String, result: Result<Status, CallError>, legal: bool, may_discard: bool) -> Result<bool, String> {
+        let status = match &result {
+            Ok(s) => *s,
+            Err(e) => e.status,
+        };
+        self.log.push(format!("{call} -> {status}"));
+        if let Err(e) = &result {
+            if e.message.starts_with("unknown status code") {
+                return Err(self.violation(format!("{call} returned an illegal status: {e}")));
+            }
+            if e.message.is_empty() {
+                return Err(self.violation(format!("{call} returned {status} without a reason")));
+            }
+        }
+        match status {
+            Status::Ok | Status::Warning if !legal => Err(self.violation(format!("{call} is illegal here ({:?}) but returned {status}", self.phase))),
+            Status::Discard if !may_discard => Err(self.violation(format!("{call} returned DISCARD, which only do_step may"))),
+            // FATAL is how a caught panic surfaces: legal, but a finding,
+            // except for the oracle that panics on purpose.
+            Status::Fatal if self.component.id() == "flaky" => Err("FATAL".into()),
+            Status::Fatal => Err(self.violation(format!("{call} returned FATAL: {}", result.err().map(|e| e.message).unwrap_or_default()))),
+            Status::Ok | Status::Warning => Ok(true),
+            _ => Ok(false),
+        }
+    }
+
+    /// A value for variable `var`: mostly plausible, sometimes hostile.
+    fn value(&mut self, var: &VarDesc, element: usize) -> f64 {
+        let start = start_values(var).get(element).copied().unwrap_or(0.0);
+        if self.component.id() == "flaky" && var.name == "fail_mode" {
+            // Modes 3 and 4 abort and segfault on purpose: not a finding.
+            return self.rng.pick(&[0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 8.0, -1.0]);
+        }
+        if self.rng.chance(0.7) {
+            return match self.rng.below(4) {
+                0 => start,
+                1 => start * 2.0,
+                2 => start * 0.5,
+                _ => start + 1.0,
+            };
+        }
+        self.rng.pick(&[0.0, -1.0, -start, 1e308, -1e308, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-300, 4e9, 1e18])
+    }
+
+    fn run(mut self) -> Result<(), String> {
+        let mut inst = Instance::new(self.component, "fuzz").map_err(|e| format!("instantiate failed: {e}"))?;
+        let calls = 5 + self.rng.below(40);
+        let mut poisoned = false;
+        for _ in 0..calls {
+            match self.call(&mut inst) {
+                Ok(()) => {}
+                Err(e) if e == "FATAL" => {
+                    // The only legal call left is free_instance.
+                    poisoned = true;
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let fresh = self.normal_run(&mut Instance::new(self.component, "fresh").map_err(|e| e.to_string())?, "fresh instance")?;
+        if !poisoned {
+            self.log.push("reset".into());
+            inst.reset().map_err(|e| self.violation(format!("reset after the sequence failed: {e}")))?;
+            let again = self.normal_run(&mut inst, "after reset")?;
+            let deterministic = self.component.desc().deterministic();
+            if deterministic && !same(&fresh, &again) {
+                return Err(self.violation("after reset, a normal run differs from a fresh instance's".into()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Initialise with start values and take a few steps: all must succeed
+    /// with finite outputs. Returns the outputs.
+    fn normal_run(&mut self, inst: &mut Instance, what: &str) -> Result<Vec<f64>, String> {
+        let fail = |e: CallError| format!("a normal run ({what}) failed: {e}");
+        inst.enter_initialization(0.0).map_err(fail)?;
+        inst.exit_initialization().map_err(fail)?;
+        let mut outputs = Vec::new();
+        for k in 0..4 {
+            inst.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
+            for var in self.vars().iter().filter(|v| v.causality == Causality::Output) {
+                match var.var_type {
+                    VarType::F64 => {
+                        let mut buffer = vec![0.0; var.length];
+                        inst.get_f64(&[var.value_ref], &mut buffer).map_err(fail)?;
+                        if let Some(bad) = buffer.iter().find(|v| !v.is_finite()) {
+                            return Err(format!("a normal run ({what}): output '{}' is {bad}", var.name));
+                        }
+                        outputs.extend(buffer);
+                    }
+                    VarType::I64 => {
+                        let mut buffer = vec![0; var.length];
+                        inst.get_i64(&[var.value_ref], &mut buffer).map_err(fail)?;
+                        outputs.extend(buffer.iter().map(|&i| i as f64));
+                    }
+                }
+            }
+        }
+        Ok(outputs)
+    }
+
+    /// A value reference: mostly real ones, sometimes unknown.
+    fn pick_var(&mut self, var_type: VarType) -> (Option<usize>, u32) {
+        let candidates: Vec<usize> = (0..self.vars().len()).filter(|&i| self.vars()[i].var_type == var_type).collect();
+        if candidates.is_empty() || self.rng.chance(0.1) {
+            let vr = self.rng.pick(&[u32::MAX, 999_999, 12345, 1000]);
+            return (self.vars().iter().position(|v| v.value_ref == vr), vr);
+        }
+        let i = self.rng.pick(&candidates);
+        (Some(i), self.vars()[i].value_ref)
+    }
+
+    fn call(&mut self, inst: &mut Instance) -> Result<(), String> {
+        let phase = self.phase;
+        let var_type = if self.rng.chance(0.5) { VarType::F64 } else { VarType::I64 };
+        match self.rng.below(12) {
+            0..=2 => self.set(inst, var_type),
+            3 | 4 => self.get(inst, var_type),
+            5 => {
+                let t = self.rng.pick(&[0.0, 1.0, -5.0, f64::NAN, f64::INFINITY]);
+                let legal = phase == Phase::Instantiated && t.is_finite();
+                if self.status(format!("enter_initialization({t})"), inst.enter_initialization(t), legal, false)? {
+                    self.phase = Phase::Initialization;
+                }
+                Ok(())
+            }
+            6 => {
+                // Parameters may be invalid: failure is legal, success only in INITIALIZATION.
+                let legal = phase == Phase::Initialization;
+                if self.status("exit_initialization".into(), inst.exit_initialization(), legal, false)? {
+                    self.phase = Phase::Step;
+                }
+                Ok(())
+            }
+            7 | 8 => {
+                let h = self.rng.pick(&[0.01, 0.05, 0.001, 0.0, -0.01, f64::NAN, f64::INFINITY]);
+                let t = self.rng.pick(&[0.0, 0.5, 3.0, f64::NAN]);
+                let legal = phase == Phase::Step && h.is_finite() && h > 0.0 && t.is_finite();
+                self.status(format!("do_step({t}, {h})"), inst.do_step(t, h), legal, true)?;
+                Ok(())
+            }
+            9 => {
+                let legal = matches!(phase, Phase::Initialization | Phase::Step);
+                if self.status("terminate".into(), inst.terminate(), legal, false)? {
+                    self.phase = Phase::Terminated;
+                }
+                Ok(())
+            }
+            10 => {
+                self.status("reset".into(), inst.reset(), true, false)?;
+                self.phase = Phase::Instantiated;
+                self.shadow = Some(self.vars().iter().map(start_values).collect());
+                Ok(())
+            }
+            _ => self.state(inst),
+        }
+    }
+
+    fn set(&mut self, inst: &mut Instance, var_type: VarType) -> Result<(), String> {
+        let count = 1 + self.rng.below(2);
+        let picks: Vec<(Option<usize>, u32)> = (0..count).map(|_| self.pick_var(var_type)).collect();
+        let mut values = Vec::new();
+        let mut legal = true;
+        for &(index, _) in &picks {
+            match index {
+                Some(i) => {
+                    let var = &self.vars()[i];
+                    for e in 0..var.length {
+                        values.push(self.value(var, e));
+                    }
+                    let allowed = match var.causality {
+                        Causality::Parameter => matches!(self.phase, Phase::Instantiated | Phase::Initialization),
+                        Causality::Input => self.phase != Phase::Terminated,
+                        _ => false,
+                    };
+                    legal &= allowed && var.var_type == var_type;
+                }
+                None => legal = false,
+            }
+        }
+        // Sometimes a wrong count.
+        if self.rng.chance(0.1) {
+            if self.rng.chance(0.5) || values.is_empty() {
+                values.push(1.0);
+            } else {
+                values.pop();
+            }
+            legal = false;
+        }
+        if var_type == VarType::F64 && values.iter().any(|v| !v.is_finite()) {
+            legal = false;
+        }
+        let vrs: Vec<u32> = picks.iter().map(|p| p.1).collect();
+        let call = format!("set_{var_type}({vrs:?}, {} values)", values.len());
+        let result = match var_type {
+            VarType::F64 => inst.set_f64(&vrs, &values),
+            VarType::I64 => {
+                let ints: Vec<i64> = values.iter().map(|&v| if v.is_finite() { v as i64 } else { i64::MIN }).collect();
+                values = ints.iter().map(|&i| i as f64).collect();
+                inst.set_i64(&vrs, &ints)
+            }
+        };
+        if self.status(call, result, legal, false)? {
+            if let Some(shadow) = &mut self.shadow {
+                let mut at = 0;
+                for (index, _) in picks {
+                    let i = index.expect("a successful set names real variables");
+                    let len = self.component.desc().variables[i].length;
+                    shadow[i] = values[at..at + len].to_vec();
+                    at += len;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn get(&mut self, inst: &mut Instance, var_type: VarType) -> Result<(), String> {
+        let (index, vr) = self.pick_var(var_type);
+        let mut len = index.map_or(1, |i| self.vars()[i].length);
+        let wrong_len = self.rng.chance(0.1);
+        if wrong_len {
+            len += 1;
+        }
+        let legal = index.is_some_and(|i| self.vars()[i].var_type == var_type) && !wrong_len;
+        let mut got = vec![0.0; len];
+        let result = match var_type {
+            VarType::F64 => inst.get_f64(&[vr], &mut got),
+            VarType::I64 => {
+                let mut ints = vec![0i64; len];
+                let r = inst.get_i64(&[vr], &mut ints);
+                got = ints.iter().map(|&i| i as f64).collect();
+                r
+            }
+        };
+        if !self.status(format!("get_{var_type}([{vr}])"), result, legal, false)? && legal {
+            return Err(self.violation(format!("get_{var_type}([{vr}]) of a real variable failed")));
+        }
+        // ERROR has no effect: a settable variable reads what was last set.
+        if let (Some(i), Some(shadow)) = (index.filter(|_| legal), &self.shadow) {
+            let var = &self.vars()[i];
+            if matches!(var.causality, Causality::Parameter | Causality::Input) && !same(&shadow[i], &got) {
+                return Err(self.violation(format!("'{}' reads {got:?}, but {:?} was set last", var.name, shadow[i])));
+            }
+        }
+        Ok(())
+    }
+
+    fn state(&mut self, inst: &mut Instance) -> Result<(), String> {
+        if !self.component.desc().supports_state() {
+            return Ok(());
+        }
+        let legal = self.phase == Phase::Step;
+        if self.rng.chance(0.5) || self.snapshot.is_none() {
+            let result = inst.get_state();
+            let ok = result.is_ok();
+            let status = result.as_ref().map(|_| Status::Ok).map_err(Clone::clone);
+            if self.status("get_state".into(), status, legal, false)? && ok {
+                self.snapshot = Some((result.unwrap(), self.shadow.clone()));
+            }
+            return Ok(());
+        }
+        let (mut bytes, shadow) = self.snapshot.clone().unwrap();
+        let foreign = self.rng.chance(0.3);
+        if foreign {
+            match self.rng.below(3) {
+                0 => bytes.truncate(bytes.len() / 2),
+                1 => bytes.push(0),
+                _ => {
+                    let i = self.rng.below(bytes.len());
+                    bytes[i] ^= 0xff;
+                }
+            }
+        }
+        let call = format!("set_state({} bytes{})", bytes.len(), if foreign { ", damaged" } else { "" });
+        let result = inst.set_state(&bytes);
+        // A damaged snapshot may be refused; a good one must be accepted in STEP.
+        let ok = self.status(call, result, legal, false)?;
+        if ok {
+            self.shadow = if foreign { None } else { shadow };
+        } else if legal && !foreign {
+            return Err(self.violation("set_state refused a snapshot it wrote".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Bitwise equality, NaN equal to NaN.
+fn same(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+#[test]
+fn fuzz_regressions() {
+    // Keep found cases here: (library file, component, seed).
+    let cases: &[(&str, &str, u64)] = &[];
+    let dir = target_profile_dir();
+    for (file, id, seed) in cases {
+        let library = Library::open(&dir.join(file)).unwrap();
+        let component = library.components().into_iter().find(|c| c.id() == *id).unwrap();
+        Fuzzer::new(&component, *seed).run().unwrap();
+    }
+}

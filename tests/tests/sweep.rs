@@ -1,0 +1,110 @@
+//! Sweeps are reproducible whatever the execution: one thread or two,
+//! sharded and merged or whole, give the same records.
+
+mod common;
+
+use common::{physrc, records, tempdir};
+use std::ffi::OsStr;
+use std::path::Path;
+
+/// A small sweep over a fast reservoir: 2 × 2 points, 3 trials each.
+const SWEEP: &str = r#"seed = 21
+[model]
+plugin = "esn"
+parameters = { n = 30, seed = 4 }
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x[0..30]"]
+[phases]
+washout = 50
+train = 300
+eval = 300
+[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = { degrees = 10, delays = 51 }
+[sweep]
+trials = 3
+grid = { "drive.amplitude" = [0.5, 1.0], "model.parameters.spectral_radius" = [0.5, 0.9] }
+"#;
+
+fn run(dir: &Path, extra: &[&str]) {
+    let scenario = dir.join("sweep.toml");
+    std::fs::write(&scenario, SWEEP).unwrap();
+    run_scenario(&scenario, &dir.join("out"), extra);
+}
+
+fn run_scenario(scenario: &Path, out: &Path, extra: &[&str]) {
+    let mut args: Vec<&OsStr> = vec![OsStr::new("run"), scenario.as_os_str(), OsStr::new("--output"), out.as_os_str(), OsStr::new("-q")];
+    args.extend(extra.iter().map(OsStr::new));
+    let result = physrc(&args);
+    assert!(result.status.success(), "physrc run {extra:?} failed: {}", String::from_utf8_lossy(&result.stderr));
+}
+
+#[test]
+fn one_thread_equals_two_threads() {
+    let one = tempdir("sweep-j1");
+    let two = tempdir("sweep-j2");
+    run(&one, &["--jobs", "1"]);
+    run(&two, &["--jobs", "2"]);
+    let (a, b) = (records(&one.join("out")), records(&two.join("out")));
+    assert_eq!(a.len(), 12);
+    assert!(a.iter().all(|r| r["status"] == "ok"));
+    assert_eq!(a, b, "records differ between 1 and 2 threads");
+}
+
+#[test]
+fn sharded_and_merged_equals_whole() {
+    let dir = tempdir("sweep-shards");
+    let scenario = dir.join("sweep.toml");
+    std::fs::write(&scenario, SWEEP).unwrap();
+    run_scenario(&scenario, &dir.join("whole"), &["--jobs", "2"]);
+    for k in 1..=3 {
+        run_scenario(&scenario, &dir.join(format!("shard{k}")), &["--shard", &format!("{k}/3"), "--jobs", "1"]);
+    }
+    let shard1 = records(&dir.join("shard1"));
+    assert_eq!(shard1.len(), 4, "a third of 12 trials");
+    let merged = dir.join("merged");
+    let result = physrc(&[
+        OsStr::new("merge"),
+        dir.join("shard1").as_os_str(),
+        dir.join("shard2").as_os_str(),
+        dir.join("shard3").as_os_str(),
+        OsStr::new("--output"),
+        merged.as_os_str(),
+    ]);
+    assert!(result.status.success(), "merge failed: {}", String::from_utf8_lossy(&result.stderr));
+    assert_eq!(records(&merged), records(&dir.join("whole")));
+    // An incomplete set of shards is reported, not silently accepted.
+    let partial = physrc(&[
+        OsStr::new("merge"),
+        dir.join("shard1").as_os_str(),
+        OsStr::new("--output"),
+        dir.join("partial").as_os_str(),
+    ]);
+    assert!(!partial.status.success(), "merging one of three shards must report missing trials");
+    assert!(String::from_utf8_lossy(&partial.stderr).contains("missing"), "{}", String::from_utf8_lossy(&partial.stderr));
+}
+
+#[test]
+fn rerun_resumes_and_skips_finished_trials() {
+    let dir = tempdir("sweep-resume");
+    run(&dir, &["--shard", "1/2"]);
+    let partial = records(&dir.join("out"));
+    assert_eq!(partial.len(), 6);
+    // The same folder, the whole sweep: only the missing trials run.
+    run(&dir, &[]);
+    let resumed = records(&dir.join("out"));
+    let whole = tempdir("sweep-resume-whole");
+    run(&whole, &[]);
+    assert_eq!(resumed, records(&whole.join("out")));
+}
