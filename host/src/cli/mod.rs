@@ -6,6 +6,7 @@ mod bench;
 mod check;
 mod inspect;
 mod list;
+mod plot;
 mod merge;
 mod report;
 mod run;
@@ -38,6 +39,8 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// Plot CSV columns (e.g. a `simulate` output) as an SVG line figure.
+    Plot(plot::Args),
     /// Measure the real-time factor of model plugins and project the paper sweep's wall time.
     Bench(bench::Args),
     /// Rebuild a run's summary.csv, figures and report.md from its trial log.
@@ -62,6 +65,7 @@ pub fn main() -> ExitCode {
         Command::Merge(args) => merge::run(args),
         Command::Trial(args) => trial::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Plot(args) => plot::run(args),
     };
     match result {
         Ok(code) => code,

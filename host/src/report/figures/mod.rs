@@ -8,7 +8,7 @@ mod capacity;
 mod colour;
 mod heatmap;
 mod layout;
-mod lines;
+pub mod lines;
 mod nmse;
 mod timeseries;
 

@@ -1,0 +1,83 @@
+//! `physrc plot`: line plots of CSV columns against a column (by default
+//! `time`), one panel per `--y` list, as SVG — enough to look at a
+//! `physrc simulate` run without leaving the terminal toolchain.
+
+use super::CliResult;
+use crate::report::figures::lines::{draw, Line, LinePanel};
+use crate::report::figures::render;
+use anyhow::{anyhow, bail, Context};
+use plotters::prelude::*;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The CSV file (a header row, then numbers).
+    csv: PathBuf,
+    /// Column for the x axis.
+    #[arg(long, default_value = "time")]
+    x: String,
+    /// Comma-separated columns for one panel; repeat for more panels (default: every column but x).
+    #[arg(long = "y", value_name = "LIST")]
+    panels: Vec<String>,
+    /// Label each panel's y axis (one per --y, in order).
+    #[arg(long = "y-label")]
+    y_labels: Vec<String>,
+    /// Figure title.
+    #[arg(long, default_value = "")]
+    title: String,
+    /// Write the SVG here.
+    #[arg(long, short = 'o')]
+    output: PathBuf,
+}
+
+pub fn run(args: Args) -> CliResult {
+    let text = std::fs::read_to_string(&args.csv).with_context(|| format!("cannot read {}", args.csv.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = lines.next().ok_or_else(|| anyhow!("{}: empty file", args.csv.display()))?.split(',').map(str::trim).collect();
+    let column = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            anyhow!("{}: no column '{name}' (columns: {})", args.csv.display(), header.join(", "))
+        })
+    };
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let row: Result<Vec<f64>, _> = line.split(',').map(|c| c.trim().parse::<f64>()).collect();
+        rows.push(row.map_err(|_| anyhow!("{}:{}: not a row of numbers", args.csv.display(), i + 2))?);
+    }
+    let xi = column(&args.x)?;
+    let panels: Vec<Vec<String>> = if args.panels.is_empty() {
+        vec![header.iter().filter(|h| **h != args.x).map(|h| h.to_string()).collect()]
+    } else {
+        args.panels.iter().map(|p| p.split(',').map(|s| s.trim().to_string()).collect()).collect()
+    };
+    if panels.iter().any(|p| p.is_empty() || p.iter().any(|s| s.is_empty())) {
+        bail!("--y: every list must name at least one column");
+    }
+    let mut specs = Vec::new();
+    for (k, names) in panels.iter().enumerate() {
+        let mut series = Vec::new();
+        for name in names {
+            let c = column(name)?;
+            series.push(Line { name: name.clone(), points: rows.iter().map(|r| (r[xi], r[c], f64::NAN)).collect() });
+        }
+        specs.push(LinePanel {
+            title: String::new(),
+            x_label: args.x.clone(),
+            y_label: args.y_labels.get(k).cloned().unwrap_or_default(),
+            x_ticks: None,
+            log_y: false,
+            lines: series,
+        });
+    }
+    let height = 80 + 300 * specs.len() as u32;
+    let svg = render(900, height, &args.title, |area| {
+        for (panel, spec) in area.split_evenly((specs.len(), 1)).iter().zip(&specs) {
+            draw(panel, spec)?;
+        }
+        Ok(())
+    })?;
+    std::fs::write(&args.output, svg).with_context(|| format!("cannot write {}", args.output.display()))?;
+    println!("wrote {}", args.output.display());
+    Ok(ExitCode::SUCCESS)
+}
