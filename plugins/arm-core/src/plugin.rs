@@ -12,23 +12,69 @@ use physrc_abi::{Causality, ComponentInfo, Role, Values, Variable};
 const SECTIONS: u32 = 0;
 const QUAD_ORDER: u32 = 15;
 /// f64 parameters: (value ref, name, unit, description).
-const F64_PARAMS: [(u32, &str, &str, &str); 16] = [
+const F64_PARAMS: [(u32, &str, &str, &str); 17] = [
     (1, "radius", "m", "PMA distance from the neutral axis"),
     (2, "length", "m", "unactuated section length L0"),
-    (3, "mass", "kg", "mass of one section, uniform along its arc"),
+    (
+        3,
+        "mass",
+        "kg",
+        "mass of one section, uniform along its arc",
+    ),
     (4, "twist", "rad", "twist between consecutive sections"),
-    (5, "gravity", "m/s2", "gravity along the base +z axis (the arm hangs)"),
+    (
+        5,
+        "gravity",
+        "m/s2",
+        "gravity along the base +z axis (the arm hangs)",
+    ),
     (6, "stiffness", "N/m", "stiffness k of one PMA"),
     (7, "damping", "N.s/m", "viscous damping d of one PMA"),
     (8, "l_min", "m", "lower end of the free PMA length change"),
     (9, "l_max", "m", "upper end of the free PMA length change"),
-    (10, "wall_stiffness", "N/m", "stiffness of the smooth walls outside [l_min, l_max]"),
-    (11, "wall_onset", "m", "penetration over which the wall stiffness ramps up"),
-    (12, "p_deadzone", "Pa", "pressure dead zone: no force below it"),
-    (13, "p_max", "Pa", "pressure above which the force saturates"),
-    (14, "piston_radius", "m", "radius of the area the pressure acts on"),
-    (16, "cog_beta", "1", "scale of each section's own inertia (cog-arm only)"),
+    (
+        10,
+        "wall_stiffness",
+        "N/m",
+        "stiffness of the smooth walls outside [l_min, l_max]",
+    ),
+    (
+        11,
+        "wall_onset",
+        "m",
+        "penetration over which the wall stiffness ramps up",
+    ),
+    (
+        12,
+        "p_deadzone",
+        "Pa",
+        "pressure dead zone: no force below it",
+    ),
+    (
+        13,
+        "p_max",
+        "Pa",
+        "pressure above which the force saturates",
+    ),
+    (
+        14,
+        "piston_radius",
+        "m",
+        "radius of the area the pressure acts on",
+    ),
+    (
+        16,
+        "cog_beta",
+        "1",
+        "scale of each section's own inertia (cog-arm only)",
+    ),
     (17, "max_step", "s", "largest internal integrator step"),
+    (
+        18,
+        "tolerance",
+        "1",
+        "local error tolerance of the adaptive integrator (per 1 cm of PMA length, 0.1 m/s of rate)",
+    ),
 ];
 const PRESSURE: u32 = 100;
 const TIP: u32 = 200;
@@ -55,13 +101,14 @@ fn field(p: &mut ArmParams, vr: u32) -> &mut f64 {
         14 => &mut p.piston_radius,
         16 => &mut p.cog_beta,
         17 => &mut p.max_step,
+        18 => &mut p.tolerance,
         _ => unreachable!("value reference {vr} is not an f64 arm parameter"),
     }
 }
 
 /// The descriptor of an arm component.
-pub fn info(id: &str, name: &str, description: &str) -> ComponentInfo {
-    let mut defaults = ArmParams::default();
+pub fn info(model: Model, id: &str, name: &str, description: &str) -> ComponentInfo {
+    let mut defaults = ArmParams::for_model(model);
     let mut variables = vec![
         Variable::i64("sections", SECTIONS, Causality::Parameter, defaults.sections as i64)
             .describe(&format!("number of sections N, 1..={MAX_SECTIONS}; arrays hold 3·{MAX_SECTIONS} values, those beyond 3N stay 0")),
@@ -69,7 +116,11 @@ pub fn info(id: &str, name: &str, description: &str) -> ComponentInfo {
             .describe("Gauss-Legendre points per section for M and the Coriolis term"),
     ];
     for (vr, name, unit, description) in F64_PARAMS {
-        variables.push(Variable::f64(name, vr, Causality::Parameter, *field(&mut defaults, vr)).unit(unit).describe(description));
+        variables.push(
+            Variable::f64(name, vr, Causality::Parameter, *field(&mut defaults, vr))
+                .unit(unit)
+                .describe(description),
+        );
     }
     variables.extend([
         Variable::f64s("pressure", PRESSURE, Causality::Input, &[0.0; MAX_DOF])
@@ -104,20 +155,26 @@ pub struct ArmInstance {
 
 impl ArmInstance {
     pub fn build(model: Model, params: &Values) -> Result<ArmInstance, String> {
-        let mut p = ArmParams::default();
+        let mut p = ArmParams::for_model(model);
         let sections = params.i64(SECTIONS);
         if !(1..=MAX_SECTIONS as i64).contains(&sections) {
-            return Err(format!("parameter 'sections' must be in 1..={MAX_SECTIONS}, got {sections}"));
+            return Err(format!(
+                "parameter 'sections' must be in 1..={MAX_SECTIONS}, got {sections}"
+            ));
         }
         p.sections = sections as usize;
         let quad = params.i64(QUAD_ORDER);
-        p.quad_order = usize::try_from(quad).map_err(|_| format!("parameter 'quad_order' must be positive, got {quad}"))?;
+        p.quad_order = usize::try_from(quad)
+            .map_err(|_| format!("parameter 'quad_order' must be positive, got {quad}"))?;
         for (vr, _, _, _) in F64_PARAMS {
             *field(&mut p, vr) = params.f64(vr);
         }
         let dof = p.dof();
         let arm = Arm::new(p, model).map_err(|e| e.to_string())?;
-        Ok(ArmInstance { arm, pressures: vec![0.0; dof] })
+        Ok(ArmInstance {
+            arm,
+            pressures: vec![0.0; dof],
+        })
     }
 
     pub fn step(&mut self, vars: &Values, h: f64) -> Result<(), String> {
@@ -152,12 +209,20 @@ macro_rules! export_arm {
 
         impl $crate::plugin::physrc_abi::Component for $ty {
             fn info() -> $crate::plugin::physrc_abi::ComponentInfo {
-                $crate::plugin::info($id, $name, $description)
+                $crate::plugin::info($model, $id, $name, $description)
             }
-            fn build(params: &$crate::plugin::physrc_abi::Values, _start_time: f64) -> Result<Self, String> {
+            fn build(
+                params: &$crate::plugin::physrc_abi::Values,
+                _start_time: f64,
+            ) -> Result<Self, String> {
                 $crate::plugin::ArmInstance::build($model, params).map($ty)
             }
-            fn step(&mut self, vars: &$crate::plugin::physrc_abi::Values, _t: f64, h: f64) -> Result<(), String> {
+            fn step(
+                &mut self,
+                vars: &$crate::plugin::physrc_abi::Values,
+                _t: f64,
+                h: f64,
+            ) -> Result<(), String> {
                 self.0.step(vars, h)
             }
             fn write_outputs(&self, vars: &mut $crate::plugin::physrc_abi::Values) {

@@ -1,0 +1,366 @@
+//! The simulated arm: state, communication step with internal substeps,
+//! outputs and energies. This is the API the plugin wrappers use.
+
+use crate::dynamics::{Dynamics, Terms};
+use crate::error::ArmError;
+use crate::forces::{actuation_force, Springs};
+use crate::integrator::{Integrator, SecondOrderSystem, Stats, StepFailure};
+use crate::kinematics::tip_positions;
+use crate::linalg::{Mat, Vect};
+use crate::params::{ArmParams, Model, MAX_DOF};
+
+/// How far outside [l_min, l_max] a PMA may be pushed before the run is
+/// declared diverged (m). The walls stop it within ~1 mm at full force.
+const DIVERGENCE_MARGIN: f64 = 0.05;
+
+/// One arm instance (no heap allocation after construction).
+#[derive(Clone)]
+pub struct Arm {
+    params: ArmParams,
+    dynamics: Dynamics,
+    springs: Springs,
+    integrator: Integrator,
+    terms: Terms,
+    q: Vect,
+    qd: Vect,
+    t: f64,
+    force: Vect,
+    tips: Vect,
+}
+
+/// The arm's ODE with the actuation force held over a step.
+struct ArmSystem<'a> {
+    n: usize,
+    dynamics: &'a Dynamics,
+    springs: &'a Springs,
+    damping: f64,
+    force: &'a Vect,
+    terms: &'a mut Terms,
+}
+
+impl SecondOrderSystem for ArmSystem<'_> {
+    fn dim(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn eval(&mut self, q: &Vect, v: &Vect, mass: &mut Mat, rhs: &mut Vect) {
+        let t = &mut *self.terms;
+        self.dynamics.eval_into(
+            q,
+            v,
+            mass,
+            &mut t.coriolis,
+            &mut t.gravity,
+            &mut t.v_gravity,
+        );
+        for i in 0..self.n {
+            rhs[i] = self.force[i]
+                - t.coriolis[i]
+                - t.gravity[i]
+                - self.damping * v[i]
+                - self.springs.force(q[i]).0;
+        }
+    }
+
+    fn damping(&self, out: &mut Vect) {
+        out[..self.n].fill(self.damping);
+    }
+
+    fn stiffness(&self, q: &Vect, out: &mut Vect) {
+        for i in 0..self.n {
+            out[i] = self.springs.force(q[i]).1;
+        }
+    }
+}
+
+impl Arm {
+    /// A new arm at rest in its hanging equilibrium with all pressures in the
+    /// dead zone. Fails with the offending field if `params` is invalid.
+    pub fn new(params: ArmParams, model: Model) -> Result<Self, ArmError> {
+        params.validate()?;
+        let dynamics = Dynamics::new(&params, model);
+        let springs = Springs::new(&params);
+        let mut arm = Self {
+            dynamics,
+            springs,
+            integrator: Integrator::new(params.tolerance, params.max_step),
+            terms: Terms::default(),
+            q: [0.0; MAX_DOF],
+            qd: [0.0; MAX_DOF],
+            t: 0.0,
+            force: [0.0; MAX_DOF],
+            tips: [0.0; MAX_DOF],
+            params,
+        };
+        arm.reset();
+        Ok(arm)
+    }
+
+    /// Back to the initial state: t = 0, at rest, straight and hanging. Each
+    /// section's PMAs then carry the weight below the section's middle:
+    /// l_ij = m g (N − i + ½) / (3k) for section i = 1..N (exact static
+    /// equilibrium of the straight pose, which lies inside the walls).
+    pub fn reset(&mut self) {
+        let p = &self.params;
+        let n = p.sections;
+        self.q = [0.0; MAX_DOF];
+        self.qd = [0.0; MAX_DOF];
+        for i in 0..n {
+            let carried = p.mass * p.gravity * ((n - i) as f64 - 0.5);
+            let l = carried / (3.0 * p.stiffness);
+            self.q[3 * i..3 * i + 3].fill(l);
+        }
+        self.t = 0.0;
+        self.force = [0.0; MAX_DOF];
+        self.integrator.reset();
+        self.update_tips();
+    }
+
+    /// The parameters this arm was built with.
+    pub fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// The mass model.
+    pub fn model(&self) -> Model {
+        self.dynamics.model()
+    }
+
+    /// The dynamics (for validation: M, C q̇, G at any state).
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+
+    /// Number of joint variables = number of pressure inputs (3N).
+    pub fn dof(&self) -> usize {
+        self.params.dof()
+    }
+
+    /// Length of the flat state vector (9N + 2): q (3N), q̇ (3N), t, the
+    /// integrator's next step size, and the PMA forces held over the last step
+    /// (3N; the next step restarts small only if its forces differ). Restoring
+    /// it continues a run bit-identically.
+    pub fn state_len(&self) -> usize {
+        3 * self.dof() + 2
+    }
+
+    /// Accepted and rejected internal steps since construction or reset.
+    pub fn stats(&self) -> Stats {
+        self.integrator.stats
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// PMA length changes q (m), 3N values, section-major.
+    pub fn q(&self) -> &[f64] {
+        &self.q[..self.dof()]
+    }
+
+    /// PMA length rates q̇ (m/s).
+    pub fn qdot(&self) -> &[f64] {
+        &self.qd[..self.dof()]
+    }
+
+    /// Tip positions of all sections in the base frame (m), [x1, y1, z1, x2, ...].
+    pub fn tips(&self) -> &[f64] {
+        &self.tips[..self.dof()]
+    }
+
+    /// Kinetic energy ½ q̇ᵀ M q̇ (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        self.dynamics.kinetic_energy(self.q(), self.qdot())
+    }
+
+    /// Potential energy V_g + V_e + wall energy (J); V_g = −Σ m g·p̄ is 0 at
+    /// the base.
+    pub fn potential_energy(&self) -> f64 {
+        let t = self.dynamics.terms(self.q(), self.qdot());
+        t.v_gravity
+            + self
+                .q()
+                .iter()
+                .map(|&l| self.springs.energy(l))
+                .sum::<f64>()
+    }
+
+    /// Wall part of the potential energy (J): nonzero only outside [l_min, l_max].
+    pub fn wall_energy(&self) -> f64 {
+        self.q().iter().map(|&l| self.springs.wall_energy(l)).sum()
+    }
+
+    /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N)] into `out` (length [`Self::state_len`]).
+    pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
+        let n = self.dof();
+        if out.len() != self.state_len() {
+            return Err(ArmError::InvalidInput(format!(
+                "state buffer needs {} values, got {}",
+                self.state_len(),
+                out.len()
+            )));
+        }
+        out[..n].copy_from_slice(self.q());
+        out[n..2 * n].copy_from_slice(self.qdot());
+        out[2 * n] = self.t;
+        out[2 * n + 1] = self.integrator.next_step();
+        out[2 * n + 2..].copy_from_slice(&self.force[..n]);
+        Ok(())
+    }
+
+    /// The state as a new vector (convenience).
+    pub fn state_vec(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.state_len()];
+        self.state(&mut v).expect("length matches");
+        v
+    }
+
+    /// Restores a state written by [`Self::state`].
+    pub fn set_state(&mut self, s: &[f64]) -> Result<(), ArmError> {
+        let n = self.dof();
+        if s.len() != self.state_len() {
+            return Err(ArmError::InvalidInput(format!(
+                "state needs {} values, got {}",
+                self.state_len(),
+                s.len()
+            )));
+        }
+        if let Some(i) = s.iter().position(|x| !x.is_finite()) {
+            return Err(ArmError::InvalidInput(format!(
+                "state value {i} is not finite ({})",
+                s[i]
+            )));
+        }
+        self.check_range(&s[..n]).map_err(ArmError::InvalidInput)?;
+        if s[2 * n + 1] <= 0.0 {
+            return Err(ArmError::InvalidInput(format!(
+                "next step size must be > 0, got {}",
+                s[2 * n + 1]
+            )));
+        }
+        self.q[..n].copy_from_slice(&s[..n]);
+        self.qd[..n].copy_from_slice(&s[n..2 * n]);
+        if let Some(i) = s[2 * n + 2..].iter().position(|&f| f < 0.0) {
+            return Err(ArmError::InvalidInput(format!(
+                "held PMA force {i} must be >= 0, got {}",
+                s[2 * n + 2 + i]
+            )));
+        }
+        self.t = s[2 * n];
+        self.integrator.set_next_step(s[2 * n + 1]);
+        self.force[..n].copy_from_slice(&s[2 * n + 2..]);
+        self.update_tips();
+        Ok(())
+    }
+
+    /// Sets q and q̇ directly (t unchanged); for tests and initial conditions.
+    pub fn set_q_qdot(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ArmError> {
+        let mut s = vec![0.0; self.state_len()];
+        let n = self.dof();
+        if q.len() != n || qd.len() != n {
+            return Err(ArmError::InvalidInput(format!(
+                "q and q̇ need {n} values each"
+            )));
+        }
+        s[..n].copy_from_slice(q);
+        s[n..2 * n].copy_from_slice(qd);
+        s[2 * n] = self.t;
+        s[2 * n + 1] = self.integrator.next_step();
+        s[2 * n + 2..].copy_from_slice(&self.force[..n]);
+        self.set_state(&s)
+    }
+
+    /// PMA forces F (N) for the given gauge pressures (Pa), 3N each.
+    pub fn actuation(&self, pressures: &[f64], out: &mut [f64]) {
+        for (f, &p) in out.iter_mut().zip(pressures) {
+            *f = actuation_force(&self.params, p);
+        }
+    }
+
+    /// Advances the state by the communication step `h` (s) with the 3N gauge
+    /// pressures (Pa) held constant, in ceil(h / max_step) equal substeps.
+    pub fn step(&mut self, pressures: &[f64], h: f64) -> Result<(), ArmError> {
+        let n = self.dof();
+        if pressures.len() != n {
+            return Err(ArmError::InvalidInput(format!(
+                "expected {n} pressures, got {}",
+                pressures.len()
+            )));
+        }
+        if let Some(i) = pressures.iter().position(|p| !p.is_finite()) {
+            return Err(ArmError::InvalidInput(format!(
+                "pressure {i} is not finite ({})",
+                pressures[i]
+            )));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(ArmError::InvalidInput(format!(
+                "step size must be finite and > 0, got {h}"
+            )));
+        }
+        let mut changed = false;
+        for i in 0..n {
+            let f = actuation_force(&self.params, pressures[i]);
+            changed |= f != self.force[i];
+            self.force[i] = f;
+        }
+        let mut sys = ArmSystem {
+            n,
+            dynamics: &self.dynamics,
+            springs: &self.springs,
+            damping: self.params.damping,
+            force: &self.force,
+            terms: &mut self.terms,
+        };
+        let t0 = self.t;
+        let (mut q, mut qd) = (self.q, self.qd);
+        let result = self
+            .integrator
+            .advance(&mut sys, &mut q, &mut qd, h, changed);
+        if let Err((failure, reached)) = result {
+            let reason = match failure {
+                StepFailure::NonFinite => "state became non-finite",
+                StepFailure::NotPositiveDefinite => {
+                    "mass or iteration matrix not positive definite"
+                }
+                StepFailure::StepTooSmall => "step size fell below 1e-9 s",
+            };
+            return Err(ArmError::Diverged {
+                time: t0 + reached,
+                reason: reason.into(),
+            });
+        }
+        if let Err(reason) = self.check_range(&q[..n]) {
+            return Err(ArmError::Diverged {
+                time: t0 + h,
+                reason,
+            });
+        }
+        self.q = q;
+        self.qd = qd;
+        self.t = t0 + h;
+        self.update_tips();
+        Ok(())
+    }
+
+    /// Rejects PMA lengths far beyond the walls (or anywhere near folding a section to zero length).
+    fn check_range(&self, q: &[f64]) -> Result<(), String> {
+        let p = &self.params;
+        let lo = (p.l_min - DIVERGENCE_MARGIN).max(-0.9 * p.length);
+        let hi = p.l_max + DIVERGENCE_MARGIN;
+        match q.iter().position(|&l| !(lo..=hi).contains(&l)) {
+            Some(i) => Err(format!(
+                "PMA {i} length change {} m is outside [{lo}, {hi}] m",
+                q[i]
+            )),
+            None => Ok(()),
+        }
+    }
+
+    fn update_tips(&mut self) {
+        let n = self.dof();
+        tip_positions(&self.params, &self.q[..n], &mut self.tips[..n]);
+    }
+}

@@ -1,0 +1,535 @@
+//! Time integration of M(q) q̈ = g(q, q̇), g = F − C q̇ − D q̇ − G − K(q).
+//!
+//! # Scheme
+//! Linearly implicit Rosenbrock–W method **ROS34PW2** (Rang & Angermann 2005,
+//! BIT 45:761): 4 stages, order 3, L-stable, stiffly accurate, with an
+//! embedded order-2 solution for error control. As a W-method it keeps order
+//! 3 for *any* approximation A of the Jacobian; we use the stiff linear part:
+//!
+//! ```text
+//!   y = (q, v),  y' = f(y) = (v, M(q)⁻¹ g(q, v)),
+//!   A = [[0, I], [−M_n⁻¹ K_n, −M_n⁻¹ D]],
+//! ```
+//! with M_n = M(q_n), D = d·I and K_n = diag(dK/dl at q_n) (PMA stiffness k
+//! plus the linearized wall stiffness). Each stage solves (I − hγA) u = hγ r,
+//! i.e. one SPD solve with W = M_n + hγ D + (hγ)² K_n (factored once per step),
+//! after one Cholesky of M at the stage state for f itself. Gravity, Coriolis
+//! and the wall nonlinearity enter explicitly through f. L-stability removes
+//! the explicit limit of the overdamped fast modes (|λ| ≈ 2.3·10⁴ s⁻¹ with the
+//! defaults, RK4 would need h < 0.12 ms).
+//!
+//! # Step size
+//! Fixed steps are a poor fit for this drive. Each input jump (every τ) first
+//! sends the light directions of M through a nonlinear boundary layer
+//! (|q̇| ~ ΔF/d ≈ 1 m/s for ~0.1 ms, where the Coriolis terms and the
+//! q-dependence of M⁻¹D that A leaves out are large), then excites the near
+//! critically damped 5.6 Hz and overdamped 16–21 Hz modes for ~50 ms. Measured
+//! on the paper input (A = 6, τ = 0.125 s, worst readout node, relative RMS):
+//! one fixed 12.5 ms step per readout interval is 25 % off; grading the first
+//! interval after each jump brings that to ~1e-3; at d = 10 a fixed 12.5 ms
+//! step diverges. Hence the step is adapted: the embedded solution gives a
+//! local error estimate, scaled per component by `tolerance · 0.01 m` for q
+//! and `tolerance · 0.1 m/s` for q̇ (RMS norm), and the step follows the
+//! standard controller h ← h · clamp(0.9 · err^(−1/3), 0.2, 4), capped by
+//! `max_step`. Steps end exactly on communication points (the remaining
+//! interval is split into equal steps), and after an input change the next
+//! step starts at `JUMP_STEP`, which resolves the boundary layer without
+//! rejected steps. With the default tolerance 3·10⁻⁴ this takes ~310 steps per
+//! simulated second at τ = 0.125 s (~75 at τ = 1 s) for a worst-node error of
+//! ~5·10⁻⁴ (see `tests/accuracy.rs` and `examples/accuracy.rs`).
+//!
+//! Restoring (q, q̇, the next step size and the held input) restores the run
+//! exactly; results do not depend on wall-clock or thread count.
+
+use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
+use crate::params::MAX_DOF;
+
+/// A second-order system M(q) q̈ = g(q, q̇) with a known stiff linear part.
+pub trait SecondOrderSystem {
+    /// Number of coordinates (≤ MAX_DOF).
+    fn dim(&self) -> usize;
+    /// Mass matrix (full) and right-hand side g(q, v).
+    fn eval(&mut self, q: &Vect, v: &Vect, mass: &mut Mat, rhs: &mut Vect);
+    /// Diagonal damping of the stiff linear part (D).
+    fn damping(&self, out: &mut Vect);
+    /// Diagonal stiffness of the stiff linear part at q (K_n).
+    fn stiffness(&self, q: &Vect, out: &mut Vect);
+}
+
+/// Why a step failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepFailure {
+    /// M at a stage, or the iteration matrix, was not positive definite.
+    NotPositiveDefinite,
+    /// A stage or the result is not finite.
+    NonFinite,
+    /// The step size controller went below its floor (stiffness it cannot resolve).
+    StepTooSmall,
+}
+
+const MAX_STAGES: usize = 4;
+
+/// Rosenbrock–W tableau in transformed form (Hairer & Wanner IV.7):
+/// (1/(hγ) − A) u_i = f(y + Σ a_ij u_j) + Σ (c_ij / h) u_j, y⁺ = y + Σ m_i u_i,
+/// local error estimate Σ e_i u_i.
+#[derive(Clone, Copy, Debug)]
+pub struct RosenbrockW {
+    stages: usize,
+    gamma: f64,
+    a: [[f64; MAX_STAGES]; MAX_STAGES],
+    c: [[f64; MAX_STAGES]; MAX_STAGES],
+    m: [f64; MAX_STAGES],
+    e: [f64; MAX_STAGES],
+}
+
+impl RosenbrockW {
+    /// From the standard coefficients α (strictly lower), Γ (lower, diagonal γ),
+    /// weights b and embedded weights b̂.
+    pub fn from_standard(
+        stages: usize,
+        alpha: &[[f64; MAX_STAGES]; MAX_STAGES],
+        gam: &[[f64; MAX_STAGES]; MAX_STAGES],
+        b: &[f64; MAX_STAGES],
+        b_hat: &[f64; MAX_STAGES],
+    ) -> Self {
+        let s = stages;
+        // Γ⁻¹ by forward substitution (lower triangular).
+        let mut gi = [[0.0; MAX_STAGES]; MAX_STAGES];
+        for i in 0..s {
+            gi[i][i] = 1.0 / gam[i][i];
+            for j in 0..i {
+                let acc: f64 = (j..i).map(|k| gam[i][k] * gi[k][j]).sum();
+                gi[i][j] = -acc / gam[i][i];
+            }
+        }
+        let mut a = [[0.0; MAX_STAGES]; MAX_STAGES];
+        let mut c = [[0.0; MAX_STAGES]; MAX_STAGES];
+        let mut m = [0.0; MAX_STAGES];
+        let mut e = [0.0; MAX_STAGES];
+        for i in 0..s {
+            for j in 0..i {
+                a[i][j] = (0..s).map(|k| alpha[i][k] * gi[k][j]).sum();
+                c[i][j] = -gi[i][j];
+            }
+        }
+        for j in 0..s {
+            m[j] = (0..s).map(|i| b[i] * gi[i][j]).sum();
+            e[j] = m[j] - (0..s).map(|i| b_hat[i] * gi[i][j]).sum::<f64>();
+        }
+        Self {
+            stages,
+            gamma: gam[0][0],
+            a,
+            c,
+            m,
+            e,
+        }
+    }
+
+    /// ROS34PW2 (Rang & Angermann 2005): order 3 (also as W-method), L-stable,
+    /// stiffly accurate; embedded order 2. Coefficients as published.
+    #[allow(clippy::excessive_precision)]
+    pub fn ros34pw2() -> Self {
+        let g = 4.358_665_215_084_590e-1;
+        let alpha = [
+            [0.0; 4],
+            [8.717_330_430_169_180e-1, 0.0, 0.0, 0.0],
+            [
+                8.445_706_001_536_942e-1,
+                -1.129_906_423_648_418e-1,
+                0.0,
+                0.0,
+            ],
+            [0.0, 0.0, 1.0, 0.0],
+        ];
+        let gam = [
+            [g, 0.0, 0.0, 0.0],
+            [-8.717_330_430_169_180e-1, g, 0.0, 0.0],
+            [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, g, 0.0],
+            [
+                2.421_238_070_609_535e-1,
+                -1.223_250_583_904_515,
+                5.452_602_553_351_021e-1,
+                g,
+            ],
+        ];
+        let b = [
+            2.421_238_070_609_535e-1,
+            -1.223_250_583_904_515,
+            1.545_260_255_335_102,
+            g,
+        ];
+        let b_hat = [
+            3.781_090_314_581_937e-1,
+            -9.604_229_221_242_318e-2,
+            0.5,
+            2.179_332_607_542_295e-1,
+        ];
+        Self::from_standard(4, &alpha, &gam, &b, &b_hat)
+    }
+
+    /// Number of stages (= evaluations of f per step).
+    pub fn stages(&self) -> usize {
+        self.stages
+    }
+}
+
+/// Scratch space of one integrator (stack-sized, reused every step).
+#[derive(Clone)]
+pub struct Workspace {
+    uq: [Vect; MAX_STAGES],
+    uv: [Vect; MAX_STAGES],
+    mass_n: Mat,
+    mass_s: Mat,
+    chol_s: Mat,
+    chol_w: Mat,
+    kdiag: Vect,
+    ddiag: Vect,
+    /// Local error estimate of the last step, position part.
+    pub err_q: Vect,
+    /// Local error estimate of the last step, velocity part.
+    pub err_v: Vect,
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self {
+            uq: [[0.0; MAX_DOF]; MAX_STAGES],
+            uv: [[0.0; MAX_DOF]; MAX_STAGES],
+            mass_n: ZERO_MAT,
+            mass_s: ZERO_MAT,
+            chol_s: ZERO_MAT,
+            chol_w: ZERO_MAT,
+            kdiag: [0.0; MAX_DOF],
+            ddiag: [0.0; MAX_DOF],
+            err_q: [0.0; MAX_DOF],
+            err_v: [0.0; MAX_DOF],
+        }
+    }
+}
+
+impl RosenbrockW {
+    /// One step of size h from (q, v): writes the new state into (q1, v1) and
+    /// the local error estimate into `ws.err_q`, `ws.err_v`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step<S: SecondOrderSystem>(
+        &self,
+        sys: &mut S,
+        q: &Vect,
+        v: &Vect,
+        h: f64,
+        ws: &mut Workspace,
+        q1: &mut Vect,
+        v1: &mut Vect,
+    ) -> Result<(), StepFailure> {
+        let n = sys.dim();
+        let sg = h * self.gamma;
+        let inv_h = 1.0 / h;
+        sys.damping(&mut ws.ddiag);
+        sys.stiffness(q, &mut ws.kdiag);
+
+        let mut g = [0.0; MAX_DOF];
+        let mut yq = *q;
+        let mut yv = *v;
+        for i in 0..self.stages {
+            if i > 0 {
+                for k in 0..n {
+                    let (mut dq, mut dv) = (0.0, 0.0);
+                    for j in 0..i {
+                        dq += self.a[i][j] * ws.uq[j][k];
+                        dv += self.a[i][j] * ws.uv[j][k];
+                    }
+                    yq[k] = q[k] + dq;
+                    yv[k] = v[k] + dv;
+                }
+            }
+            // f at the stage: velocity part yv; M_n times the acceleration part M_s⁻¹ g_s.
+            let mut mz = [0.0; MAX_DOF];
+            if i == 0 {
+                sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
+                for k in 0..n {
+                    ws.mass_s[k][..n].copy_from_slice(&ws.mass_n[k][..n]);
+                    ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
+                }
+                cholesky(&ws.mass_s, n, &mut ws.chol_w)
+                    .map_err(|_| StepFailure::NotPositiveDefinite)?;
+                mz[..n].copy_from_slice(&g[..n]);
+            } else {
+                sys.eval(&yq, &yv, &mut ws.mass_s, &mut g);
+                cholesky(&ws.mass_s, n, &mut ws.chol_s)
+                    .map_err(|_| StepFailure::NotPositiveDefinite)?;
+                chol_solve(&ws.chol_s, n, &mut g);
+                mat_vec(&ws.mass_n, n, &g, &mut mz);
+            }
+            // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts.
+            let mut rq = yv;
+            let mut cv = [0.0; MAX_DOF];
+            for j in 0..i {
+                let cij = self.c[i][j] * inv_h;
+                for k in 0..n {
+                    rq[k] += cij * ws.uq[j][k];
+                    cv[k] += cij * ws.uv[j][k];
+                }
+            }
+            // (M_n + sg D + sg² K) u_v = sg M_n r_v − sg² K r_q,  u_q = sg (r_q + u_v).
+            let mut mcv = [0.0; MAX_DOF];
+            if i > 0 {
+                mat_vec(&ws.mass_n, n, &cv, &mut mcv);
+            }
+            let mut rhs = [0.0; MAX_DOF];
+            for k in 0..n {
+                rhs[k] = sg * (mz[k] + mcv[k]) - sg * sg * ws.kdiag[k] * rq[k];
+            }
+            chol_solve(&ws.chol_w, n, &mut rhs);
+            for k in 0..n {
+                ws.uv[i][k] = rhs[k];
+                ws.uq[i][k] = sg * (rq[k] + rhs[k]);
+            }
+        }
+        let mut finite = true;
+        for k in 0..n {
+            let (mut dq, mut dv, mut eq, mut ev) = (0.0, 0.0, 0.0, 0.0);
+            for i in 0..self.stages {
+                dq += self.m[i] * ws.uq[i][k];
+                dv += self.m[i] * ws.uv[i][k];
+                eq += self.e[i] * ws.uq[i][k];
+                ev += self.e[i] * ws.uv[i][k];
+            }
+            q1[k] = q[k] + dq;
+            v1[k] = v[k] + dv;
+            ws.err_q[k] = eq;
+            ws.err_v[k] = ev;
+            finite &= q1[k].is_finite() && v1[k].is_finite();
+        }
+        if finite {
+            Ok(())
+        } else {
+            Err(StepFailure::NonFinite)
+        }
+    }
+}
+
+/// Position scale of the error norm (m): 1 cm of PMA length.
+const Q_SCALE: f64 = 0.01;
+/// Velocity scale of the error norm (m/s).
+const V_SCALE: f64 = 0.1;
+/// First step after an input change (s): resolves the fast transient.
+pub const JUMP_STEP: f64 = 3e-5;
+/// Below this step the controller gives up (s).
+const MIN_STEP: f64 = 1e-9;
+
+/// Counters of the adaptive driver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+}
+
+/// Adaptive step-size driver around [`RosenbrockW`].
+#[derive(Clone)]
+pub struct Integrator {
+    method: RosenbrockW,
+    tolerance: f64,
+    max_step: f64,
+    h: f64,
+    ws: Workspace,
+    /// Step counters since construction or [`Self::reset`].
+    pub stats: Stats,
+}
+
+impl Integrator {
+    /// Driver with the given error tolerance and step cap.
+    pub fn new(tolerance: f64, max_step: f64) -> Self {
+        Self {
+            method: RosenbrockW::ros34pw2(),
+            tolerance,
+            max_step,
+            h: JUMP_STEP,
+            ws: Workspace::default(),
+            stats: Stats::default(),
+        }
+    }
+
+    /// Step size the next step will try (s).
+    pub fn next_step(&self) -> f64 {
+        self.h
+    }
+
+    /// Sets the step size the next step will try (checkpoint restore).
+    pub fn set_next_step(&mut self, h: f64) {
+        self.h = h;
+    }
+
+    /// Forgets the step size history (next step starts at `JUMP_STEP`).
+    pub fn reset(&mut self) {
+        self.h = JUMP_STEP;
+        self.stats = Stats::default();
+    }
+
+    /// Advances (q, v) by `duration`. `input_changed` says the forcing changed
+    /// at the start of this interval (so the step restarts small). On error
+    /// (q, v) hold the last accepted state and the time reached is returned.
+    pub fn advance<S: SecondOrderSystem>(
+        &mut self,
+        sys: &mut S,
+        q: &mut Vect,
+        v: &mut Vect,
+        duration: f64,
+        input_changed: bool,
+    ) -> Result<(), (StepFailure, f64)> {
+        let n = sys.dim();
+        if input_changed {
+            self.h = self.h.min(JUMP_STEP);
+        }
+        let mut done = 0.0;
+        let (mut q1, mut v1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        while done < duration {
+            let rem = duration - done;
+            let h_want = self.h.min(self.max_step);
+            // Equal steps to the end of the interval; the tolerance avoids a sliver step.
+            let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
+            let h = rem / steps_left;
+            match self
+                .method
+                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1)
+            {
+                Ok(()) => {}
+                Err(StepFailure::NonFinite) | Err(StepFailure::NotPositiveDefinite)
+                    if h > 1e3 * MIN_STEP =>
+                {
+                    // A too-long step can leave the physical range: retry shorter.
+                    self.stats.rejected += 1;
+                    self.h = h * 0.2;
+                    continue;
+                }
+                Err(e) => return Err((e, done)),
+            }
+            let mut sum = 0.0;
+            for k in 0..n {
+                let eq = self.ws.err_q[k] / (self.tolerance * Q_SCALE);
+                let ev = self.ws.err_v[k] / (self.tolerance * V_SCALE);
+                sum += eq * eq + ev * ev;
+            }
+            let err = (sum / (2 * n) as f64).sqrt();
+            let fac = if err > 0.0 {
+                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 4.0)
+            } else {
+                4.0
+            };
+            if err <= 1.0 {
+                *q = q1;
+                *v = v1;
+                done = if steps_left == 1.0 {
+                    duration
+                } else {
+                    done + h
+                };
+                self.stats.accepted += 1;
+                // Do not let the forced shortening at the interval end shrink the history.
+                self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
+            } else {
+                self.stats.rejected += 1;
+                self.h = h * fac;
+            }
+            if self.h < MIN_STEP {
+                return Err((StepFailure::StepTooSmall, done));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two coupled nonlinear oscillators with configuration-dependent mass; the
+    /// "stiff part" given to the method is deliberately wrong (W-method
+    /// property: order 3 for any A, in the non-stiff regime — with hλ ≫ 1 the
+    /// order reduces, which is why the arm uses step-size control).
+    struct Toy {
+        k_guess: f64,
+    }
+
+    impl SecondOrderSystem for Toy {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn eval(&mut self, q: &Vect, v: &Vect, m: &mut Mat, g: &mut Vect) {
+            m[0][0] = 1.0 + 0.5 * q[1] * q[1];
+            m[0][1] = 0.02 * q[0];
+            m[1][0] = m[0][1];
+            m[1][1] = 0.5;
+            g[0] = -q[0] - 0.5 * q[0].powi(3) - 0.1 * v[0] + 0.3 * v[1] * v[1];
+            g[1] = -40.0 * q[1] - 5.0 * v[1] + 0.2 * q[0];
+        }
+        fn damping(&self, out: &mut Vect) {
+            out[0] = 0.1;
+            out[1] = 5.0;
+        }
+        fn stiffness(&self, _q: &Vect, out: &mut Vect) {
+            out[0] = self.k_guess;
+            out[1] = 40.0 * self.k_guess;
+        }
+    }
+
+    fn run(h: f64, k_guess: f64) -> f64 {
+        let rw = RosenbrockW::ros34pw2();
+        let mut sys = Toy { k_guess };
+        let mut ws = Workspace::default();
+        let mut q = [0.0; MAX_DOF];
+        let mut v = [0.0; MAX_DOF];
+        q[0] = 1.0;
+        q[1] = 0.1;
+        let (mut q1, mut v1) = (q, v);
+        for _ in 0..(2.0 / h).round() as usize {
+            rw.step(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+                .unwrap();
+            q = q1;
+            v = v1;
+        }
+        q[0]
+    }
+
+    #[test]
+    fn ros34pw2_is_third_order_even_with_a_wrong_jacobian() {
+        for &k_guess in &[1.0, 3.0, 0.0] {
+            let reference = run(1e-4, k_guess);
+            let e1 = (run(0.02, k_guess) - reference).abs();
+            let e2 = (run(0.01, k_guess) - reference).abs();
+            let order = (e1 / e2).log2();
+            assert!(
+                order > 2.6 && order < 3.6,
+                "k_guess {k_guess}: errors {e1:e} {e2:e}, order {order}"
+            );
+        }
+    }
+
+    #[test]
+    fn transformed_weights_are_consistent() {
+        // Stiffly accurate: the last stage's transformed weight is 1, and the
+        // embedded method is consistent (Σ b̂ = 1 ⇒ error weights annihilate
+        // a constant-rate solution; checked through the toy's order above).
+        let rw = RosenbrockW::ros34pw2();
+        assert!((rw.m[3] - 1.0).abs() < 1e-12, "{:?}", rw.m);
+        assert!(rw.e.iter().any(|&x| x.abs() > 1e-3));
+    }
+
+    #[test]
+    fn adaptive_driver_meets_tolerance_on_toy() {
+        let mut sys = Toy { k_guess: 1.0 };
+        let mut q = [0.0; MAX_DOF];
+        let mut v = [0.0; MAX_DOF];
+        q[0] = 1.0;
+        q[1] = 0.1;
+        let mut int = Integrator::new(1e-4, 0.1);
+        for _ in 0..20 {
+            int.advance(&mut sys, &mut q, &mut v, 0.1, false).unwrap();
+        }
+        let reference = run(1e-4, 1.0);
+        assert!((q[0] - reference).abs() < 1e-4, "{} vs {reference}", q[0]);
+        assert!(int.stats.accepted > 10);
+    }
+}

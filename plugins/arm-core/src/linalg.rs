@@ -1,0 +1,96 @@
+//! Dense symmetric positive definite algebra on fixed-size stack storage of
+//! dimension ≤ MAX_DOF, used with a run-time size n (no heap, no generics).
+
+use crate::params::MAX_DOF;
+
+/// Square matrix storage; only the leading n×n block is used.
+pub type Mat = [[f64; MAX_DOF]; MAX_DOF];
+/// Vector storage; only the leading n entries are used.
+pub type Vect = [f64; MAX_DOF];
+
+/// Zero matrix.
+pub const ZERO_MAT: Mat = [[0.0; MAX_DOF]; MAX_DOF];
+
+/// Cholesky factor L (lower, A = L Lᵀ) of the leading n×n block of `a`.
+/// Reads only the lower triangle of `a`. Stores 1/L_ii on the diagonal of `l`
+/// (the solves multiply instead of dividing). Fails if `a` is not positive definite.
+#[inline]
+pub fn cholesky(a: &Mat, n: usize, l: &mut Mat) -> Result<(), usize> {
+    for j in 0..n {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
+            return Err(j);
+        }
+        let inv = 1.0 / d.sqrt();
+        l[j][j] = inv;
+        for i in j + 1..n {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    Ok(())
+}
+
+/// Solves (L Lᵀ) x = b in place, with `l` from [`cholesky`].
+#[inline]
+pub fn chol_solve(l: &Mat, n: usize, b: &mut Vect) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * b[k];
+        }
+        b[i] = s * l[i][i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k][i] * b[k];
+        }
+        b[i] = s * l[i][i];
+    }
+}
+
+/// y = A x for a full (both triangles filled) matrix.
+#[inline]
+pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
+    for i in 0..n {
+        let mut s = 0.0;
+        for k in 0..n {
+            s += a[i][k] * x[k];
+        }
+        y[i] = s;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_spd_system_and_rejects_indefinite() {
+        let n = 5;
+        let mut a = ZERO_MAT;
+        for i in 0..n {
+            for j in 0..n {
+                a[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let mut l = ZERO_MAT;
+        cholesky(&a, n, &mut l).unwrap();
+        let x: Vect = std::array::from_fn(|i| (i as f64).sin());
+        let mut b = [0.0; MAX_DOF];
+        mat_vec(&a, n, &x, &mut b);
+        chol_solve(&l, n, &mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-13);
+        }
+        a[2][2] = -1.0;
+        assert_eq!(cholesky(&a, n, &mut l), Err(2));
+    }
+}

@@ -1,0 +1,189 @@
+//! The API contract the plugin wrappers rely on: validation messages, input
+//! checks, state round trip, reset, divergence as an error.
+
+// Numeric checks read best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
+use physrc_arm::{Arm, ArmError, ArmParams, Model};
+
+#[test]
+fn invalid_parameters_name_the_field() {
+    let cases: Vec<(ArmParams, &str)> = vec![
+        (
+            ArmParams {
+                sections: 0,
+                ..Default::default()
+            },
+            "sections",
+        ),
+        (
+            ArmParams {
+                sections: 9,
+                ..Default::default()
+            },
+            "sections",
+        ),
+        (
+            ArmParams {
+                mass: -1.0,
+                ..Default::default()
+            },
+            "mass",
+        ),
+        (
+            ArmParams {
+                damping: f64::NAN,
+                ..Default::default()
+            },
+            "damping",
+        ),
+        (
+            ArmParams {
+                p_max: 50e3,
+                ..Default::default()
+            },
+            "p_max",
+        ),
+        (
+            ArmParams {
+                quad_order: 0,
+                ..Default::default()
+            },
+            "quad_order",
+        ),
+        (
+            ArmParams {
+                tolerance: 0.0,
+                ..Default::default()
+            },
+            "tolerance",
+        ),
+        (
+            ArmParams {
+                l_min: 0.01,
+                ..Default::default()
+            },
+            "l_min/l_max",
+        ),
+    ];
+    for (p, field) in cases {
+        match Arm::new(p, Model::Integral) {
+            Err(ArmError::InvalidParam { field: f, reason }) => {
+                assert_eq!(f, field);
+                assert!(!reason.is_empty());
+            }
+            other => panic!("expected InvalidParam for {field}, got {:?}", other.err()),
+        }
+    }
+    for n in 1..=4 {
+        let arm = Arm::new(
+            ArmParams {
+                sections: n,
+                ..Default::default()
+            },
+            Model::Integral,
+        )
+        .unwrap();
+        assert_eq!(arm.tips().len(), 3 * n);
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors_and_leave_the_state_alone() {
+    let mut arm = Arm::new(ArmParams::default(), Model::Cog).unwrap();
+    let before = arm.state_vec();
+    assert!(matches!(
+        arm.step(&[0.0; 8], 0.01),
+        Err(ArmError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        arm.step(&[f64::NAN; 9], 0.01),
+        Err(ArmError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        arm.step(&[0.0; 9], 0.0),
+        Err(ArmError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        arm.step(&[0.0; 9], f64::INFINITY),
+        Err(ArmError::InvalidInput(_))
+    ));
+    assert!(arm.set_state(&[0.0; 3]).is_err());
+    assert_eq!(arm.state_vec(), before);
+}
+
+#[test]
+fn state_round_trip_continues_bit_identically_and_reset_restores_rest() {
+    let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    let rest = arm.state_vec();
+    let p = [500e3, 150e3, 300e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..20 {
+        arm.step(&p, 0.0125).unwrap();
+    }
+    let snap = arm.state_vec();
+    assert_eq!(snap.len(), arm.state_len());
+    assert!((snap[18] - 0.25).abs() < 1e-12, "time is part of the state");
+    let mut a = arm.clone();
+    let mut b = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    b.set_state(&snap).unwrap();
+    // Same input as before the snapshot first (the held force is in the state),
+    // then a new one.
+    let p2 = [200e3, 400e3, 100e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for k in 0..20 {
+        let p2 = if k < 3 { p } else { p2 };
+        a.step(&p2, 0.0125).unwrap();
+        b.step(&p2, 0.0125).unwrap();
+    }
+    assert_eq!(a.state_vec(), b.state_vec());
+    assert_eq!(a.tips(), b.tips());
+    arm.reset();
+    assert_eq!(arm.state_vec(), rest);
+    // The rest pose is an equilibrium: nothing moves without input.
+    arm.step(&[0.0; 9], 1.0).unwrap();
+    let moved = arm
+        .q()
+        .iter()
+        .zip(&rest)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-12, "{moved}");
+}
+
+#[test]
+fn divergence_is_an_error_not_a_panic() {
+    // An absurd tolerance lets the controller take steps far beyond stability.
+    let p = ArmParams {
+        tolerance: 1e9,
+        max_step: 10.0,
+        damping: 0.0,
+        ..ArmParams::default()
+    };
+    let mut arm = Arm::new(p, Model::Integral).unwrap();
+    let before = arm.state_vec();
+    let mut result = Ok(());
+    for k in 0..200 {
+        let pr = if k % 2 == 0 {
+            [700e3, 100e3, 100e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        } else {
+            [100e3, 700e3, 100e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        };
+        result = arm.step(&pr, 5.0);
+        if result.is_err() {
+            break;
+        }
+    }
+    match result {
+        Err(ArmError::Diverged { time, reason }) => {
+            assert!(time.is_finite() && !reason.is_empty());
+            assert!(
+                arm.state_vec().iter().all(|x| x.is_finite()),
+                "last good state is kept"
+            );
+        }
+        other => panic!(
+            "expected divergence, got {other:?} (state {:?} -> {:?})",
+            before,
+            arm.state_vec()
+        ),
+    }
+}
