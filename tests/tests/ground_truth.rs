@@ -9,8 +9,7 @@ use common::{build, tempdir};
 use serde_json::Value;
 use std::process::Command;
 
-const NARMA_NAMES: &str =
-    r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
+const NARMA_NAMES: &str = r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
 
 /// A scenario around a model, with NARMA and Legendre tasks.
 fn scenario(model: &str, model_params: &str, drive: &str, nodes: &str, lambda: &str) -> String {
@@ -55,7 +54,11 @@ fn run(name: &str, text: &str) -> Value {
         .env("PHYSRC_PLUGIN_PATH", oracles)
         .output()
         .expect("physrc runs");
-    assert!(result.status.success(), "physrc run failed: {}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "physrc run failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
     let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
     let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
     assert_eq!(record["status"], "ok", "{record}");
@@ -63,16 +66,32 @@ fn run(name: &str, text: &str) -> Value {
 }
 
 fn capacity(record: &Value, field: &str) -> Vec<f64> {
-    record["capacities"][0][field].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+    record["capacities"][0][field]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
 }
 
 fn target<'a>(record: &'a Value, name: &str) -> &'a Value {
-    record["targets"].as_array().unwrap().iter().find(|t| t["name"] == name).expect("target present")
+    record["targets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == name)
+        .expect("target present")
 }
 
 #[test]
 fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
-    let text = scenario("delay-line", "taps = 64", "inputs = [\"u\"]\namplitude = 1.0", "\"y\"", "\"auto\"");
+    let text = scenario(
+        "delay-line",
+        "taps = 64",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"y\"",
+        "\"auto\"",
+    );
     let record = run("delay-line", &text);
     let c = capacity(&record, "capacity");
     assert!((c[0] - 51.0).abs() < 0.01, "C_1 = {}", c[0]);
@@ -91,23 +110,36 @@ fn narma2_regressors_fit_narma2_exactly() {
         "0",
     );
     let record = run("narma2", &text);
-    let nmse = target(&record, "NARMA2")["readout"]["nmse_var"].as_f64().unwrap();
+    let nmse = target(&record, "NARMA2")["readout"]["nmse_var"]
+        .as_f64()
+        .unwrap();
     assert!(nmse < 1e-8, "NARMA2 NMSE_var = {nmse}");
     // The same nodes cannot emulate NARMA3: the check discriminates.
-    let nmse3 = target(&record, "NARMA3")["readout"]["nmse_var"].as_f64().unwrap();
+    let nmse3 = target(&record, "NARMA3")["readout"]["nmse_var"]
+        .as_f64()
+        .unwrap();
     assert!(nmse3 > 1e-3, "NARMA3 NMSE_var = {nmse3}");
 }
 
 #[test]
 fn input_independent_noise_has_no_memory() {
-    let text = scenario("noise", "seed = 5", "inputs = [\"u\"]\namplitude = 1.0", "\"x\"", "\"auto\"");
+    let text = scenario(
+        "noise",
+        "seed = 5",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"x\"",
+        "\"auto\"",
+    );
     let record = run("noise", &text);
     let raw = capacity(&record, "capacity_raw");
     let c = capacity(&record, "capacity");
     assert!(raw[0] < 0.1, "raw C_1 summed over delays = {}", raw[0]);
     assert!(c[0] < 0.1, "C_1 = {}", c[0]);
     // The mean-only baseline predicts a constant, so its MF is exactly 0.
-    assert_eq!(target(&record, "NARMA2")["mean_only"]["mf"].as_f64(), Some(0.0));
+    assert_eq!(
+        target(&record, "NARMA2")["mean_only"]["mf"].as_f64(),
+        Some(0.0)
+    );
 }
 
 #[test]
@@ -125,5 +157,8 @@ fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
     let narma2 = target(&record, "NARMA2");
     let esn = narma2["readout"]["nmse_var"].as_f64().unwrap();
     let input_only = narma2["input_only"]["nmse_var"].as_f64().unwrap();
-    assert!(esn < 0.5 * input_only, "ESN NARMA2 NMSE_var {esn} vs input-only {input_only}");
+    assert!(
+        esn < 0.5 * input_only,
+        "ESN NARMA2 NMSE_var {esn} vs input-only {input_only}"
+    );
 }

@@ -44,10 +44,20 @@ fn run(dir: &Path, extra: &[&str]) {
 }
 
 fn run_scenario(scenario: &Path, out: &Path, extra: &[&str]) {
-    let mut args: Vec<&OsStr> = vec![OsStr::new("run"), scenario.as_os_str(), OsStr::new("--output"), out.as_os_str(), OsStr::new("-q")];
+    let mut args: Vec<&OsStr> = vec![
+        OsStr::new("run"),
+        scenario.as_os_str(),
+        OsStr::new("--output"),
+        out.as_os_str(),
+        OsStr::new("-q"),
+    ];
     args.extend(extra.iter().map(OsStr::new));
     let result = physrc(&args);
-    assert!(result.status.success(), "physrc run {extra:?} failed: {}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "physrc run {extra:?} failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
 }
 
 #[test]
@@ -69,7 +79,11 @@ fn sharded_and_merged_equals_whole() {
     std::fs::write(&scenario, SWEEP).unwrap();
     run_scenario(&scenario, &dir.join("whole"), &["--jobs", "2"]);
     for k in 1..=3 {
-        run_scenario(&scenario, &dir.join(format!("shard{k}")), &["--shard", &format!("{k}/3"), "--jobs", "1"]);
+        run_scenario(
+            &scenario,
+            &dir.join(format!("shard{k}")),
+            &["--shard", &format!("{k}/3"), "--jobs", "1"],
+        );
     }
     let shard1 = records(&dir.join("shard1"));
     assert_eq!(shard1.len(), 4, "a third of 12 trials");
@@ -82,7 +96,11 @@ fn sharded_and_merged_equals_whole() {
         OsStr::new("--output"),
         merged.as_os_str(),
     ]);
-    assert!(result.status.success(), "merge failed: {}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "merge failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
     assert_eq!(records(&merged), records(&dir.join("whole")));
     // An incomplete set of shards is reported, not silently accepted.
     let partial = physrc(&[
@@ -91,8 +109,15 @@ fn sharded_and_merged_equals_whole() {
         OsStr::new("--output"),
         dir.join("partial").as_os_str(),
     ]);
-    assert!(!partial.status.success(), "merging one of three shards must report missing trials");
-    assert!(String::from_utf8_lossy(&partial.stderr).contains("missing"), "{}", String::from_utf8_lossy(&partial.stderr));
+    assert!(
+        !partial.status.success(),
+        "merging one of three shards must report missing trials"
+    );
+    assert!(
+        String::from_utf8_lossy(&partial.stderr).contains("missing"),
+        "{}",
+        String::from_utf8_lossy(&partial.stderr)
+    );
 }
 
 #[test]

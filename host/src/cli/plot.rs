@@ -32,26 +32,48 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CliResult {
-    let text = std::fs::read_to_string(&args.csv).with_context(|| format!("cannot read {}", args.csv.display()))?;
+    let text = std::fs::read_to_string(&args.csv)
+        .with_context(|| format!("cannot read {}", args.csv.display()))?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header: Vec<&str> = lines.next().ok_or_else(|| anyhow!("{}: empty file", args.csv.display()))?.split(',').map(str::trim).collect();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| anyhow!("{}: empty file", args.csv.display()))?
+        .split(',')
+        .map(str::trim)
+        .collect();
     let column = |name: &str| {
         header.iter().position(|h| *h == name).ok_or_else(|| {
-            anyhow!("{}: no column '{name}' (columns: {})", args.csv.display(), header.join(", "))
+            anyhow!(
+                "{}: no column '{name}' (columns: {})",
+                args.csv.display(),
+                header.join(", ")
+            )
         })
     };
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for (i, line) in lines.enumerate() {
         let row: Result<Vec<f64>, _> = line.split(',').map(|c| c.trim().parse::<f64>()).collect();
-        rows.push(row.map_err(|_| anyhow!("{}:{}: not a row of numbers", args.csv.display(), i + 2))?);
+        rows.push(
+            row.map_err(|_| anyhow!("{}:{}: not a row of numbers", args.csv.display(), i + 2))?,
+        );
     }
     let xi = column(&args.x)?;
     let panels: Vec<Vec<String>> = if args.panels.is_empty() {
-        vec![header.iter().filter(|h| **h != args.x).map(|h| h.to_string()).collect()]
+        vec![header
+            .iter()
+            .filter(|h| **h != args.x)
+            .map(|h| h.to_string())
+            .collect()]
     } else {
-        args.panels.iter().map(|p| p.split(',').map(|s| s.trim().to_string()).collect()).collect()
+        args.panels
+            .iter()
+            .map(|p| p.split(',').map(|s| s.trim().to_string()).collect())
+            .collect()
     };
-    if panels.iter().any(|p| p.is_empty() || p.iter().any(|s| s.is_empty())) {
+    if panels
+        .iter()
+        .any(|p| p.is_empty() || p.iter().any(|s| s.is_empty()))
+    {
         bail!("--y: every list must name at least one column");
     }
     let mut specs = Vec::new();
@@ -59,7 +81,10 @@ pub fn run(args: Args) -> CliResult {
         let mut series = Vec::new();
         for name in names {
             let c = column(name)?;
-            series.push(Line { name: name.clone(), points: rows.iter().map(|r| (r[xi], r[c], f64::NAN)).collect() });
+            series.push(Line {
+                name: name.clone(),
+                points: rows.iter().map(|r| (r[xi], r[c], f64::NAN)).collect(),
+            });
         }
         specs.push(LinePanel {
             title: String::new(),
@@ -77,7 +102,8 @@ pub fn run(args: Args) -> CliResult {
         }
         Ok(())
     })?;
-    std::fs::write(&args.output, svg).with_context(|| format!("cannot write {}", args.output.display()))?;
+    std::fs::write(&args.output, svg)
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
     println!("wrote {}", args.output.display());
     Ok(ExitCode::SUCCESS)
 }
