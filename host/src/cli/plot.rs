@@ -6,7 +6,6 @@ use super::CliResult;
 use crate::report::figures::lines::{draw, Line, LinePanel};
 use crate::report::figures::render;
 use anyhow::{anyhow, bail, Context};
-use plotters::prelude::*;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
