@@ -63,7 +63,8 @@ fn flaky(modes: &str, trials: u32) -> String {
 fn physrc_cmd() -> Command {
     let (physrc, oracles) = build();
     let mut cmd = Command::new(physrc);
-    cmd.env("PHYSRC_PLUGIN_PATH", oracles).env_remove("RUST_BACKTRACE");
+    cmd.env("PHYSRC_PLUGIN_PATH", oracles)
+        .env_remove("RUST_BACKTRACE");
     cmd
 }
 
@@ -95,8 +96,20 @@ struct Broken {
     reason: &'static str,
 }
 
-fn broken(name: &'static str, old: &'static str, new: &str, at: &'static str, reason: &'static str) -> Broken {
-    Broken { name, old, new: new.to_string(), at, reason }
+fn broken(
+    name: &'static str,
+    old: &'static str,
+    new: &str,
+    at: &'static str,
+    reason: &'static str,
+) -> Broken {
+    Broken {
+        name,
+        old,
+        new: new.to_string(),
+        at,
+        reason,
+    }
 }
 
 #[test]
@@ -104,23 +117,125 @@ fn every_broken_scenario_gets_one_clear_line() {
     let dir = tempdir("reliability-broken");
     let wrong_major = physrc_tests::c_fixture("wrong-major");
     let cases = [
-        broken("syntax", "tau = 1.0", "tau = 1.0.0", "11:10:", "invalid TOML: expected newline, `#` (in `tau = 1.0.0`)"),
-        broken("unknown-key", "samples_per_step = 1", "samples_per_step = 1\ntua = 2", "13:1: key 'timing.tua'", "unknown key `tua`, expected `tau` or `samples_per_step`"),
-        broken("wrong-type", "tau = 1.0", "tau = \"fast\"", "11:7: key 'timing.tau'", "invalid type: string \"fast\", expected a number"),
-        broken("tau-zero", "tau = 1.0", "tau = 0", "11:7: key 'timing.tau'", "the hold time must be > 0 s, got 0"),
-        broken("negative-amplitude", "amplitude = 1.0", "amplitude = -2", "9:13: key 'drive.amplitude'", "must be >= 0, got -2"),
-        broken("phases-too-long", "eval = 100", "eval = 2000000", "16:1: key 'phases'", "washout + train + eval = 2000110 exceeds 1000000 steps"),
-        broken("zero-train", "train = 100", "train = 0", "18:9: key 'phases.train'", "train and eval must be at least 1 step"),
-        broken("zero-samples", "samples_per_step = 1", "samples_per_step = 0", "12:20: key 'timing.samples_per_step'", "must be at least 1"),
-        broken("negative-lambda", "lambda = 1e-6", "lambda = -1", "15:10: key 'readout.lambda'", "must be a number >= 0 or \"auto\", got -1"),
-        broken("too-many-trials", "trials = 2", "trials = 1000000", "23:10: key 'sweep.trials'", "at most 100000 trials per point, got 1000000"),
-        broken("missing-input", "inputs = [\"u\"]", "inputs = [\"pressure[0]\"]", "8:11: key 'drive.inputs.0'", "component 'delay-line' has no variable 'pressure' (it has: taps, u, y)"),
-        broken("missing-output", "nodes = [\"y[0..8]\"]", "nodes = [\"tip[0..9]\"]", "14:10: key 'readout.nodes.0'", "component 'delay-line' has no variable 'tip'"),
-        broken("wrong-role", "plugin = \"random-input\"", "plugin = \"narma\"", "6:10: key 'input.plugin'", "'narma' is a task plugin, this slot needs an input plugin"),
-        broken("unknown-plugin", "plugin = \"delay-line\"", "plugin = \"dealy-line\"", "3:10: key 'model.plugin'", "no plugin with a component 'dealy-line' on the search path"),
-        broken("abi-major", "plugin = \"delay-line\"", &format!("plugin = \"{}\"", wrong_major.display()), "3:10: key 'model.plugin'", "was built for physrc ABI 2.0.0, this host speaks ABI 1.x"),
-        broken("grid-value", "trials = 2", "trials = 2\ngrid = { \"timing.tau\" = [1.0, -1.0] }", "24:31: key 'sweep.grid.timing.tau.1'", "the hold time must be > 0 s, got -1 (at grid point timing.tau=-1.0)"),
-        broken("unknown-parameter", "taps = 8", "tapz = 8", "4:23: key 'model.parameters.tapz'", "'delay-line' has no parameter 'tapz' (its parameters: taps)"),
+        broken(
+            "syntax",
+            "tau = 1.0",
+            "tau = 1.0.0",
+            "11:10:",
+            "invalid TOML: expected newline, `#` (in `tau = 1.0.0`)",
+        ),
+        broken(
+            "unknown-key",
+            "samples_per_step = 1",
+            "samples_per_step = 1\ntua = 2",
+            "13:1: key 'timing.tua'",
+            "unknown key `tua`, expected `tau` or `samples_per_step`",
+        ),
+        broken(
+            "wrong-type",
+            "tau = 1.0",
+            "tau = \"fast\"",
+            "11:7: key 'timing.tau'",
+            "invalid type: string \"fast\", expected a number",
+        ),
+        broken(
+            "tau-zero",
+            "tau = 1.0",
+            "tau = 0",
+            "11:7: key 'timing.tau'",
+            "the hold time must be > 0 s, got 0",
+        ),
+        broken(
+            "negative-amplitude",
+            "amplitude = 1.0",
+            "amplitude = -2",
+            "9:13: key 'drive.amplitude'",
+            "must be >= 0, got -2",
+        ),
+        broken(
+            "phases-too-long",
+            "eval = 100",
+            "eval = 2000000",
+            "16:1: key 'phases'",
+            "washout + train + eval = 2000110 exceeds 1000000 steps",
+        ),
+        broken(
+            "zero-train",
+            "train = 100",
+            "train = 0",
+            "18:9: key 'phases.train'",
+            "train and eval must be at least 1 step",
+        ),
+        broken(
+            "zero-samples",
+            "samples_per_step = 1",
+            "samples_per_step = 0",
+            "12:20: key 'timing.samples_per_step'",
+            "must be at least 1",
+        ),
+        broken(
+            "negative-lambda",
+            "lambda = 1e-6",
+            "lambda = -1",
+            "15:10: key 'readout.lambda'",
+            "must be a number >= 0 or \"auto\", got -1",
+        ),
+        broken(
+            "too-many-trials",
+            "trials = 2",
+            "trials = 1000000",
+            "23:10: key 'sweep.trials'",
+            "at most 100000 trials per point, got 1000000",
+        ),
+        broken(
+            "missing-input",
+            "inputs = [\"u\"]",
+            "inputs = [\"pressure[0]\"]",
+            "8:11: key 'drive.inputs.0'",
+            "component 'delay-line' has no variable 'pressure' (it has: taps, u, y)",
+        ),
+        broken(
+            "missing-output",
+            "nodes = [\"y[0..8]\"]",
+            "nodes = [\"tip[0..9]\"]",
+            "14:10: key 'readout.nodes.0'",
+            "component 'delay-line' has no variable 'tip'",
+        ),
+        broken(
+            "wrong-role",
+            "plugin = \"random-input\"",
+            "plugin = \"narma\"",
+            "6:10: key 'input.plugin'",
+            "'narma' is a task plugin, this slot needs an input plugin",
+        ),
+        broken(
+            "unknown-plugin",
+            "plugin = \"delay-line\"",
+            "plugin = \"dealy-line\"",
+            "3:10: key 'model.plugin'",
+            "no plugin with a component 'dealy-line' on the search path",
+        ),
+        broken(
+            "abi-major",
+            "plugin = \"delay-line\"",
+            &format!("plugin = \"{}\"", wrong_major.display()),
+            "3:10: key 'model.plugin'",
+            "was built for physrc ABI 2.0.0, this host speaks ABI 1.x",
+        ),
+        broken(
+            "grid-value",
+            "trials = 2",
+            "trials = 2\ngrid = { \"timing.tau\" = [1.0, -1.0] }",
+            "24:31: key 'sweep.grid.timing.tau.1'",
+            "the hold time must be > 0 s, got -1 (at grid point timing.tau=-1.0)",
+        ),
+        broken(
+            "unknown-parameter",
+            "taps = 8",
+            "tapz = 8",
+            "4:23: key 'model.parameters.tapz'",
+            "'delay-line' has no parameter 'tapz' (its parameters: taps)",
+        ),
     ];
     let mut report = String::new();
     for case in &cases {
@@ -130,23 +245,47 @@ fn every_broken_scenario_gets_one_clear_line() {
         let out = run_in(&dir, &["run", &file, "--output", "out", "-q"]);
         let stderr = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", case.name);
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{}: not one line:\n{stderr}", case.name);
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "{}: not one line:\n{stderr}",
+            case.name
+        );
         let expected = format!("error: {file}:{}", case.at);
-        assert!(stderr.starts_with(&expected), "{}: expected {expected:?}, got {stderr}", case.name);
-        assert!(stderr.contains(case.reason), "{}: expected {:?} in {stderr}", case.name, case.reason);
+        assert!(
+            stderr.starts_with(&expected),
+            "{}: expected {expected:?}, got {stderr}",
+            case.name
+        );
+        assert!(
+            stderr.contains(case.reason),
+            "{}: expected {:?} in {stderr}",
+            case.name,
+            case.reason
+        );
         report.push_str(&stderr);
     }
     // The unknown plugin's message lists what was found and the likely id.
     assert!(report.contains("found: cc-arm, cog-arm, delay-line, esn, flaky, legendre, narma, narma2-regressors, noise, random-input"), "{report}");
     assert!(report.contains("did you mean 'delay-line'?"), "{report}");
-    assert!(!dir.join("out").exists(), "a refused scenario must not create its output folder");
+    assert!(
+        !dir.join("out").exists(),
+        "a refused scenario must not create its output folder"
+    );
 }
 
 #[test]
 fn a_library_of_another_abi_named_by_id_is_explained_not_just_missing() {
     let dir = tempdir("reliability-abi-id");
     let wrong_major = physrc_tests::c_fixture("wrong-major");
-    std::fs::write(dir.join("s.toml"), BASE.replace("plugin = \"delay-line\"\nparameters = { taps = 8 }", "plugin = \"wrong-major\"")).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        BASE.replace(
+            "plugin = \"delay-line\"\nparameters = { taps = 8 }",
+            "plugin = \"wrong-major\"",
+        ),
+    )
+    .unwrap();
     let out = physrc_cmd()
         .current_dir(&dir)
         .env("PHYSRC_PLUGIN_PATH", wrong_major.parent().unwrap())
@@ -155,8 +294,14 @@ fn a_library_of_another_abi_named_by_id_is_explained_not_just_missing() {
         .unwrap();
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.starts_with("error: s.toml:3:10: key 'model.plugin': plugin "), "{stderr}");
-    assert!(stderr.contains("libwrong_major.so was built for physrc ABI 2.0.0"), "{stderr}");
+    assert!(
+        stderr.starts_with("error: s.toml:3:10: key 'model.plugin': plugin "),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("libwrong_major.so was built for physrc ABI 2.0.0"),
+        "{stderr}"
+    );
 }
 
 // ------------------------------------------------------------ runtime faults
@@ -182,7 +327,11 @@ fn failing_trials_are_recorded_and_the_sweep_goes_on() {
     std::fs::write(dir.join("s.toml"), flaky("1, 2, 5, 6, 7", 6)).unwrap();
     let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
     let stderr = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "a run with failures exits 1: {stderr}");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a run with failures exits 1: {stderr}"
+    );
     let rows = by_trial(&records(&dir.join("out")));
     assert_eq!(rows.len(), 30, "every trial has a record");
     let failed: Vec<_> = rows.iter().filter(|r| r.2 == "failed").collect();
@@ -190,21 +339,61 @@ fn failing_trials_are_recorded_and_the_sweep_goes_on() {
     // Which trials fail depends on each trial's seed (u_0 > 0.5): at every
     // point but the last some fail and the others go on; the last fails all.
     for point in 0..4 {
-        let n = rows.iter().filter(|r| r.0 == point && r.2 == "failed").count();
+        let n = rows
+            .iter()
+            .filter(|r| r.0 == point && r.2 == "failed")
+            .count();
         assert!((1..6).contains(&n), "point {point}: {rows:?}");
     }
-    assert!(rows.iter().filter(|r| r.0 == 4).all(|r| r.2 == "failed"), "{rows:?}");
-    let reason = |point: u64| failed.iter().find(|r| r.0 == point).map(|r| r.3.clone()).unwrap();
+    assert!(
+        rows.iter().filter(|r| r.0 == 4).all(|r| r.2 == "failed"),
+        "{rows:?}"
+    );
+    let reason = |point: u64| {
+        failed
+            .iter()
+            .find(|r| r.0 == point)
+            .map(|r| r.3.clone())
+            .unwrap()
+    };
     assert!(reason(0).contains("at step 20: flaky: do_step returned DISCARD: step at t = 20 diverged: output 'x[0]' is NaN"), "{}", reason(0));
-    assert!(reason(1).contains("do_step returned FATAL: plugin panicked: flaky: panicking at step 21"), "{}", reason(1));
-    assert!(reason(2).contains("do_step returned DISCARD: step at t = 20 failed: flaky: step 21 fails"), "{}", reason(2));
-    assert!(reason(3).contains("diverged: output 'x[") && reason(3).ends_with("is inf"), "{}", reason(3));
-    assert!(reason(4).contains("during set-up: flaky: exit_initialization returned ERROR: fail_mode = 7"), "{}", reason(4));
+    assert!(
+        reason(1).contains("do_step returned FATAL: plugin panicked: flaky: panicking at step 21"),
+        "{}",
+        reason(1)
+    );
+    assert!(
+        reason(2).contains("do_step returned DISCARD: step at t = 20 failed: flaky: step 21 fails"),
+        "{}",
+        reason(2)
+    );
+    assert!(
+        reason(3).contains("diverged: output 'x[") && reason(3).ends_with("is inf"),
+        "{}",
+        reason(3)
+    );
+    assert!(
+        reason(4)
+            .contains("during set-up: flaky: exit_initialization returned ERROR: fail_mode = 7"),
+        "{}",
+        reason(4)
+    );
     assert_eq!(failed.len(), 30 - ok);
-    assert!(stderr.contains(&format!("{} trial(s) failed", failed.len())), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{} trial(s) failed", failed.len())),
+        "{stderr}"
+    );
     // The summary counts the failures per point.
     let summary = std::fs::read_to_string(dir.join("out/summary.csv")).unwrap();
-    assert!(summary.lines().next().unwrap().split(',').any(|c| c == "failed"), "{summary}");
+    assert!(
+        summary
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .any(|c| c == "failed"),
+        "{summary}"
+    );
 }
 
 /// The records of a run, without timings, as text per trial.
@@ -218,20 +407,42 @@ fn isolation_confines_aborts_and_segfaults_to_their_trial() {
     // Modes: 0 never fails, 3 aborts, 4 segfaults; dumps and series on.
     let scenario = flaky("0, 3, 4", 4) + "[dump]\ncsv = true\nwhich = \"all\"\n";
     std::fs::write(dir.join("s.toml"), &scenario).unwrap();
-    let out = run_in(&dir, &["run", "s.toml", "--output", "iso", "-q", "-j", "2", "--isolate"]);
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "s.toml",
+            "--output",
+            "iso",
+            "-q",
+            "-j",
+            "2",
+            "--isolate",
+        ],
+    );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
     let rows = by_trial(&records(&dir.join("iso")));
     assert_eq!(rows.len(), 12);
     let crashed = |point: u64, what: &str| {
-        let reasons: Vec<&String> = rows.iter().filter(|r| r.0 == point && r.2 == "failed").map(|r| &r.3).collect();
+        let reasons: Vec<&String> = rows
+            .iter()
+            .filter(|r| r.0 == point && r.2 == "failed")
+            .map(|r| &r.3)
+            .collect();
         assert!(!reasons.is_empty(), "point {point} has failures: {rows:?}");
         for r in reasons {
-            assert!(r.starts_with(&format!("worker process crashed with {what}")), "{r}");
+            assert!(
+                r.starts_with(&format!("worker process crashed with {what}")),
+                "{r}"
+            );
         }
     };
     crashed(1, "signal 6 (SIGABRT)");
     crashed(2, "signal 11 (SIGSEGV)");
-    assert!(rows.iter().filter(|r| r.0 == 0).all(|r| r.2 == "ok"), "{rows:?}");
+    assert!(
+        rows.iter().filter(|r| r.0 == 0).all(|r| r.2 == "ok"),
+        "{rows:?}"
+    );
 
     // The trials that survive are the same as without isolation, and the
     // workers' series and dumps arrive too. `[run] isolate = true` is the
@@ -240,18 +451,31 @@ fn isolation_confines_aborts_and_segfaults_to_their_trial() {
     for (sub, extra) in [("plain", ""), ("isolated", "[run]\nisolate = true\n")] {
         std::fs::create_dir_all(dir.join(sub)).unwrap();
         std::fs::write(dir.join(sub).join("s.toml"), format!("{with_dumps}{extra}")).unwrap();
-        run_in(&dir.join(sub), &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+        run_in(
+            &dir.join(sub),
+            &["run", "s.toml", "--output", "out", "-q", "-j", "2"],
+        );
     }
-    assert_eq!(comparable(&dir.join("plain/out")), comparable(&dir.join("isolated/out")));
+    assert_eq!(
+        comparable(&dir.join("plain/out")),
+        comparable(&dir.join("isolated/out"))
+    );
     let series = |d: &str| {
-        let mut lines: Vec<String> = std::fs::read_to_string(dir.join(d).join("out/series.jsonl")).unwrap().lines().map(String::from).collect();
+        let mut lines: Vec<String> = std::fs::read_to_string(dir.join(d).join("out/series.jsonl"))
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect();
         lines.sort();
         lines
     };
     assert!(!series("plain").is_empty());
     assert_eq!(series("plain"), series("isolated"));
     let dumps = |d: &str| {
-        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("out/dumps")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("out/dumps"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         names.sort();
         names
     };
@@ -260,6 +484,53 @@ fn isolation_confines_aborts_and_segfaults_to_their_trial() {
     assert_eq!(
         std::fs::read(dir.join("plain/out/dumps").join(first)).unwrap(),
         std::fs::read(dir.join("isolated/out/dumps").join(first)).unwrap()
+    );
+}
+
+#[test]
+fn a_hanging_trial_is_killed_after_the_trial_timeout() {
+    let dir = tempdir("reliability-timeout");
+    // Mode 8 never returns from its step; the timeout implies isolation.
+    std::fs::write(
+        dir.join("s.toml"),
+        flaky("8", 4) + "[run]\ntrial_timeout = 0.5\n",
+    )
+    .unwrap();
+    let started = Instant::now();
+    let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "{:?}",
+        started.elapsed()
+    );
+    let rows = by_trial(&records(&dir.join("out")));
+    assert_eq!(rows.len(), 4);
+    let hung: Vec<_> = rows.iter().filter(|r| r.2 == "failed").collect();
+    assert!(!hung.is_empty() && hung.len() < 4, "{rows:?}");
+    for r in hung {
+        assert_eq!(
+            r.3,
+            "the trial ran longer than the trial timeout of 0.5 s; its worker was killed"
+        );
+    }
+    // The command-line option says the same; a bad value is one line.
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "s.toml",
+            "--output",
+            "out2",
+            "-q",
+            "--trial-timeout",
+            "0",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        text(&out.stderr).trim_end(),
+        "error: --trial-timeout must be a number of seconds > 0, got 0"
     );
 }
 
@@ -332,7 +603,11 @@ fn start_and_wait(dir: &Path, extra: &[&str], at_least: usize) -> Child {
 }
 
 fn signal(child: &Child, name: &str) {
-    let ok = Command::new("kill").arg(format!("-{name}")).arg(child.id().to_string()).status().unwrap();
+    let ok = Command::new("kill")
+        .arg(format!("-{name}"))
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
     assert!(ok.success());
 }
 
@@ -353,10 +628,16 @@ fn sigint_and_sigterm_stop_cleanly_and_the_same_command_resumes() {
         let saved = lines_of(&dir.join("out/trials.jsonl"));
         assert!((10..120).contains(&saved), "SIG{name}: {saved} records");
         // No trial was recorded as failed by the interruption.
-        assert!(records(&dir.join("out")).iter().all(|r| r["status"] == "ok"));
+        assert!(records(&dir.join("out"))
+            .iter()
+            .all(|r| r["status"] == "ok"));
         let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
         assert!(out.status.success(), "{}", text(&out.stderr));
-        assert!(text(&out.stdout).contains(&format!("{saved} skipped")), "{}", text(&out.stdout));
+        assert!(
+            text(&out.stdout).contains(&format!("{saved} skipped")),
+            "{}",
+            text(&out.stdout)
+        );
         assert_eq!(&comparable(&dir.join("out")), reference(), "SIG{name}");
     }
 }
@@ -378,7 +659,11 @@ fn kill_9_then_the_same_command_gives_the_uninterrupted_results() {
     std::fs::write(&log, text_now).unwrap();
     let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(text(&out.stderr).contains("dropped an incomplete last line"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("dropped an incomplete last line"),
+        "{}",
+        text(&out.stderr)
+    );
     assert_eq!(&comparable(&dir.join("out")), reference());
 }
 
@@ -390,20 +675,40 @@ fn an_output_folder_of_another_scenario_is_refused_unless_forced() {
     std::fs::write(dir.join("a.toml"), BASE).unwrap();
     std::fs::write(dir.join("b.toml"), BASE.replace("tau = 1.0", "tau = 0.5")).unwrap();
     // Cosmetic changes (comments, name, sweep) keep the hash: resume is fine.
-    std::fs::write(dir.join("a2.toml"), format!("# a comment\nname = \"a\"\n{}", BASE.replace("trials = 2", "trials = 3"))).unwrap();
-    assert!(run_in(&dir, &["run", "a.toml", "--output", "out", "-q"]).status.success());
+    std::fs::write(
+        dir.join("a2.toml"),
+        format!(
+            "# a comment\nname = \"a\"\n{}",
+            BASE.replace("trials = 2", "trials = 3")
+        ),
+    )
+    .unwrap();
+    assert!(run_in(&dir, &["run", "a.toml", "--output", "out", "-q"])
+        .status
+        .success());
     let out = run_in(&dir, &["run", "a2.toml", "--output", "out", "-q"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(text(&out.stdout).contains("1 trial(s) run, 2 skipped"), "{}", text(&out.stdout));
+    assert!(
+        text(&out.stdout).contains("1 trial(s) run, 2 skipped"),
+        "{}",
+        text(&out.stdout)
+    );
 
     let out = run_in(&dir, &["run", "b.toml", "--output", "out", "-q"]);
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("out holds results of another scenario ('a', hash "), "{stderr}");
+    assert!(
+        stderr.contains("out holds results of another scenario ('a', hash "),
+        "{stderr}"
+    );
     assert!(stderr.contains("this one is 'b', hash "), "{stderr}");
     assert!(stderr.contains("--force"), "{stderr}");
-    assert_eq!(lines_of(&dir.join("out/trials.jsonl")), 3, "nothing appended");
+    assert_eq!(
+        lines_of(&dir.join("out/trials.jsonl")),
+        3,
+        "nothing appended"
+    );
 
     // Without meta.json the trial log's own hash still protects the folder.
     std::fs::remove_file(dir.join("out/meta.json")).unwrap();
@@ -412,9 +717,22 @@ fn an_output_folder_of_another_scenario_is_refused_unless_forced() {
 
     let out = run_in(&dir, &["run", "b.toml", "--output", "out", "-q", "--force"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let moved: Vec<PathBuf> = std::fs::read_dir(dir.join("out")).unwrap().map(|e| e.unwrap().path()).filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("previous-")).collect();
+    let moved: Vec<PathBuf> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("previous-")
+        })
+        .collect();
     assert_eq!(moved.len(), 1, "{moved:?}");
-    assert_eq!(lines_of(&moved[0].join("trials.jsonl")), 3, "the old results are kept");
+    assert_eq!(
+        lines_of(&moved[0].join("trials.jsonl")),
+        3,
+        "the old results are kept"
+    );
     let now = records(&dir.join("out"));
     assert_eq!(now.len(), 2);
     assert!(now.iter().all(|r| r["tau"] == 0.5));
@@ -424,11 +742,17 @@ fn an_output_folder_of_another_scenario_is_refused_unless_forced() {
 
 /// Cases of a fuzz test: PHYSRC_FUZZ_CASES, else `default`.
 fn fuzz_cases(default: usize) -> usize {
-    std::env::var("PHYSRC_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var("PHYSRC_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 fn fuzz_seed() -> u64 {
-    std::env::var("PHYSRC_FUZZ_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0xab1)
+    std::env::var("PHYSRC_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0xab1)
 }
 
 /// Mutated scenarios, planned against the real plugins: a plan or one
@@ -436,7 +760,9 @@ fn fuzz_seed() -> u64 {
 #[test]
 fn fuzz_scenario_planning_never_panics() {
     let (physrc, oracles) = build();
-    let search = SearchPath { dirs: vec![physrc.parent().unwrap().to_path_buf(), oracles] };
+    let search = SearchPath {
+        dirs: vec![physrc.parent().unwrap().to_path_buf(), oracles],
+    };
     let root = workspace_root();
     let bases: Vec<String> = vec![
         BASE.to_string(),
@@ -452,11 +778,16 @@ fn fuzz_scenario_planning_never_panics() {
         let base = &bases[(seed % bases.len() as u64) as usize];
         let text = physrc::scenario::mutate::Mutator::new(seed).mutate(base);
         let result = std::panic::catch_unwind(|| -> usize {
-            let Ok(scenario) = physrc::scenario::Scenario::parse(Path::new("fuzz.toml"), &text) else { return 0 };
+            let Ok(scenario) = physrc::scenario::Scenario::parse(Path::new("fuzz.toml"), &text)
+            else {
+                return 0;
+            };
             if !scenario.point_count().is_ok_and(|n| n <= 16) {
                 return 0;
             }
-            let Ok(points) = scenario.points() else { return 0 };
+            let Ok(points) = scenario.points() else {
+                return 0;
+            };
             let mut n = 0;
             for point in &points {
                 match physrc::experiment::plan(&scenario, point, &search) {
@@ -471,7 +802,10 @@ fn fuzz_scenario_planning_never_panics() {
             Err(_) => panic!("case seed {seed} panicked; PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1 reproduces it. Text:\n{text}"),
         }
     }
-    assert!(planned > 0, "no mutated scenario was valid: the fuzz tests nothing");
+    assert!(
+        planned > 0,
+        "no mutated scenario was valid: the fuzz tests nothing"
+    );
 }
 
 /// Every plugin library of the workspace, the oracles and the C plugin.
@@ -494,18 +828,39 @@ fn fuzz_libraries() -> Vec<PathBuf> {
 #[test]
 fn fuzz_abi_call_sequences_on_every_plugin() {
     let exe = std::env::current_exe().unwrap();
-    let per_library = Duration::from_secs(std::env::var("PHYSRC_FUZZ_TIMEOUT").ok().and_then(|v| v.parse().ok()).unwrap_or(120));
+    let per_library = Duration::from_secs(
+        std::env::var("PHYSRC_FUZZ_TIMEOUT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(120),
+    );
     let mut failures = Vec::new();
     for library in fuzz_libraries() {
         assert!(library.is_file(), "{} is missing", library.display());
         let mut child = Command::new(&exe)
-            .args(["--exact", "fuzz_abi_child", "--nocapture", "--test-threads", "1"])
+            .args([
+                "--exact",
+                "fuzz_abi_child",
+                "--nocapture",
+                "--test-threads",
+                "1",
+            ])
             .env("PHYSRC_FUZZ_ABI_LIBRARY", &library)
             .env_remove("RUST_BACKTRACE")
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
+        // Drain the pipes while waiting, or a chatty child blocks on a full pipe.
+        let drain = |mut pipe: Box<dyn std::io::Read + Send>| {
+            std::thread::spawn(move || {
+                let mut bytes = Vec::new();
+                let _ = pipe.read_to_end(&mut bytes);
+                bytes
+            })
+        };
+        let stdout = drain(Box::new(child.stdout.take().unwrap()));
+        let stderr = drain(Box::new(child.stderr.take().unwrap()));
         let deadline = Instant::now() + per_library;
         let status = loop {
             if let Some(status) = child.try_wait().unwrap() {
@@ -513,18 +868,34 @@ fn fuzz_abi_call_sequences_on_every_plugin() {
             }
             if Instant::now() > deadline {
                 child.kill().unwrap();
+                child.wait().unwrap();
                 break None;
             }
             std::thread::sleep(Duration::from_millis(20));
         };
-        let out = child.wait_with_output().unwrap();
-        let stdout = text(&out.stdout);
-        let last_case = stdout.lines().filter(|l| l.starts_with("fuzz case ")).last().unwrap_or("before the first case").to_string();
+        let stdout = text(&stdout.join().unwrap());
+        let stderr = text(&stderr.join().unwrap());
+        let last_case = stdout
+            .lines()
+            .rfind(|l| l.starts_with("fuzz case "))
+            .unwrap_or("before the first case")
+            .to_string();
         let verdict = match status {
             None => Some(format!("hung (over {per_library:?}) at {last_case}")),
-            Some(s) if !s.success() => Some(format!("{s} at {last_case}:\n{}", text(&out.stderr).lines().filter(|l| !l.trim().is_empty()).take(12).collect::<Vec<_>>().join("\n"))),
+            Some(s) if !s.success() => Some(format!(
+                "{s} at {last_case}:\n{}",
+                stderr
+                    .lines()
+                    .filter(|l| !l.trim().is_empty())
+                    .take(12)
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            )),
             Some(_) => {
-                assert!(stdout.contains("fuzz done"), "the child fuzzed nothing: {stdout}");
+                assert!(
+                    stdout.contains("fuzz done"),
+                    "the child fuzzed nothing: {stdout}"
+                );
                 None
             }
         };
@@ -532,20 +903,29 @@ fn fuzz_abi_call_sequences_on_every_plugin() {
             failures.push(format!("{}: {v}", library.display()));
         }
     }
-    assert!(failures.is_empty(), "ABI fuzz findings:\n{}", failures.join("\n\n"));
+    assert!(
+        failures.is_empty(),
+        "ABI fuzz findings:\n{}",
+        failures.join("\n\n")
+    );
 }
 
 /// The child side of the ABI fuzz (does nothing unless started by it).
 #[test]
 fn fuzz_abi_child() {
-    let Some(path) = std::env::var_os("PHYSRC_FUZZ_ABI_LIBRARY") else { return };
+    let Some(path) = std::env::var_os("PHYSRC_FUZZ_ABI_LIBRARY") else {
+        return;
+    };
     let library = Library::open(Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
     let first = fuzz_seed();
     let cases = fuzz_cases(40);
     for component in library.components() {
         for case in 0..cases as u64 {
             let seed = first.wrapping_add(case);
-            println!("fuzz case {} seed {seed} (PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1)", component.id());
+            println!(
+                "fuzz case {} seed {seed} (PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1)",
+                component.id()
+            );
             use std::io::Write;
             std::io::stdout().flush().unwrap();
             if let Err(violation) = Fuzzer::new(&component, seed).run() {
@@ -578,6 +958,9 @@ impl Rng {
     }
 }
 
+/// The values of every variable, by table index.
+type Shadow = Vec<Vec<f64>>;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
     Instantiated,
@@ -594,9 +977,12 @@ struct Fuzzer<'a> {
     phase: Phase,
     /// What the settable variables (parameters, inputs) must hold, as long
     /// as it is known (a snapshot restore of foreign bytes forgets it).
-    shadow: Option<Vec<Vec<f64>>>,
+    shadow: Option<Shadow>,
     /// A snapshot and the shadow at the time it was taken.
-    snapshot: Option<(Vec<u8>, Option<Vec<Vec<f64>>>)>,
+    snapshot: Option<(Vec<u8>, Option<Shadow>, u32)>,
+    /// Bumped by every reset and initialisation: a snapshot fits only the
+    /// parameters it was taken with.
+    epoch: u32,
     log: Vec<String>,
 }
 
@@ -609,7 +995,15 @@ fn start_values(var: &VarDesc) -> Vec<f64> {
 
 impl<'a> Fuzzer<'a> {
     fn new(component: &'a Component, seed: u64) -> Fuzzer<'a> {
-        let mut fuzzer = Fuzzer { component, rng: Rng(seed), phase: Phase::Instantiated, shadow: None, snapshot: None, log: Vec::new() };
+        let mut fuzzer = Fuzzer {
+            component,
+            rng: Rng(seed),
+            phase: Phase::Instantiated,
+            shadow: None,
+            snapshot: None,
+            epoch: 0,
+            log: Vec::new(),
+        };
         fuzzer.shadow = Some(fuzzer.vars().iter().map(start_values).collect());
         fuzzer
     }
@@ -619,17 +1013,32 @@ impl<'a> Fuzzer<'a> {
     }
 
     fn violation(&self, what: String) -> String {
-        let tail: Vec<&String> = self.log.iter().rev().take(12).collect::<Vec<_>>().into_iter().rev().collect();
-        format!("{what}\n  last calls:\n    {}", tail.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("\n    "))
+        // The last calls (all of them with PHYSRC_FUZZ_VERBOSE=1).
+        let keep = if std::env::var_os("PHYSRC_FUZZ_VERBOSE").is_some() {
+            self.log.len()
+        } else {
+            12
+        };
+        let tail = &self.log[self.log.len().saturating_sub(keep)..];
+        format!("{what}\n  last calls:\n    {}", tail.join("\n    "))
     }
 
     /// Check one call's status against the rules; Ok(true) if it succeeded.
-    fn status(&mut self, call: String, result: Result<Status, CallError>, legal: bool, may_discard: bool) -> Result<bool, String> {
+    fn status(
+        &mut self,
+        call: String,
+        result: Result<Status, CallError>,
+        legal: bool,
+        may_discard: bool,
+    ) -> Result<bool, String> {
         let status = match &result {
             Ok(s) => *s,
             Err(e) => e.status,
         };
-        self.log.push(format!("{call} -> {status}"));
+        match &result {
+            Err(e) => self.log.push(format!("{call} -> {status}: {}", e.message)),
+            Ok(_) => self.log.push(format!("{call} -> {status}")),
+        }
         if let Err(e) = &result {
             if e.message.starts_with("unknown status code") {
                 return Err(self.violation(format!("{call} returned an illegal status: {e}")));
@@ -639,12 +1048,20 @@ impl<'a> Fuzzer<'a> {
             }
         }
         match status {
-            Status::Ok | Status::Warning if !legal => Err(self.violation(format!("{call} is illegal here ({:?}) but returned {status}", self.phase))),
-            Status::Discard if !may_discard => Err(self.violation(format!("{call} returned DISCARD, which only do_step may"))),
+            Status::Ok | Status::Warning if !legal => Err(self.violation(format!(
+                "{call} is illegal here ({:?}) but returned {status}",
+                self.phase
+            ))),
+            Status::Discard if !may_discard => {
+                Err(self.violation(format!("{call} returned DISCARD, which only do_step may")))
+            }
             // FATAL is how a caught panic surfaces: legal, but a finding,
             // except for the oracle that panics on purpose.
             Status::Fatal if self.component.id() == "flaky" => Err("FATAL".into()),
-            Status::Fatal => Err(self.violation(format!("{call} returned FATAL: {}", result.err().map(|e| e.message).unwrap_or_default()))),
+            Status::Fatal => Err(self.violation(format!(
+                "{call} returned FATAL: {}",
+                result.err().map(|e| e.message).unwrap_or_default()
+            ))),
             Status::Ok | Status::Warning => Ok(true),
             _ => Ok(false),
         }
@@ -654,8 +1071,8 @@ impl<'a> Fuzzer<'a> {
     fn value(&mut self, var: &VarDesc, element: usize) -> f64 {
         let start = start_values(var).get(element).copied().unwrap_or(0.0);
         if self.component.id() == "flaky" && var.name == "fail_mode" {
-            // Modes 3 and 4 abort and segfault on purpose: not a finding.
-            return self.rng.pick(&[0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 8.0, -1.0]);
+            // Modes 3, 4 and 8 abort, segfault and hang on purpose: not findings.
+            return self.rng.pick(&[0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 9.0, -1.0]);
         }
         if self.rng.chance(0.7) {
             return match self.rng.below(4) {
@@ -665,11 +1082,24 @@ impl<'a> Fuzzer<'a> {
                 _ => start + 1.0,
             };
         }
-        self.rng.pick(&[0.0, -1.0, -start, 1e308, -1e308, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-300, 4e9, 1e18])
+        self.rng.pick(&[
+            0.0,
+            -1.0,
+            -start,
+            1e308,
+            -1e308,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-300,
+            4e9,
+            1e18,
+        ])
     }
 
     fn run(mut self) -> Result<(), String> {
-        let mut inst = Instance::new(self.component, "fuzz").map_err(|e| format!("instantiate failed: {e}"))?;
+        let mut inst = Instance::new(self.component, "fuzz")
+            .map_err(|e| format!("instantiate failed: {e}"))?;
         let calls = 5 + self.rng.below(40);
         let mut poisoned = false;
         for _ in 0..calls {
@@ -683,14 +1113,20 @@ impl<'a> Fuzzer<'a> {
                 Err(e) => return Err(e),
             }
         }
-        let fresh = self.normal_run(&mut Instance::new(self.component, "fresh").map_err(|e| e.to_string())?, "fresh instance")?;
+        let fresh = self.normal_run(
+            &mut Instance::new(self.component, "fresh").map_err(|e| e.to_string())?,
+            "fresh instance",
+        )?;
         if !poisoned {
             self.log.push("reset".into());
-            inst.reset().map_err(|e| self.violation(format!("reset after the sequence failed: {e}")))?;
+            inst.reset()
+                .map_err(|e| self.violation(format!("reset after the sequence failed: {e}")))?;
             let again = self.normal_run(&mut inst, "after reset")?;
             let deterministic = self.component.desc().deterministic();
             if deterministic && !same(&fresh, &again) {
-                return Err(self.violation("after reset, a normal run differs from a fresh instance's".into()));
+                return Err(self.violation(
+                    "after reset, a normal run differs from a fresh instance's".into(),
+                ));
             }
         }
         Ok(())
@@ -705,13 +1141,20 @@ impl<'a> Fuzzer<'a> {
         let mut outputs = Vec::new();
         for k in 0..4 {
             inst.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
-            for var in self.vars().iter().filter(|v| v.causality == Causality::Output) {
+            for var in self
+                .vars()
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+            {
                 match var.var_type {
                     VarType::F64 => {
                         let mut buffer = vec![0.0; var.length];
                         inst.get_f64(&[var.value_ref], &mut buffer).map_err(fail)?;
                         if let Some(bad) = buffer.iter().find(|v| !v.is_finite()) {
-                            return Err(format!("a normal run ({what}): output '{}' is {bad}", var.name));
+                            return Err(format!(
+                                "a normal run ({what}): output '{}' is {bad}",
+                                var.name
+                            ));
                         }
                         outputs.extend(buffer);
                     }
@@ -728,7 +1171,9 @@ impl<'a> Fuzzer<'a> {
 
     /// A value reference: mostly real ones, sometimes unknown.
     fn pick_var(&mut self, var_type: VarType) -> (Option<usize>, u32) {
-        let candidates: Vec<usize> = (0..self.vars().len()).filter(|&i| self.vars()[i].var_type == var_type).collect();
+        let candidates: Vec<usize> = (0..self.vars().len())
+            .filter(|&i| self.vars()[i].var_type == var_type)
+            .collect();
         if candidates.is_empty() || self.rng.chance(0.1) {
             let vr = self.rng.pick(&[u32::MAX, 999_999, 12345, 1000]);
             return (self.vars().iter().position(|v| v.value_ref == vr), vr);
@@ -739,14 +1184,23 @@ impl<'a> Fuzzer<'a> {
 
     fn call(&mut self, inst: &mut Instance) -> Result<(), String> {
         let phase = self.phase;
-        let var_type = if self.rng.chance(0.5) { VarType::F64 } else { VarType::I64 };
+        let var_type = if self.rng.chance(0.5) {
+            VarType::F64
+        } else {
+            VarType::I64
+        };
         match self.rng.below(12) {
             0..=2 => self.set(inst, var_type),
             3 | 4 => self.get(inst, var_type),
             5 => {
                 let t = self.rng.pick(&[0.0, 1.0, -5.0, f64::NAN, f64::INFINITY]);
                 let legal = phase == Phase::Instantiated && t.is_finite();
-                if self.status(format!("enter_initialization({t})"), inst.enter_initialization(t), legal, false)? {
+                if self.status(
+                    format!("enter_initialization({t})"),
+                    inst.enter_initialization(t),
+                    legal,
+                    false,
+                )? {
                     self.phase = Phase::Initialization;
                 }
                 Ok(())
@@ -754,16 +1208,29 @@ impl<'a> Fuzzer<'a> {
             6 => {
                 // Parameters may be invalid: failure is legal, success only in INITIALIZATION.
                 let legal = phase == Phase::Initialization;
-                if self.status("exit_initialization".into(), inst.exit_initialization(), legal, false)? {
+                if self.status(
+                    "exit_initialization".into(),
+                    inst.exit_initialization(),
+                    legal,
+                    false,
+                )? {
                     self.phase = Phase::Step;
+                    self.epoch += 1;
                 }
                 Ok(())
             }
             7 | 8 => {
-                let h = self.rng.pick(&[0.01, 0.05, 0.001, 0.0, -0.01, f64::NAN, f64::INFINITY]);
+                let h = self
+                    .rng
+                    .pick(&[0.01, 0.05, 0.001, 0.0, -0.01, f64::NAN, f64::INFINITY]);
                 let t = self.rng.pick(&[0.0, 0.5, 3.0, f64::NAN]);
                 let legal = phase == Phase::Step && h.is_finite() && h > 0.0 && t.is_finite();
-                self.status(format!("do_step({t}, {h})"), inst.do_step(t, h), legal, true)?;
+                self.status(
+                    format!("do_step({t}, {h})"),
+                    inst.do_step(t, h),
+                    legal,
+                    true,
+                )?;
                 Ok(())
             }
             9 => {
@@ -776,6 +1243,7 @@ impl<'a> Fuzzer<'a> {
             10 => {
                 self.status("reset".into(), inst.reset(), true, false)?;
                 self.phase = Phase::Instantiated;
+                self.epoch += 1;
                 self.shadow = Some(self.vars().iter().map(start_values).collect());
                 Ok(())
             }
@@ -785,7 +1253,8 @@ impl<'a> Fuzzer<'a> {
 
     fn set(&mut self, inst: &mut Instance, var_type: VarType) -> Result<(), String> {
         let count = 1 + self.rng.below(2);
-        let picks: Vec<(Option<usize>, u32)> = (0..count).map(|_| self.pick_var(var_type)).collect();
+        let picks: Vec<(Option<usize>, u32)> =
+            (0..count).map(|_| self.pick_var(var_type)).collect();
         let mut values = Vec::new();
         let mut legal = true;
         for &(index, _) in &picks {
@@ -796,7 +1265,9 @@ impl<'a> Fuzzer<'a> {
                         values.push(self.value(var, e));
                     }
                     let allowed = match var.causality {
-                        Causality::Parameter => matches!(self.phase, Phase::Instantiated | Phase::Initialization),
+                        Causality::Parameter => {
+                            matches!(self.phase, Phase::Instantiated | Phase::Initialization)
+                        }
                         Causality::Input => self.phase != Phase::Terminated,
                         _ => false,
                     };
@@ -818,11 +1289,20 @@ impl<'a> Fuzzer<'a> {
             legal = false;
         }
         let vrs: Vec<u32> = picks.iter().map(|p| p.1).collect();
-        let call = format!("set_{var_type}({vrs:?}, {} values)", values.len());
+        let shown: Vec<String> = values.iter().take(3).map(|v| format!("{v:e}")).collect();
+        let more = if values.len() > 3 { ", …" } else { "" };
+        let call = format!(
+            "set_{var_type}({vrs:?}, {} values: {}{more})",
+            values.len(),
+            shown.join(", ")
+        );
         let result = match var_type {
             VarType::F64 => inst.set_f64(&vrs, &values),
             VarType::I64 => {
-                let ints: Vec<i64> = values.iter().map(|&v| if v.is_finite() { v as i64 } else { i64::MIN }).collect();
+                let ints: Vec<i64> = values
+                    .iter()
+                    .map(|&v| if v.is_finite() { v as i64 } else { i64::MIN })
+                    .collect();
                 values = ints.iter().map(|&i| i as f64).collect();
                 inst.set_i64(&vrs, &ints)
             }
@@ -865,8 +1345,13 @@ impl<'a> Fuzzer<'a> {
         // ERROR has no effect: a settable variable reads what was last set.
         if let (Some(i), Some(shadow)) = (index.filter(|_| legal), &self.shadow) {
             let var = &self.vars()[i];
-            if matches!(var.causality, Causality::Parameter | Causality::Input) && !same(&shadow[i], &got) {
-                return Err(self.violation(format!("'{}' reads {got:?}, but {:?} was set last", var.name, shadow[i])));
+            if matches!(var.causality, Causality::Parameter | Causality::Input)
+                && !same(&shadow[i], &got)
+            {
+                return Err(self.violation(format!(
+                    "'{}' reads {got:?}, but {:?} was set last",
+                    var.name, shadow[i]
+                )));
             }
         }
         Ok(())
@@ -882,11 +1367,14 @@ impl<'a> Fuzzer<'a> {
             let ok = result.is_ok();
             let status = result.as_ref().map(|_| Status::Ok).map_err(Clone::clone);
             if self.status("get_state".into(), status, legal, false)? && ok {
-                self.snapshot = Some((result.unwrap(), self.shadow.clone()));
+                self.snapshot = Some((result.unwrap(), self.shadow.clone(), self.epoch));
             }
             return Ok(());
         }
-        let (mut bytes, shadow) = self.snapshot.clone().unwrap();
+        let (mut bytes, shadow, epoch) = self.snapshot.clone().unwrap();
+        // A snapshot of an earlier initialisation may not fit: like a
+        // damaged one, it may be refused (and if taken, forgets the shadow).
+        let foreign_epoch = epoch != self.epoch;
         let foreign = self.rng.chance(0.3);
         if foreign {
             match self.rng.below(3) {
@@ -898,10 +1386,15 @@ impl<'a> Fuzzer<'a> {
                 }
             }
         }
-        let call = format!("set_state({} bytes{})", bytes.len(), if foreign { ", damaged" } else { "" });
+        let call = format!(
+            "set_state({} bytes{})",
+            bytes.len(),
+            if foreign { ", damaged" } else { "" }
+        );
         let result = inst.set_state(&bytes);
         // A damaged snapshot may be refused; a good one must be accepted in STEP.
         let ok = self.status(call, result, legal, false)?;
+        let foreign = foreign || foreign_epoch;
         if ok {
             self.shadow = if foreign { None } else { shadow };
         } else if legal && !foreign {
@@ -913,7 +1406,10 @@ impl<'a> Fuzzer<'a> {
 
 /// Bitwise equality, NaN equal to NaN.
 fn same(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
 #[test]
@@ -923,7 +1419,11 @@ fn fuzz_regressions() {
     let dir = target_profile_dir();
     for (file, id, seed) in cases {
         let library = Library::open(&dir.join(file)).unwrap();
-        let component = library.components().into_iter().find(|c| c.id() == *id).unwrap();
+        let component = library
+            .components()
+            .into_iter()
+            .find(|c| c.id() == *id)
+            .unwrap();
         Fuzzer::new(&component, *seed).run().unwrap();
     }
 }

@@ -21,12 +21,18 @@ pub struct Args {
     /// Run only slice K of N of the trials (for batch schedulers); join with `physrc merge`.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
-    /// Append to an output folder that holds another scenario's results.
+    /// Use an output folder that holds another scenario's results: they are
+    /// moved to a `previous-<hash>` folder inside it first, nothing is deleted.
     #[arg(long)]
     force: bool,
-    /// Run each trial in a worker subprocess, so a crashing plugin loses only its trial.
+    /// Run each trial in a worker subprocess, so a crashing plugin loses only
+    /// its trial (also `[run] isolate = true`); costs a process start per trial.
     #[arg(long)]
     isolate: bool,
+    /// Kill a trial that runs longer than this many seconds and record it as
+    /// failed (also `[run] trial_timeout`); implies --isolate.
+    #[arg(long, value_name = "SECONDS")]
+    trial_timeout: Option<f64>,
     /// No progress output.
     #[arg(long, short = 'q')]
     quiet: bool,
@@ -43,6 +49,11 @@ pub fn run_cmd(args: Args) -> CliResult {
         shard: args.shard,
         force: args.force,
         isolate: args.isolate || scenario.base.run.isolate.unwrap_or(false),
+        trial_timeout: match args.trial_timeout.or(scenario.base.run.trial_timeout) {
+            Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+            Some(s) => anyhow::bail!("--trial-timeout must be a number of seconds > 0, got {s}"),
+            None => None,
+        },
         quiet: args.quiet,
     };
     let summary = run(&scenario, &options)?;
@@ -62,15 +73,14 @@ pub fn run_cmd(args: Args) -> CliResult {
     );
     if summary.interrupted {
         eprintln!(
-            "interrupted: finished trials are saved. Resume with: physrc run {}{}",
-            args.scenario.display(),
-            options
-                .output
-                .as_ref()
-                .map(|o| format!(" --output {}", o.display()))
-                .unwrap_or_default()
+            "interrupted: {} trial(s) of this run are saved in {}; {} did not run. \
+             Resume with the same command:\n  {}",
+            summary.ran,
+            summary.output.join(crate::run::output::TRIALS).display(),
+            summary.not_started,
+            resume_command()
         );
-        return Ok(ExitCode::from(130));
+        return Ok(ExitCode::from(crate::run::INTERRUPTED_EXIT as u8));
     }
     let failed_total = summary
         .records
@@ -82,6 +92,23 @@ pub fn run_cmd(args: Args) -> CliResult {
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// This process's command line, quoted for a POSIX shell.
+fn resume_command() -> String {
+    std::env::args()
+        .map(|a| {
+            let plain = !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+            if plain {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {

@@ -4,7 +4,9 @@
 //! at the scenario key that caused it. A plan is built once per point and
 //! shared by its trials.
 
-use crate::plugin::{parse_address, Component, ComponentDesc, SearchPath, VarDesc};
+use crate::plugin::{
+    parse_address, Component, ComponentDesc, Library, PluginError, SearchPath, VarDesc,
+};
 use crate::readout::LambdaChoice;
 use crate::scenario::{CapacityGrid, Point, Scenario, ScenarioError, ScenarioSpec};
 use physrc_abi::{Causality, Role, VarType};
@@ -32,6 +34,12 @@ pub struct TaskPlan {
     /// The task's label in records: the plugin id, made unique.
     pub label: String,
 }
+
+/// Most node samples (or targets) one trial may hold: 4 GB of f64.
+pub const MAX_TRIAL_VALUES: usize = 500_000_000;
+
+/// Most readout features (samples per step × nodes).
+pub const MAX_FEATURES: usize = 5_000;
 
 /// One grid point, resolved.
 #[derive(Debug, Clone)]
@@ -73,13 +81,7 @@ pub fn plan(
     search: &SearchPath,
 ) -> Result<Plan, ScenarioError> {
     let spec = &point.spec;
-    let key_of = |key: &str| -> String {
-        if point.values.iter().any(|(k, _)| k == key) {
-            format!("sweep.grid.{key}")
-        } else {
-            key.to_string()
-        }
-    };
+    let key_of = |key: &str| scenario.override_key(key, &point.values);
     let err = |key: &str, reason: String| scenario.error(&key_of(key), reason);
 
     let resolve = |key: &str, name: &str, role: Role| -> Result<Component, ScenarioError> {
@@ -88,12 +90,15 @@ pub fn plan(
         } else {
             name.to_string()
         };
-        let component = search.resolve(&name).map_err(|e| err(key, e.to_string()))?;
+        let component = search
+            .resolve(&name)
+            .map_err(|e| err(key, explain_not_found(search, &name, e)))?;
         if component.desc().role != role {
+            let article = if role == Role::Input { "an" } else { "a" };
             return Err(err(
                 key,
                 format!(
-                    "'{}' is a {} plugin, this slot needs a {role} plugin",
+                    "'{}' is a {} plugin, this slot needs {article} {role} plugin",
                     component.id(),
                     component.desc().role
                 ),
@@ -276,13 +281,13 @@ pub fn plan(
             ));
         };
         if let Some(grid) = task.capacity {
-            if grid.degrees * grid.delays != width {
+            let cells = grid.degrees.checked_mul(grid.delays);
+            if cells != Some(width) {
                 return Err(err(
                     &format!("{base}.capacity"),
                     format!(
-                        "degrees × delays = {} but task '{}' has {width} output values",
-                        grid.degrees * grid.delays,
-                        desc.id
+                        "degrees × delays = {} × {} but task '{}' has {width} output values",
+                        grid.degrees, grid.delays, desc.id
                     ),
                 ));
             }
@@ -296,6 +301,49 @@ pub fn plan(
             capacity: task.capacity,
             label,
         });
+    }
+
+    // Every node sample and target of a trial is kept in memory until the
+    // readout is fitted: refuse sizes that cannot fit rather than abort.
+    let steps = spec.phases.total();
+    let samples = spec.timing.samples_per_step as usize;
+    let node_values = steps
+        .saturating_mul(samples)
+        .saturating_mul(node_names.len());
+    if node_values > MAX_TRIAL_VALUES {
+        return Err(err(
+            "readout.nodes",
+            format!(
+                "a trial would keep {steps} steps × {samples} samples × {} nodes = {node_values} \
+                 values ({:.1} GB); at most {MAX_TRIAL_VALUES}: shorten the phases, sample less \
+                 often or read fewer nodes",
+                node_names.len(),
+                node_values as f64 * 8e-9
+            ),
+        ));
+    }
+    let features = samples.saturating_mul(node_names.len());
+    if features > MAX_FEATURES {
+        return Err(err(
+            "readout.nodes",
+            format!(
+                "{samples} samples × {} nodes = {features} readout features; at most \
+                 {MAX_FEATURES} (the ridge readout works on a features × features matrix)",
+                node_names.len()
+            ),
+        ));
+    }
+    let targets: usize = tasks.iter().map(|t| t.names.len()).sum();
+    let target_values = steps.saturating_mul(targets);
+    if target_values > MAX_TRIAL_VALUES {
+        return Err(err(
+            "task",
+            format!(
+                "a trial would keep {steps} steps × {targets} targets = {target_values} values \
+                 ({:.1} GB); at most {MAX_TRIAL_VALUES}",
+                target_values as f64 * 8e-9
+            ),
+        ));
     }
 
     let lambda = match &spec.readout.lambda {
@@ -323,6 +371,58 @@ pub fn plan(
         tasks,
         lambda,
     })
+}
+
+/// The message for a plugin that cannot be resolved. A library named like
+/// the id that fails to load (e.g. built for another ABI major) is the
+/// likely culprit, so say why it failed instead of only "not found"; for a
+/// mistyped id, suggest the closest one found.
+fn explain_not_found(search: &SearchPath, name: &str, error: PluginError) -> String {
+    let PluginError::NotFound { found, .. } = &error else {
+        return error.to_string();
+    };
+    let conventional = format!(
+        "{}{}{}",
+        std::env::consts::DLL_PREFIX,
+        name.replace('-', "_"),
+        crate::plugin::LIBRARY_SUFFIX
+    );
+    for dir in &search.dirs {
+        let path = dir.join(&conventional);
+        if path.is_file() {
+            if let Err(e) = Library::open(&path) {
+                return e.to_string();
+            }
+        }
+    }
+    let closest = found
+        .split(", ")
+        .filter(|c| *c != "none")
+        .map(|c| (edit_distance(c, name), c))
+        .min()
+        .filter(|(d, c)| *d <= 2.max(c.len() / 3));
+    match closest {
+        Some((_, c)) => format!("{error}; did you mean '{c}'?"),
+        None => error.to_string(),
+    }
+}
+
+/// Levenshtein distance, for "did you mean".
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (diagonal + usize::from(ca != *cb))
+                .min(row[j] + 1)
+                .min(above + 1);
+            diagonal = above;
+        }
+    }
+    row[b.len()]
 }
 
 fn start_f64(v: &VarDesc) -> Vec<f64> {
@@ -452,4 +552,17 @@ fn assignments(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::edit_distance;
+
+    #[test]
+    fn edit_distance_counts_single_character_edits() {
+        assert_eq!(edit_distance("dealy-line", "delay-line"), 2);
+        assert_eq!(edit_distance("esn", "esn"), 0);
+        assert_eq!(edit_distance("", "narma"), 5);
+        assert_eq!(edit_distance("cc-arm", "cog-arm"), 2);
+    }
 }

@@ -9,7 +9,7 @@ use crate::scenario::Scenario;
 use anyhow::{bail, Context};
 use std::collections::BTreeSet;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 pub const TRIALS: &str = "trials.jsonl";
@@ -32,41 +32,50 @@ pub struct OutputDir {
 
 impl OutputDir {
     /// Create or reopen `path` for `scenario`. A folder holding results of
-    /// a different scenario (by content hash) is refused unless `force`.
+    /// a different scenario (by content hash) is refused unless `force`;
+    /// with `force` its files are first moved to `previous-<hash>/` inside
+    /// it, so the folder always holds one scenario and nothing is deleted.
     pub fn open(path: &Path, scenario: &Scenario, force: bool) -> anyhow::Result<OutputDir> {
         std::fs::create_dir_all(path)
             .with_context(|| format!("cannot create output folder {}", path.display()))?;
-        let meta_path = path.join(META);
-        if meta_path.exists() {
-            let text = std::fs::read_to_string(&meta_path)?;
-            let meta: Meta = serde_json::from_str(&text)
-                .with_context(|| format!("{} is malformed", meta_path.display()))?;
-            if meta.scenario_hash != scenario.hash && !force {
-                bail!(
-                    "{} holds results of another scenario ('{}', hash {}; this one is '{}', hash {}). \
-                     Use another output folder, or --force to append anyway.",
-                    path.display(),
-                    meta.scenario,
-                    meta.scenario_hash,
-                    scenario.name(),
-                    scenario.hash
+        if let Some((name, hash)) = existing_scenario(path)? {
+            if hash != scenario.hash {
+                if !force {
+                    bail!(
+                        "{} holds results of another scenario ('{name}', hash {hash}; this one is \
+                         '{}', hash {}). Use another output folder, or --force to move those \
+                         results to {}/previous-{hash}/ and start afresh.",
+                        path.display(),
+                        scenario.name(),
+                        scenario.hash,
+                        path.display(),
+                    );
+                }
+                let moved = archive(path, &hash)?;
+                eprintln!(
+                    "--force: moved the results of '{name}' (hash {hash}) to {}",
+                    moved.display()
                 );
             }
-        } else {
+        }
+        let meta_path = path.join(META);
+        if !meta_path.exists() {
             let meta = Meta {
                 scenario: scenario.name(),
                 scenario_hash: scenario.hash.clone(),
                 physrc_version: env!("CARGO_PKG_VERSION").into(),
             };
-            std::fs::write(&meta_path, serde_json::to_string_pretty(&meta)?)?;
+            write_atomic(&meta_path, serde_json::to_string_pretty(&meta)?.as_bytes())?;
         }
-        std::fs::write(path.join("scenario.toml"), &scenario.text)?;
-        let append = |name: &str| {
+        write_atomic(&path.join("scenario.toml"), scenario.text.as_bytes())?;
+        let append = |name: &str| -> anyhow::Result<File> {
+            let file = path.join(name);
+            repair_torn_tail(&file)?;
             OpenOptions::new()
                 .create(true)
                 .append(true)
-                .open(path.join(name))
-                .with_context(|| format!("cannot open {}", path.join(name).display()))
+                .open(&file)
+                .with_context(|| format!("cannot open {}", file.display()))
         };
         Ok(OutputDir {
             path: path.to_path_buf(),
@@ -91,6 +100,99 @@ impl OutputDir {
         self.series.flush()?;
         Ok(())
     }
+}
+
+/// The (name, hash) of the scenario whose results `dir` holds: from
+/// `meta.json`, or else from the first record of the trial log (a folder
+/// whose meta file was deleted); None for a new folder.
+fn existing_scenario(dir: &Path) -> anyhow::Result<Option<(String, String)>> {
+    let meta_path = dir.join(META);
+    if meta_path.exists() {
+        let text = std::fs::read_to_string(&meta_path)
+            .with_context(|| format!("cannot read {}", meta_path.display()))?;
+        let meta: Meta = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{} is malformed (delete it to have it rewritten)",
+                meta_path.display()
+            )
+        })?;
+        return Ok(Some((meta.scenario, meta.scenario_hash)));
+    }
+    Ok(read_records(&dir.join(TRIALS))?
+        .into_iter()
+        .next()
+        .map(|r| (r.scenario, r.scenario_hash)))
+}
+
+/// Move every file a run writes into `dir/previous-<hash>[-n]/`.
+fn archive(dir: &Path, hash: &str) -> anyhow::Result<PathBuf> {
+    let mut target = dir.join(format!("previous-{hash}"));
+    let mut n = 1;
+    while target.exists() {
+        n += 1;
+        target = dir.join(format!("previous-{hash}-{n}"));
+    }
+    std::fs::create_dir(&target).with_context(|| format!("cannot create {}", target.display()))?;
+    let names = [
+        META,
+        TRIALS,
+        SERIES,
+        "scenario.toml",
+        "summary.csv",
+        "report.md",
+        "figures",
+        "dumps",
+    ];
+    for name in names {
+        let from = dir.join(name);
+        if from.exists() {
+            std::fs::rename(&from, target.join(name)).with_context(|| {
+                format!("cannot move {} to {}", from.display(), target.display())
+            })?;
+        }
+    }
+    Ok(target)
+}
+
+/// Write a whole file so a reader never sees half of it (temp + rename).
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let name = path
+        .file_name()
+        .map_or("file".into(), |n| n.to_string_lossy());
+    let temp = path.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+    std::fs::write(&temp, bytes).with_context(|| format!("cannot write {}", temp.display()))?;
+    std::fs::rename(&temp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A run killed while appending can leave a last line without its newline.
+/// Appending after it would glue the next record onto it, so complete the
+/// line if it holds valid JSON, and cut it off otherwise (that trial simply
+/// runs again).
+fn repair_torn_tail(path: &Path) -> anyhow::Result<()> {
+    let mut file = match OpenOptions::new().read(true).write(true).open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e).with_context(|| format!("cannot open {}", path.display())),
+    };
+    let mut bytes = Vec::new();
+    file.read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    if bytes.is_empty() || bytes.ends_with(b"\n") {
+        return Ok(());
+    }
+    let start = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if serde_json::from_slice::<serde_json::Value>(&bytes[start..]).is_ok() {
+        file.seek(SeekFrom::End(0))?;
+        file.write_all(b"\n")?;
+    } else {
+        file.set_len(start as u64)?;
+        eprintln!(
+            "note: dropped an incomplete last line of {} (left by a killed run)",
+            path.display()
+        );
+    }
+    file.sync_data()?;
+    Ok(())
 }
 
 /// Read every complete record of a trial log. A torn last line (a run
@@ -119,4 +221,52 @@ pub fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
 /// Keys of the trials a log already holds (ok or failed: both are final).
 pub fn finished(records: &[TrialRecord]) -> BTreeSet<(String, u32)> {
     records.iter().map(TrialRecord::key).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("physrc-output-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_torn_last_line_is_cut_and_a_complete_one_is_ended() {
+        let dir = scratch("torn");
+        let file = dir.join("log.jsonl");
+        std::fs::write(&file, "{\"a\":1}\n{\"b\":").unwrap();
+        repair_torn_tail(&file).unwrap();
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "{\"a\":1}\n");
+        std::fs::write(&file, "{\"a\":1}\n{\"b\":2}").unwrap();
+        repair_torn_tail(&file).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&file).unwrap(),
+            "{\"a\":1}\n{\"b\":2}\n"
+        );
+        std::fs::write(&file, "{\"a").unwrap();
+        repair_torn_tail(&file).unwrap();
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "");
+        repair_torn_tail(&dir.join("missing.jsonl")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn archiving_moves_every_run_file_and_keeps_earlier_archives() {
+        let dir = scratch("archive");
+        for name in [META, TRIALS, SERIES, "scenario.toml", "report.md"] {
+            std::fs::write(dir.join(name), name).unwrap();
+        }
+        std::fs::create_dir(dir.join("figures")).unwrap();
+        let first = archive(&dir, "abc").unwrap();
+        assert_eq!(first, dir.join("previous-abc"));
+        assert_eq!(std::fs::read_to_string(first.join(TRIALS)).unwrap(), TRIALS);
+        assert!(first.join("figures").is_dir() && !dir.join(TRIALS).exists());
+        std::fs::write(dir.join(TRIALS), "again").unwrap();
+        assert_eq!(archive(&dir, "abc").unwrap(), dir.join("previous-abc-2"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

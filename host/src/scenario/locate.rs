@@ -3,11 +3,15 @@
 //! point at the text the user wrote.
 
 use std::ops::Range;
-use toml_edit::{ImDocument, Item, Value};
+use toml_edit::{ImDocument, Item, Table, Value};
 
 /// 1-based line and column of `byte` in `text`.
 pub fn line_col(text: &str, byte: usize) -> (usize, usize) {
-    let before = &text[..byte.min(text.len())];
+    let mut end = byte.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
@@ -19,6 +23,76 @@ pub fn line_col(text: &str, byte: usize) -> (usize, usize) {
 pub fn locate(text: &str, path: &[&str]) -> Option<(usize, usize)> {
     let doc = ImDocument::parse(text).ok()?;
     item_span(doc.as_item(), path, None).map(|s| line_col(text, s.start))
+}
+
+/// The dotted key path of the key or value at `byte` (the inverse of
+/// [`locate`]): `timing.tau`, `task.1.plugin`. For an error that serde
+/// reports with a span but without naming the key. None when the text does
+/// not parse or `byte` is outside every key.
+pub fn key_at(text: &str, byte: usize) -> Option<String> {
+    let doc = ImDocument::parse(text).ok()?;
+    let mut path = Vec::new();
+    table_key_at(doc.as_table(), byte, &mut path);
+    (!path.is_empty()).then(|| path.join("."))
+}
+
+fn covers(span: Option<Range<usize>>, byte: usize) -> bool {
+    span.is_some_and(|s| s.contains(&byte) || (s.is_empty() && s.start == byte))
+}
+
+/// Push the path below `table` that holds `byte`; true if found.
+fn table_key_at(table: &Table, byte: usize, path: &mut Vec<String>) -> bool {
+    for (name, item) in table.iter() {
+        path.push(name.to_string());
+        if covers(table.key(name).and_then(|k| k.span()), byte) || item_key_at(item, byte, path) {
+            return true;
+        }
+        path.pop();
+    }
+    false
+}
+
+fn item_key_at(item: &Item, byte: usize, path: &mut Vec<String>) -> bool {
+    match item {
+        Item::Table(t) => table_key_at(t, byte, path) || covers(t.span(), byte),
+        Item::ArrayOfTables(a) => {
+            for (i, t) in a.iter().enumerate() {
+                path.push(i.to_string());
+                if table_key_at(t, byte, path) || covers(t.span(), byte) {
+                    return true;
+                }
+                path.pop();
+            }
+            false
+        }
+        Item::Value(v) => value_key_at(v, byte, path),
+        Item::None => false,
+    }
+}
+
+fn value_key_at(value: &Value, byte: usize, path: &mut Vec<String>) -> bool {
+    match value {
+        Value::InlineTable(t) => {
+            for (name, v) in t.iter() {
+                path.push(name.to_string());
+                if covers(t.key(name).and_then(|k| k.span()), byte) || value_key_at(v, byte, path) {
+                    return true;
+                }
+                path.pop();
+            }
+        }
+        Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                path.push(i.to_string());
+                if value_key_at(v, byte, path) {
+                    return true;
+                }
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+    covers(value.span(), byte)
 }
 
 fn item_span(item: &Item, path: &[&str], best: Option<Range<usize>>) -> Option<Range<usize>> {
@@ -79,5 +153,23 @@ mod tests {
             Some((8, 24))
         );
         assert_eq!(locate(text, &["seed"]), Some((1, 8)));
+    }
+
+    #[test]
+    fn names_the_key_at_a_position() {
+        let text = "seed = 1\n[timing]\ntau = -1\n[[task]]\nplugin = \"a\"\n[[task]]\nplugin = \"b\"\nparameters = { scale = [2, 3] }\n";
+        let at = |needle: &str| key_at(text, text.find(needle).unwrap());
+        assert_eq!(at("seed").as_deref(), Some("seed"));
+        assert_eq!(at("-1").as_deref(), Some("timing.tau"));
+        assert_eq!(at("[timing]").as_deref(), Some("timing"));
+        assert_eq!(at("\"b\"").as_deref(), Some("task.1.plugin"));
+        assert_eq!(at("3]").as_deref(), Some("task.1.parameters.scale.1"));
+        assert_eq!(key_at("a = [", 2), None);
+    }
+
+    #[test]
+    fn line_col_survives_positions_inside_a_character() {
+        assert_eq!(line_col("τ = 1", 1), (1, 1));
+        assert_eq!(line_col("a\nb", 99), (2, 2));
     }
 }

@@ -3,7 +3,11 @@
 //! of every trial.
 
 mod locate;
+#[doc(hidden)]
+pub mod mutate;
 mod spec;
+#[cfg(test)]
+mod tests;
 
 pub use spec::*;
 
@@ -83,14 +87,40 @@ impl Scenario {
     }
 
     pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
-        let syntax = |e: toml::de::Error| ScenarioError {
-            file: path.to_path_buf(),
-            position: e.span().map(|s| locate::line_col(text, s.start)),
-            key: String::new(),
-            reason: e.message().trim().to_string(),
+        let syntax = |e: toml::de::Error| {
+            let position = e.span().map(|s| locate::line_col(text, s.start));
+            let mut reason = format!("invalid TOML: {}", one_line(e.message()));
+            if let Some(line) = position
+                .and_then(|(l, _)| text.lines().nth(l - 1))
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+            {
+                let line: String = line.chars().take(80).collect();
+                reason.push_str(&format!(" (in `{line}`)"));
+            }
+            ScenarioError {
+                file: path.to_path_buf(),
+                position,
+                key: String::new(),
+                reason,
+            }
         };
         let raw: toml::Table = toml::from_str(text).map_err(syntax)?;
-        let base: ScenarioSpec = toml::from_str(text).map_err(syntax)?;
+        // Schema errors (unknown key, wrong type, missing key): serde gives
+        // a span but not always the key, so find the key at the span.
+        let schema = |e: toml::de::Error| ScenarioError {
+            file: path.to_path_buf(),
+            position: e.span().map(|s| locate::line_col(text, s.start)),
+            key: e
+                .span()
+                // An empty span at 0, or one over the whole file, is the
+                // top-level table (e.g. a missing top-level key).
+                .filter(|s| !(s.start == 0 && (s.end == 0 || s.end >= text.trim_end().len())))
+                .and_then(|s| locate::key_at(text, s.start))
+                .unwrap_or_default(),
+            reason: plain_serde(&one_line(e.message())),
+        };
+        let base: ScenarioSpec = toml::from_str(text).map_err(schema)?;
         let mut hashed = raw.clone();
         hashed.remove("output");
         hashed.remove("sweep");
@@ -137,15 +167,29 @@ impl Scenario {
 
     /// The folder plugin paths and the plugin search path start from.
     pub fn dir(&self) -> PathBuf {
-        self.path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default()
+        match self.path.parent() {
+            Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+            _ => PathBuf::from("."),
+        }
     }
 
     /// An error at a key of this file.
     pub fn error(&self, key: &str, reason: impl Into<String>) -> ScenarioError {
-        let path: Vec<&str> = key.split('.').collect();
+        let mut path: Vec<&str> = key.split('.').collect();
+        // A grid axis is one quoted key holding dots: `"timing.tau" = [...]`,
+        // optionally followed by an element index.
+        if let Some(rest) = key.strip_prefix("sweep.grid.") {
+            let (axis, element) = match rest.rsplit_once('.') {
+                Some((axis, i))
+                    if i.parse::<usize>().is_ok() && self.base.sweep.grid.contains_key(axis) =>
+                {
+                    (axis, Some(i))
+                }
+                _ => (rest, None),
+            };
+            path = vec!["sweep", "grid", axis];
+            path.extend(element);
+        }
         ScenarioError {
             file: self.path.clone(),
             position: locate::locate(&self.text, &path),
@@ -154,10 +198,30 @@ impl Scenario {
         }
     }
 
+    /// Where an error about `key` belongs: the grid value that set it if
+    /// `overrides` (a point's values) set it, else the key itself.
+    pub fn override_key(&self, key: &str, overrides: &[(String, toml::Value)]) -> String {
+        match overrides.iter().find(|(k, _)| k == key) {
+            Some((k, value)) => {
+                let index = self
+                    .base
+                    .sweep
+                    .grid
+                    .get(k)
+                    .and_then(|options| options.iter().position(|v| v == value));
+                match index {
+                    Some(i) => format!("sweep.grid.{key}.{i}"),
+                    None => format!("sweep.grid.{key}"),
+                }
+            }
+            None => key.to_string(),
+        }
+    }
+
     /// Every grid point, in a fixed order (axes sorted by key, values as listed).
     pub fn points(&self) -> Result<Vec<Point>, ScenarioError> {
         let axes: Vec<(&String, &Vec<toml::Value>)> = self.base.sweep.grid.iter().collect();
-        let count: usize = axes.iter().map(|(_, v)| v.len()).product();
+        let count = self.point_count()?;
         let mut points = Vec::with_capacity(count);
         for index in 0..count {
             let mut rest = index;
@@ -173,15 +237,10 @@ impl Scenario {
                 set_path(&mut table, key, value.clone())
                     .map_err(|r| self.error(&format!("sweep.grid.{key}"), r))?;
             }
-            let spec: ScenarioSpec =
-                toml::Value::Table(table)
-                    .try_into()
-                    .map_err(|e: toml::de::Error| {
-                        self.error(
-                            "sweep.grid",
-                            format!("a grid value does not fit: {}", e.message()),
-                        )
-                    })?;
+            let spec: ScenarioSpec = match toml::Value::Table(table).try_into() {
+                Ok(spec) => spec,
+                Err(e) => return Err(self.grid_type_error(&e)),
+            };
             let key_label = values
                 .iter()
                 .map(|(k, v)| format!("{k}={v}"))
@@ -200,6 +259,64 @@ impl Scenario {
         Ok(points)
     }
 
+    /// A grid value of the wrong type: find which one, for the message.
+    fn grid_type_error(&self, error: &toml::de::Error) -> ScenarioError {
+        for (axis, options) in &self.base.sweep.grid {
+            for (i, value) in options.iter().enumerate() {
+                let mut table = self.raw.clone();
+                let fits = set_path(&mut table, axis, value.clone()).is_ok()
+                    && toml::Value::Table(table).try_into::<ScenarioSpec>().is_ok();
+                if !fits {
+                    return self.error(
+                        &format!("sweep.grid.{axis}.{i}"),
+                        format!(
+                            "{value} does not fit '{axis}': {}",
+                            plain_serde(&one_line(error.message()))
+                        ),
+                    );
+                }
+            }
+        }
+        self.error(
+            "sweep.grid",
+            format!(
+                "the grid values do not fit together: {}",
+                plain_serde(&one_line(error.message()))
+            ),
+        )
+    }
+
+    /// Points of the grid, within [`MAX_POINTS`] and [`MAX_TOTAL_TRIALS`].
+    pub fn point_count(&self) -> Result<usize, ScenarioError> {
+        let sweep = &self.base.sweep;
+        let count = sweep
+            .grid
+            .values()
+            .try_fold(1usize, |n, v| n.checked_mul(v.len()))
+            .filter(|&n| n <= MAX_POINTS)
+            .ok_or_else(|| {
+                let sizes: Vec<String> = sweep.grid.values().map(|v| v.len().to_string()).collect();
+                self.error(
+                    "sweep.grid",
+                    format!(
+                        "the grid has {} points; at most {MAX_POINTS}",
+                        sizes.join(" × ")
+                    ),
+                )
+            })?;
+        if count.saturating_mul(sweep.trials as usize) > MAX_TOTAL_TRIALS {
+            return Err(self.error(
+                "sweep.trials",
+                format!(
+                    "{count} points × {} trials = {} trials; at most {MAX_TOTAL_TRIALS} in one scenario",
+                    sweep.trials,
+                    count.saturating_mul(sweep.trials as usize)
+                ),
+            ));
+        }
+        Ok(count)
+    }
+
     fn validate_sweep(&self) -> Result<(), ScenarioError> {
         let sweep = &self.base.sweep;
         if sweep.trials == 0 {
@@ -214,6 +331,7 @@ impl Scenario {
                 ),
             ));
         }
+        self.point_count()?;
         for (key, values) in &sweep.grid {
             let at = format!("sweep.grid.{key}");
             if values.is_empty() {
@@ -236,13 +354,7 @@ impl Scenario {
         spec: &ScenarioSpec,
         overrides: &[(String, toml::Value)],
     ) -> Result<(), ScenarioError> {
-        let at = |key: &str| {
-            if overrides.iter().any(|(k, _)| k == key) {
-                format!("sweep.grid.{key}")
-            } else {
-                key.to_string()
-            }
-        };
+        let at = |key: &str| self.override_key(key, overrides);
         let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
         if !(spec.timing.tau.is_finite() && spec.timing.tau > 0.0) {
             return err(
@@ -266,6 +378,16 @@ impl Scenario {
             return err(
                 "drive.unit",
                 format!("must be finite and nonzero, got {}", spec.drive.unit),
+            );
+        }
+        let peak = spec.drive.offset + spec.drive.amplitude * spec.drive.unit;
+        if !peak.is_finite() {
+            return err(
+                "drive.amplitude",
+                format!(
+                    "offset + amplitude × unit = {} + {} × {} overflows",
+                    spec.drive.offset, spec.drive.amplitude, spec.drive.unit
+                ),
             );
         }
         if spec.drive.inputs.is_empty() {
@@ -294,14 +416,19 @@ impl Scenario {
         let p = &spec.phases;
         if p.train == 0 || p.eval == 0 {
             return err(
-                "phases",
+                if p.train == 0 {
+                    "phases.train"
+                } else {
+                    "phases.eval"
+                },
                 format!(
                     "train and eval must be at least 1 step (train = {}, eval = {})",
                     p.train, p.eval
                 ),
             );
         }
-        if spec.readout.folds < 2 || spec.readout.folds > p.train {
+        let auto = matches!(&spec.readout.lambda, toml::Value::String(_));
+        if auto && (spec.readout.folds < 2 || spec.readout.folds > p.train) {
             return err(
                 "readout.folds",
                 format!(
@@ -332,6 +459,14 @@ impl Scenario {
                 }
             }
         }
+        if let Some(limit) = spec.run.trial_timeout {
+            if !(limit.is_finite() && limit > 0.0) {
+                return err(
+                    "run.trial_timeout",
+                    format!("must be a number of seconds > 0, got {limit}"),
+                );
+            }
+        }
         if let Some(which) = &spec.dump.which {
             if which != "first" && which != "all" {
                 return err(
@@ -353,8 +488,42 @@ impl Scenario {
     }
 }
 
+/// A message on one line: toml puts hints on lines of their own.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// serde's wording in the scenario file's terms.
+fn plain_serde(message: &str) -> String {
+    let mut m = message
+        .replace("unknown field", "unknown key")
+        .replace("missing field", "missing key")
+        .replace("unknown variant", "unknown value");
+    for (rust, plain) in [
+        ("expected f64", "expected a number"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected a boolean", "expected true or false"),
+        ("expected a sequence", "expected an array"),
+        ("expected a string", "expected a string (in quotes)"),
+    ] {
+        m = m.replace(rust, plain);
+    }
+    m
+}
+
 /// Largest trial count per point.
 pub const MAX_TRIALS: u32 = 100_000;
+/// Largest number of grid points.
+pub const MAX_POINTS: usize = 100_000;
+/// Largest number of trials in one scenario (points × trials).
+pub const MAX_TOTAL_TRIALS: usize = 10_000_000;
 /// Largest run length in steps (memory for nodes grows with it).
 pub const MAX_STEPS: usize = 1_000_000;
 

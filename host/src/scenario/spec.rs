@@ -112,8 +112,11 @@ impl Default for Phases {
 }
 
 impl Phases {
+    /// Steps of the whole run (saturating: validation rejects huge sums).
     pub fn total(&self) -> usize {
-        self.washout + self.train + self.eval
+        self.washout
+            .saturating_add(self.train)
+            .saturating_add(self.eval)
     }
 }
 
@@ -179,6 +182,10 @@ pub struct RunOptions {
     /// Run each trial in a worker subprocess so a crashing plugin loses only its trial.
     #[serde(default)]
     pub isolate: Option<bool>,
+    /// Seconds a trial may take before its worker is killed and the trial
+    /// recorded as failed (a plugin that hangs); implies `isolate`.
+    #[serde(default)]
+    pub trial_timeout: Option<f64>,
 }
 
 fn one() -> f64 {

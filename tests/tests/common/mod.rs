@@ -10,11 +10,17 @@ use std::sync::Once;
 pub fn target_profile_dir() -> PathBuf {
     // .../target/<profile>/deps/<test-binary>
     let exe = std::env::current_exe().expect("test binary path");
-    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>")
+        .to_path_buf()
 }
 
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
 }
 
 pub fn cargo() -> Command {
@@ -29,25 +35,38 @@ pub fn build() -> (PathBuf, PathBuf) {
     let profile_dir = target_profile_dir();
     let target = profile_dir.parent().expect("target").to_path_buf();
     let release = !cfg!(debug_assertions);
-    let oracles = target.join("reservoirs").join(if release { "release" } else { "debug" });
+    let oracles = target
+        .join("reservoirs")
+        .join(if release { "release" } else { "debug" });
     ONCE.call_once(|| {
         let mut ws = cargo();
         ws.args(["build", "--workspace", "--quiet"]);
         if release {
             ws.arg("--release");
         }
-        assert!(ws.status().expect("cargo runs").success(), "cargo build --workspace failed");
+        assert!(
+            ws.status().expect("cargo runs").success(),
+            "cargo build --workspace failed"
+        );
         let mut or = cargo();
-        or.args(["build", "--quiet", "--manifest-path", "tests/reservoirs/Cargo.toml", "--target-dir"])
-            .arg(target.join("reservoirs"));
+        or.args([
+            "build",
+            "--quiet",
+            "--manifest-path",
+            "tests/reservoirs/Cargo.toml",
+            "--target-dir",
+        ])
+        .arg(target.join("reservoirs"));
         if release {
             or.arg("--release");
         }
-        assert!(or.status().expect("cargo runs").success(), "building the oracle reservoirs failed");
+        assert!(
+            or.status().expect("cargo runs").success(),
+            "building the oracle reservoirs failed"
+        );
     });
     (profile_dir.join("physrc"), oracles)
 }
-
 
 /// A fresh folder for one test's files.
 pub fn tempdir(name: &str) -> PathBuf {
@@ -60,17 +79,30 @@ pub fn tempdir(name: &str) -> PathBuf {
 /// Run `physrc` with the oracle reservoirs on the plugin path.
 pub fn physrc(args: &[&std::ffi::OsStr]) -> Output {
     let (physrc, oracles) = build();
-    Command::new(physrc).args(args).env("PHYSRC_PLUGIN_PATH", oracles).output().expect("physrc runs")
+    Command::new(physrc)
+        .args(args)
+        .env("PHYSRC_PLUGIN_PATH", oracles)
+        .output()
+        .expect("physrc runs")
 }
 
 /// Every record of a trial log, sorted by (point, trial), with the fields
 /// that legitimately differ between runs (wall-clock timings) removed.
 pub fn records(dir: &Path) -> Vec<Value> {
     let text = std::fs::read_to_string(dir.join("trials.jsonl")).unwrap_or_default();
-    let mut records: Vec<Value> = text.lines().filter(|l| !l.trim().is_empty()).map(|l| serde_json::from_str(l).unwrap()).collect();
+    let mut records: Vec<Value> = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     for r in &mut records {
         r.as_object_mut().unwrap().remove("timings");
     }
-    records.sort_by_key(|r| (r["point_index"].as_u64().unwrap(), r["trial"].as_u64().unwrap()));
+    records.sort_by_key(|r| {
+        (
+            r["point_index"].as_u64().unwrap(),
+            r["trial"].as_u64().unwrap(),
+        )
+    });
     records
 }

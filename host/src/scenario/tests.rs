@@ -1,0 +1,403 @@
+//! Every kind of bad scenario gets one clear line naming file, position,
+//! key and reason; random mutations of valid scenarios never panic.
+
+use super::mutate::{cases, first_seed, Mutator};
+use super::*;
+
+/// A small valid scenario touching every section.
+const BASE: &str = r#"seed = 3
+[model]
+plugin = "delay-line"
+parameters = { taps = 8 }
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["y"]
+lambda = 1e-6
+[phases]
+washout = 10
+train = 100
+eval = 100
+[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = { degrees = 2, delays = 3 }
+[sweep]
+trials = 4
+grid = { "timing.tau" = [0.5, 1.0], "model.parameters.taps" = [4, 8] }
+[dump]
+csv = true
+[run]
+isolate = false
+"#;
+
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+    let scenario = Scenario::parse(Path::new("s.toml"), text)?;
+    scenario.points()?;
+    Ok(scenario)
+}
+
+/// Replace the first `old` in BASE by `new` and return the error.
+fn broken(old: &str, new: &str) -> ScenarioError {
+    assert!(BASE.contains(old), "{old}");
+    match parse(&BASE.replacen(old, new, 1)) {
+        Ok(_) => panic!("replacing {old:?} by {new:?} was accepted"),
+        Err(e) => e,
+    }
+}
+
+#[track_caller]
+fn expect(e: &ScenarioError, line: usize, key: &str, reason: &str) {
+    let text = e.to_string();
+    assert!(!text.contains('\n'), "not one line: {text}");
+    assert!(text.starts_with("s.toml:"), "{text}");
+    assert_eq!(e.position.map(|p| p.0), Some(line), "{text}");
+    assert_eq!(e.key, key, "{text}");
+    assert!(text.contains(reason), "{text} lacks {reason:?}");
+}
+
+#[test]
+fn the_base_scenario_is_valid() {
+    let s = parse(BASE).unwrap();
+    assert_eq!(s.points().unwrap().len(), 4);
+}
+
+#[test]
+fn syntax_errors_name_the_line() {
+    let e = broken("tau = 1.0", "tau = 1.0.0");
+    expect(&e, 11, "", "invalid TOML");
+    assert!(e.to_string().contains("`tau = 1.0.0`"), "{e}");
+    // toml's hint on a second line is folded into the one line.
+    expect(
+        &broken("[timing]", "[timing"),
+        10,
+        "",
+        "invalid table header; expected",
+    );
+    expect(
+        &broken("tau = 1.0", "tau = 1.0\ntau = 2"),
+        12,
+        "",
+        "duplicate key",
+    );
+}
+
+#[test]
+fn unknown_keys_are_named() {
+    expect(
+        &broken("samples_per_step = 1", "samples_per_step = 1\ntua = 2"),
+        13,
+        "timing.tua",
+        "unknown key `tua`, expected `tau` or `samples_per_step`",
+    );
+    expect(
+        &broken("seed = 3", "seed = 3\nsed = 4"),
+        2,
+        "sed",
+        "unknown key `sed`",
+    );
+    expect(
+        &broken("plugin = \"narma\"", "plugin = \"narma\"\nnmaes = []"),
+        22,
+        "task.0.nmaes",
+        "unknown key",
+    );
+}
+
+#[test]
+fn wrong_types_are_named() {
+    expect(
+        &broken("tau = 1.0", "tau = \"fast\""),
+        11,
+        "timing.tau",
+        "invalid type: string \"fast\", expected a number",
+    );
+    expect(
+        &broken("trials = 4", "trials = 4.5"),
+        26,
+        "sweep.trials",
+        "expected a whole number >= 0",
+    );
+    expect(
+        &broken("trials = 4", "trials = -1"),
+        26,
+        "sweep.trials",
+        "integer `-1`",
+    );
+    expect(&broken("seed = 3\n", ""), 1, "", "missing key `seed`");
+    expect(
+        &broken("tau = 1.0\n", ""),
+        10,
+        "timing",
+        "missing key `tau`",
+    );
+}
+
+#[test]
+fn out_of_range_values_are_named() {
+    expect(
+        &broken("tau = 1.0", "tau = 0"),
+        11,
+        "timing.tau",
+        "must be > 0 s",
+    );
+    expect(
+        &broken("tau = 1.0", "tau = nan"),
+        11,
+        "timing.tau",
+        "must be > 0 s",
+    );
+    expect(
+        &broken("amplitude = 1.0", "amplitude = -2"),
+        9,
+        "drive.amplitude",
+        ">= 0",
+    );
+    expect(
+        &broken("amplitude = 1.0", "amplitude = 1e308\nunit = 1e308"),
+        9,
+        "drive.amplitude",
+        "overflows",
+    );
+    expect(
+        &broken("eval = 100", "eval = 2000000"),
+        16,
+        "phases",
+        "exceeds 1000000 steps",
+    );
+    expect(
+        &broken("washout = 10", "washout = 9223372036854775807"),
+        16,
+        "phases",
+        "exceeds",
+    );
+    expect(
+        &broken("train = 100", "train = 0"),
+        18,
+        "phases.train",
+        "at least 1 step",
+    );
+    expect(
+        &broken("eval = 100", "eval = 0"),
+        19,
+        "phases.eval",
+        "at least 1 step",
+    );
+    expect(
+        &broken("samples_per_step = 1", "samples_per_step = 0"),
+        12,
+        "timing.samples_per_step",
+        "at least 1",
+    );
+    expect(
+        &broken("lambda = 1e-6", "lambda = -1"),
+        15,
+        "readout.lambda",
+        ">= 0 or \"auto\"",
+    );
+    expect(
+        &broken("lambda = 1e-6", "lambda = \"manual\""),
+        15,
+        "readout.lambda",
+        "\"auto\"",
+    );
+    expect(
+        &broken("trials = 4", "trials = 100001"),
+        26,
+        "sweep.trials",
+        "at most 100000",
+    );
+    expect(
+        &broken("trials = 4", "trials = 0"),
+        26,
+        "sweep.trials",
+        "at least 1",
+    );
+    expect(
+        &broken("degrees = 2", "degrees = 0"),
+        24,
+        "task.1.capacity",
+        "at least 1",
+    );
+    expect(
+        &broken("csv = true", "csv = true\nwhich = \"some\""),
+        30,
+        "dump.which",
+        "\"first\" or \"all\"",
+    );
+}
+
+#[test]
+fn folds_matter_only_with_automatic_lambda() {
+    parse(&BASE.replace("[readout]\n", "[readout]\nfolds = 1\n")).unwrap();
+    let auto = BASE.replace("lambda = 1e-6", "lambda = \"auto\"\nfolds = 1");
+    let e = parse(&auto).unwrap_err();
+    expect(&e, 16, "readout.folds", "between 2 and");
+}
+
+#[test]
+fn grid_errors_point_at_the_grid_value() {
+    let grid = "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }";
+    let e = broken(grid, "grid = { \"timing.tau\" = [0.5, -1.0] }");
+    expect(&e, 27, "sweep.grid.timing.tau.1", "must be > 0 s");
+    assert_eq!(e.position, Some((27, 31)), "{e}");
+    assert!(e.reason.contains("(at grid point timing.tau=-1.0)"), "{e}");
+    let e = broken(grid, "grid = { \"timing.tau\" = [0.5, \"x\"] }");
+    expect(
+        &e,
+        27,
+        "sweep.grid.timing.tau.1",
+        "\"x\" does not fit 'timing.tau'",
+    );
+    let e = broken(grid, "grid = { \"timing.tua\" = [1] }");
+    expect(
+        &e,
+        27,
+        "sweep.grid.timing.tua",
+        "not a key of this scenario",
+    );
+    let e = broken(grid, "grid = { \"seed\" = [1] }");
+    expect(&e, 27, "sweep.grid.seed", "cannot be swept");
+    let e = broken(grid, "grid = { \"timing.tau\" = [] }");
+    expect(&e, 27, "sweep.grid.timing.tau", "lists no values");
+}
+
+#[test]
+fn grids_too_large_are_refused_before_expanding() {
+    let values: Vec<String> = (1..=400).map(|i| i.to_string()).collect();
+    let list = values.join(", ");
+    let grid = format!(
+        "grid = {{ \"timing.samples_per_step\" = [{list}], \"phases.washout\" = [{list}] }}"
+    );
+    let text = BASE.replacen(
+        "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }",
+        &grid,
+        1,
+    );
+    let e = parse(&text).unwrap_err();
+    expect(
+        &e,
+        27,
+        "sweep.grid",
+        "the grid has 400 × 400 points; at most",
+    );
+    let text = BASE.replacen("trials = 4", "trials = 100000", 1).replacen(
+        "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }",
+        &format!("grid = {{ \"timing.samples_per_step\" = [{list}] }}"),
+        1,
+    );
+    let e = parse(&text).unwrap_err();
+    expect(&e, 26, "sweep.trials", "400 points × 100000 trials");
+}
+
+#[test]
+fn an_unreadable_file_says_so() {
+    let e = Scenario::load(Path::new("/nonexistent/s.toml")).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("/nonexistent/s.toml: cannot read the file"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_scenario_in_the_working_directory_resolves_plugins_from_it() {
+    let s = Scenario::parse(Path::new("s.toml"), BASE).unwrap();
+    assert_eq!(s.dir(), PathBuf::from("."));
+}
+
+/// Mutations of valid scenarios: parsing and grid expansion give a
+/// scenario or one clear line, never a panic. `PHYSRC_FUZZ_CASES` sets the
+/// number of cases (e.g. 100000 by hand), `PHYSRC_FUZZ_SEED` the first seed.
+#[test]
+fn fuzz_scenario_parser_never_panics() {
+    let bases = [
+        BASE,
+        include_str!("../../../scenarios/quick.toml"),
+        include_str!("../../../scenarios/esn.toml"),
+        include_str!("../../../scenarios/paper.toml"),
+    ];
+    let first = first_seed();
+    let n = cases(1500);
+    let mut valid = 0;
+    for case in 0..n as u64 {
+        let seed = first.wrapping_add(case);
+        let base = bases[(seed % bases.len() as u64) as usize];
+        let text = Mutator::new(seed).mutate(base);
+        match std::panic::catch_unwind(|| check_one(&text)) {
+            Ok(true) => valid += 1,
+            Ok(false) => {}
+            Err(_) => panic!("case seed {seed} panicked (PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1 reproduces it); text:\n{text}"),
+        }
+    }
+    // Both outcomes must be common, or the mutations test little.
+    if n >= 100 {
+        assert!(
+            valid > n / 20 && valid < n - n / 20,
+            "{valid} of {n} mutations were valid"
+        );
+    }
+}
+
+/// Parse and expand; true if the text was a valid scenario.
+fn check_one(text: &str) -> bool {
+    let lines = text.lines().count() + 1;
+    let check_error = |e: &ScenarioError| {
+        let message = e.to_string();
+        assert!(!message.contains('\n'), "not one line: {message:?}");
+        assert!(!e.reason.is_empty());
+        if let Some((line, col)) = e.position {
+            assert!(line >= 1 && line <= lines && col >= 1, "{message}");
+        }
+    };
+    match Scenario::parse(Path::new("fuzz.toml"), text) {
+        Err(e) => check_error(&e),
+        Ok(s) => {
+            // Expanding a big grid is slow, not wrong: keep the fuzz fast.
+            if s.point_count().is_ok_and(|n| n <= 64) {
+                match s.points() {
+                    Err(e) => check_error(&e),
+                    Ok(points) => {
+                        for p in &points {
+                            let _ = s.trial_seed(p, 0);
+                            let _ = p.label();
+                        }
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Cases the fuzz found, kept as regressions.
+#[test]
+fn fuzz_regressions() {
+    // Phases whose sum overflows usize panicked in debug builds.
+    check_one(
+        &BASE
+            .replace(
+                "washout = 10",
+                "washout = 9223372036854775807\ntrain = 9223372036854775807",
+            )
+            .replacen("train = 100\n", "", 1),
+    );
+    // A grid whose point count overflows usize panicked (capacity overflow).
+    let many: Vec<String> = (0..1000).map(|i| format!("{i}")).collect();
+    let axes: Vec<String> = (0..8)
+        .map(|a| format!("\"model.parameters.p{a}\" = [{}]", many.join(",")))
+        .collect();
+    let _ = check_one(&BASE.replacen(
+        "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }",
+        &format!("grid = {{ {} }}", axes.join(", ")),
+        1,
+    ));
+}
