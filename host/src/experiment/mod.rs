@@ -25,25 +25,8 @@ pub struct TrialOutcome {
 /// Run trial `trial` of `point` with its derived seed.
 pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) -> TrialOutcome {
     let seed = scenario.trial_seed(point, trial);
-    let mut record = TrialRecord {
-        scenario: scenario.name(),
-        scenario_hash: scenario.hash.clone(),
-        point_index: point.index,
-        point: point.values.iter().cloned().collect(),
-        point_label: point.label(),
-        trial,
-        seed,
-        status: TrialStatus::Failed,
-        error: None,
-        amplitude: point.spec.drive.amplitude,
-        tau: point.spec.timing.tau,
-        input_seed: None,
-        weights: Vec::new(),
-        targets: Vec::new(),
-        capacities: Vec::new(),
-        timings: Timings::default(),
-        physrc_version: env!("CARGO_PKG_VERSION").to_string(),
-    };
+    let mut record = failed_record(scenario, point, trial, String::new());
+    record.error = None;
     let started = Instant::now();
     let data = match simulate(plan, seed) {
         Ok(data) => data,
@@ -82,5 +65,28 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
                 scores: None,
             }
         }
+    }
+}
+
+/// A record for a trial that produced none of its own.
+pub fn failed_record(scenario: &Scenario, point: &Point, trial: u32, error: String) -> TrialRecord {
+    TrialRecord {
+        scenario: scenario.name(),
+        scenario_hash: scenario.hash.clone(),
+        point_index: point.index,
+        point: point.values.iter().cloned().collect(),
+        point_label: point.label(),
+        trial,
+        seed: scenario.trial_seed(point, trial),
+        status: TrialStatus::Failed,
+        error: Some(error),
+        amplitude: point.spec.drive.amplitude,
+        tau: point.spec.timing.tau,
+        input_seed: None,
+        weights: Vec::new(),
+        targets: Vec::new(),
+        capacities: Vec::new(),
+        timings: Default::default(),
+        physrc_version: env!("CARGO_PKG_VERSION").to_string(),
     }
 }

@@ -5,6 +5,8 @@
 
 mod dump;
 pub mod output;
+
+pub use crate::experiment::failed_record;
 mod progress;
 pub mod series;
 
@@ -470,29 +472,6 @@ fn stopped_from_outside(status: &std::process::ExitStatus) -> bool {
     {
         let _ = status;
         false
-    }
-}
-
-/// A record for a trial that produced none of its own.
-pub fn failed_record(scenario: &Scenario, point: &Point, trial: u32, error: String) -> TrialRecord {
-    TrialRecord {
-        scenario: scenario.name(),
-        scenario_hash: scenario.hash.clone(),
-        point_index: point.index,
-        point: point.values.iter().cloned().collect(),
-        point_label: point.label(),
-        trial,
-        seed: scenario.trial_seed(point, trial),
-        status: TrialStatus::Failed,
-        error: Some(error),
-        amplitude: point.spec.drive.amplitude,
-        tau: point.spec.timing.tau,
-        input_seed: None,
-        weights: Vec::new(),
-        targets: Vec::new(),
-        capacities: Vec::new(),
-        timings: Default::default(),
-        physrc_version: env!("CARGO_PKG_VERSION").to_string(),
     }
 }
 
