@@ -63,6 +63,28 @@ unsafe extern "C" fn log_callback(
     }
 }
 
+/// One typed get/set: the value references and a buffer holding the sum of
+/// their lengths, passed straight to the plugin's function.
+macro_rules! value_access {
+    ($name:ident, $field:ident, $values:ty, $ptr:ident) => {
+        pub fn $name(&mut self, vrs: &[u32], values: $values) -> CallResult {
+            let f = self.component.raw().$field.expect("checked at load");
+            // SAFETY: both slices are valid for the call; the plugin checks
+            // the counts against its variable table.
+            let code = unsafe {
+                f(
+                    self.raw,
+                    vrs.as_ptr(),
+                    vrs.len(),
+                    values.$ptr(),
+                    values.len(),
+                )
+            };
+            self.check(stringify!($name), code)
+        }
+    };
+}
+
 /// One live instance of a component.
 pub struct Instance {
     component: Component,
@@ -164,61 +186,10 @@ impl Instance {
         }
     }
 
-    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        let f = self.component.raw().set_f64.expect("checked at load");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        };
-        self.check("set_f64", code)
-    }
-
-    pub fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> CallResult {
-        let f = self.component.raw().get_f64.expect("checked at load");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        self.check("get_f64", code)
-    }
-
-    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> CallResult {
-        let f = self.component.raw().set_i64.expect("checked at load");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        };
-        self.check("set_i64", code)
-    }
-
-    pub fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> CallResult {
-        let f = self.component.raw().get_i64.expect("checked at load");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        self.check("get_i64", code)
-    }
+    value_access!(set_f64, set_f64, &[f64], as_ptr);
+    value_access!(get_f64, get_f64, &mut [f64], as_mut_ptr);
+    value_access!(set_i64, set_i64, &[i64], as_ptr);
+    value_access!(get_i64, get_i64, &mut [i64], as_mut_ptr);
 
     pub fn enter_initialization(&mut self, start_time: f64) -> CallResult {
         let f = self
