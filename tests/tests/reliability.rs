@@ -538,32 +538,17 @@ fn a_hanging_trial_is_killed_after_the_trial_timeout() {
 
 /// A sweep of many short ESN trials: long enough to interrupt.
 fn resumable_scenario() -> String {
-    r#"seed = 9
-[model]
-plugin = "esn"
-parameters = { n = 20, seed = 4 }
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x[0..20]"]
-[phases]
-washout = 20
-train = 1500
-eval = 1500
-[[task]]
+    common::esn_scenario(
+        9,
+        20,
+        (20, 1500, 1500),
+        r#"[[task]]
 plugin = "narma"
 [sweep]
 trials = 60
 grid = { "drive.amplitude" = [0.5, 1.0] }
-"#
-    .to_string()
+"#,
+    )
 }
 
 /// The uninterrupted run everything interrupted is compared with.

@@ -8,26 +8,12 @@ use std::ffi::OsStr;
 use std::path::Path;
 
 /// A small sweep over a fast reservoir: 2 × 2 points, 3 trials each.
-const SWEEP: &str = r#"seed = 21
-[model]
-plugin = "esn"
-parameters = { n = 30, seed = 4 }
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x[0..30]"]
-[phases]
-washout = 50
-train = 300
-eval = 300
-[[task]]
+fn sweep() -> String {
+    common::esn_scenario(
+        21,
+        30,
+        (50, 300, 300),
+        r#"[[task]]
 plugin = "narma"
 [[task]]
 plugin = "legendre"
@@ -35,11 +21,13 @@ capacity = { degrees = 10, delays = 51 }
 [sweep]
 trials = 3
 grid = { "drive.amplitude" = [0.5, 1.0], "model.parameters.spectral_radius" = [0.5, 0.9] }
-"#;
+"#,
+    )
+}
 
 fn run(dir: &Path, extra: &[&str]) {
     let scenario = dir.join("sweep.toml");
-    std::fs::write(&scenario, SWEEP).unwrap();
+    std::fs::write(&scenario, sweep()).unwrap();
     run_scenario(&scenario, &dir.join("out"), extra);
 }
 
@@ -76,7 +64,7 @@ fn one_thread_equals_two_threads() {
 fn sharded_and_merged_equals_whole() {
     let dir = tempdir("sweep-shards");
     let scenario = dir.join("sweep.toml");
-    std::fs::write(&scenario, SWEEP).unwrap();
+    std::fs::write(&scenario, sweep()).unwrap();
     run_scenario(&scenario, &dir.join("whole"), &["--jobs", "2"]);
     for k in 1..=3 {
         run_scenario(

@@ -106,3 +106,36 @@ pub fn records(dir: &Path) -> Vec<Value> {
     });
     records
 }
+
+/// A scenario around a small echo state network (fast trials) with the
+/// paper's input and readout, for tests of run mechanics. `tail` holds the
+/// tasks and the sweep.
+pub fn esn_scenario(
+    seed: u64,
+    nodes: usize,
+    (washout, train, eval): (usize, usize, usize),
+    tail: &str,
+) -> String {
+    format!(
+        r#"seed = {seed}
+[model]
+plugin = "esn"
+parameters = {{ n = {nodes}, seed = 4 }}
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x[0..{nodes}]"]
+[phases]
+washout = {washout}
+train = {train}
+eval = {eval}
+{tail}"#
+    )
+}
