@@ -19,26 +19,10 @@ fn main() {
     for model in [Model::Integral, Model::Cog] {
         let p = ArmParams::default();
         let arm = Arm::new(p.clone(), model).expect("valid");
-        let n = arm.dof();
-        let q = arm.q().to_vec();
-        let zero = vec![0.0; n];
-        let t = arm.dynamics().terms(&q, &zero);
-        let m = DMatrix::from_fn(n, n, |i, j| t.mass[i][j]);
-        let mut k = DMatrix::zeros(n, n);
-        for j in 0..n {
-            let e = 1e-7;
-            let (mut qp, mut qm) = (q.clone(), q.clone());
-            qp[j] += e;
-            qm[j] -= e;
-            let (gp, gm) = (
-                arm.dynamics().terms(&qp, &zero).gravity,
-                arm.dynamics().terms(&qm, &zero).gravity,
-            );
-            for i in 0..n {
-                k[(i, j)] = (gp[i] - gm[i]) / (2.0 * e) + if i == j { p.stiffness } else { 0.0 };
-            }
-        }
-        let k = (&k + k.transpose()) * 0.5;
+        let physrc_arm::linearize::Linearization {
+            mass: m,
+            stiffness: k,
+        } = physrc_arm::linearize::linearize(&arm);
         let li = m
             .clone()
             .cholesky()

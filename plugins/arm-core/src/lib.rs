@@ -22,6 +22,7 @@ pub mod forces;
 pub mod integrator;
 pub mod kinematics;
 pub mod linalg;
+pub mod linearize;
 pub mod params;
 #[cfg(feature = "plugin")]
 pub mod plugin;

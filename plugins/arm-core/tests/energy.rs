@@ -4,7 +4,7 @@
 // Numeric checks read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::SymmetricEigen;
 use physrc_arm::{Arm, ArmParams, Model};
 
 /// Displacement of q along the three slowest linear modes at the hanging rest
@@ -13,25 +13,10 @@ use physrc_arm::{Arm, ArmParams, Model};
 fn slow_mode_displacement(arm: &Arm, amp: f64) -> Vec<f64> {
     let n = arm.dof();
     let q0 = arm.q().to_vec();
-    let zero = vec![0.0; n];
-    let t = arm.dynamics().terms(&q0, &zero);
-    let m = DMatrix::from_fn(n, n, |i, j| t.mass[i][j]);
-    let mut k = DMatrix::zeros(n, n);
-    for j in 0..n {
-        let e = 1e-7;
-        let (mut qp, mut qm) = (q0.clone(), q0.clone());
-        qp[j] += e;
-        qm[j] -= e;
-        let (gp, gm) = (
-            arm.dynamics().terms(&qp, &zero).gravity,
-            arm.dynamics().terms(&qm, &zero).gravity,
-        );
-        for i in 0..n {
-            k[(i, j)] =
-                (gp[i] - gm[i]) / (2.0 * e) + if i == j { arm.params().stiffness } else { 0.0 };
-        }
-    }
-    let k = (&k + k.transpose()) * 0.5;
+    let physrc_arm::linearize::Linearization {
+        mass: m,
+        stiffness: k,
+    } = physrc_arm::linearize::linearize(arm);
     let li = m.cholesky().unwrap().l().try_inverse().unwrap();
     let a = &li * &k * li.transpose();
     let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
