@@ -54,6 +54,16 @@ fn rust_layout() -> Layout {
         capabilities,
         variable_count,
         variables,
+        dimension_count,
+        dimensions,
+    });
+    layout!(physrc_dimension_t {
+        value_ref,
+        length_ref,
+        factor,
+        reserved,
+        min,
+        max
     });
     layout!(physrc_component_t {
         struct_size,
@@ -199,7 +209,26 @@ fn a_bare_library_file_name_means_the_file_here() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.starts_with("PASS load (ABI 1.0.0; components: c-lowpass)"),
+        stdout.starts_with("PASS load (ABI 1.1.0; components: c-lowpass)"),
         "{stdout}"
     );
+}
+
+/// A plugin built against the ABI 1.0 header (before structural
+/// parameters) still loads and passes every conformance check.
+#[test]
+fn a_plugin_built_against_abi_1_0_passes_check() {
+    let lib = physrc_tests::c_lowpass_abi_1_0();
+    let out = run_physrc(["check".as_ref(), lib.as_os_str()] as [&std::ffi::OsStr; 2]);
+    assert!(
+        out.success(),
+        "check of the ABI 1.0 C plugin failed: {out:?}"
+    );
+    assert!(
+        out.stdout
+            .starts_with("PASS load (ABI 1.0.0; components: c-lowpass)"),
+        "{}",
+        out.stdout
+    );
+    assert!(!out.stdout.contains("FAIL"), "{}", out.stdout);
 }

@@ -172,7 +172,7 @@ fn wrong_major_version_fails_load_and_skips_the_rest() {
     let out = check(&lib, &[]);
     assert_eq!(out.code, Some(1), "{out:?}");
     let expected = format!(
-        "FAIL load: plugin {} was built for physrc ABI 2.0.0, this host speaks ABI 1.x",
+        "FAIL load: plugin {} was built for physrc ABI 2.1.0, this host speaks ABI 1.x",
         lib.display()
     );
     assert!(line(&out, "load").starts_with(&expected), "{}", out.stdout);

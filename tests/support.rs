@@ -135,6 +135,12 @@ pub const C_FLAGS: &[&str] = &[
 /// `<target>/c-plugins/<output>`, once per test binary. `extra` are further
 /// arguments (`-shared -fPIC` for a plugin).
 pub fn compile_c(source: &str, output: &str, extra: &[&str]) -> PathBuf {
+    compile_c_against(source, output, extra, "interfaces/include")
+}
+
+/// As [`compile_c`], with the physrc.h found in `include` (relative to the
+/// workspace root), e.g. the kept copy of the ABI 1.0 header.
+pub fn compile_c_against(source: &str, output: &str, extra: &[&str], include: &str) -> PathBuf {
     static DONE: OnceLock<Mutex<HashMap<String, PathBuf>>> = OnceLock::new();
     let done = DONE.get_or_init(Default::default);
     let mut done = done.lock().unwrap_or_else(|e| e.into_inner());
@@ -153,7 +159,7 @@ pub fn compile_c(source: &str, output: &str, extra: &[&str]) -> PathBuf {
     cmd.args(C_FLAGS)
         .args(extra)
         .arg("-I")
-        .arg(root.join("interfaces/include"))
+        .arg(root.join(include))
         .arg(root.join(source))
         .arg("-o")
         .arg(&partial)
@@ -172,6 +178,17 @@ pub fn c_plugin(source: &str, name: &str) -> PathBuf {
 /// The good C plugin of `tests/c-plugin`.
 pub fn c_lowpass() -> PathBuf {
     c_plugin("tests/c-plugin/lowpass.c", "c-lowpass")
+}
+
+/// The same C plugin built against the ABI 1.0 header kept in
+/// `tests/c-plugin/abi-1.0`: what a plugin written before ABI 1.1 looks like.
+pub fn c_lowpass_abi_1_0() -> PathBuf {
+    compile_c_against(
+        "tests/c-plugin/lowpass.c",
+        &library_file("c-lowpass-abi-1-0"),
+        &["-shared", "-fPIC"],
+        "tests/c-plugin/abi-1.0",
+    )
 }
 
 /// A broken C fixture of `tests/fixtures/c` by its file stem.

@@ -1,5 +1,5 @@
 /*
- * physrc.h — the physrc plugin ABI, version 1.
+ * physrc.h — the physrc plugin ABI, version 1.1.
  *
  * This header is the authoritative definition of the contract between the
  * physrc host and a plugin library (arm models, input generators, reservoir
@@ -20,7 +20,16 @@
  * at the end; a minor version bump may append fields, a major bump may
  * change anything. The host rejects a library whose `abi_version.major`
  * differs from its own and any struct whose `struct_size` is smaller than
- * the size the host was built against for that major version.
+ * its 1.0 size; a field appended by a later minor version is read only when
+ * `struct_size` covers it, and is taken as absent otherwise. Structs kept in
+ * arrays (physrc_variable_t, physrc_dimension_t) never grow within a major
+ * version, since the array stride must not change.
+ *
+ * ABI 1.1 added array lengths that follow a structural parameter (see
+ * "Structural parameters and array lengths" below): two fields at the end
+ * of physrc_descriptor_t and the physrc_dimension_t table. A 1.0 library
+ * (whose descriptor ends before them) loads unchanged: all its lengths are
+ * fixed.
  *
  * Lifecycle (close to FMI 3.0 co-simulation, without events)
  * ----------------------------------------------------------
@@ -36,6 +45,7 @@
  *     free_instance: from any state.
  *
  * Which variables may be set in which state:
+ *   structural parameters (ABI 1.1): INSTANTIATED
  *   parameters: INSTANTIATED, INITIALIZATION
  *   inputs:     INSTANTIATED, INITIALIZATION, STEP
  *   outputs, locals: never (ERROR)
@@ -98,7 +108,7 @@ extern "C" {
 
 /* ABI version implemented by this header. */
 #define PHYSRC_ABI_MAJOR 1
-#define PHYSRC_ABI_MINOR 0
+#define PHYSRC_ABI_MINOR 1
 #define PHYSRC_ABI_PATCH 0
 
 /* Name of the one symbol a plugin library exports. */
@@ -161,7 +171,8 @@ typedef struct physrc_host {
 
 /*
  * One entry of a component's variable table. Scalars have length 1; arrays
- * have length > 1 and are addressed as one value reference whose values are
+ * have length > 1 (or a length given by a structural parameter, see the
+ * dimension table below, which may resolve to 1) and are addressed as one value reference whose values are
  * passed contiguously. Value references are unique within a component;
  * names are unique within a component.
  * Exactly one of `start_f64` / `start_i64` is non-NULL, matching `type`, and
@@ -173,12 +184,58 @@ typedef struct physrc_variable {
     uint32_t value_ref;      /* the handle used in get/set calls */
     int32_t type;            /* PHYSRC_TYPE_* */
     int32_t causality;       /* PHYSRC_CAUSALITY_* */
-    uint32_t length;         /* >= 1 */
+    uint32_t length;         /* >= 1; for a sized array, at the parameter's start value */
     const double *start_f64; /* start values when type == F64 */
     const int64_t *start_i64; /* start values when type == I64 */
     const char *unit;        /* SI unit, "" if dimensionless */
     const char *description; /* one sentence */
 } physrc_variable_t;
+
+/* ---- Structural parameters and array lengths (ABI 1.1) ---------------- */
+
+/*
+ * The length of an array variable may follow an integer parameter of the
+ * same component, as an FMI 3.0 <Dimension valueReference=...> does: a
+ * 3-section arm has 9 pressures, a 4-section arm 12. Each entry of the
+ * descriptor's dimension table says which array, which parameter, and how
+ * many elements one unit of the parameter gives:
+ *
+ *     resolved length of `value_ref` = factor * (value of `length_ref`)
+ *
+ * Rules (the host and `physrc check` rely on every one):
+ *   - `length_ref` names a scalar I64 variable of causality PARAMETER: a
+ *     structural parameter. Its legal values are `min`..=`max` (min >= 1);
+ *     every entry naming the same parameter states the same range.
+ *   - A structural parameter may be set only in INSTANTIATED. A value
+ *     outside `min`..=`max` returns ERROR and changes nothing. So the
+ *     resolved lengths are known once parameters are set, before
+ *     enter_initialization, and fixed from then on until reset.
+ *   - Setting a structural parameter to a new value resizes every array it
+ *     sizes and puts those arrays back at their start values (other
+ *     variables keep theirs).
+ *     A call may not set a structural parameter together with an array it
+ *     sizes (ERROR, nothing set).
+ *   - The variable table describes the component at the parameter's start
+ *     value: `length` == factor * start value. Start values repeat with
+ *     period `factor`: element i of a resized array starts at
+ *     start[i % factor], so the start array itself has that period.
+ *   - get/set count an array at its resolved length; a count made for any
+ *     other length returns ERROR.
+ *   - reset restores the start value of every structural parameter, and with
+ *     it every start length.
+ *   - An array has at most one entry; arrays without one have a fixed length.
+ * The table is plugin-owned and static like the rest of the descriptor. The
+ * struct never grows within major version 1: a later minor version that
+ * needs more appends a new table to the descriptor instead.
+ */
+typedef struct physrc_dimension {
+    uint32_t value_ref;  /* the array variable whose length this gives */
+    uint32_t length_ref; /* the structural parameter (scalar I64 PARAMETER) */
+    uint32_t factor;     /* elements per unit of the parameter, >= 1 */
+    uint32_t reserved;   /* 0 */
+    int64_t min;         /* smallest legal parameter value, >= 1 */
+    int64_t max;         /* largest legal parameter value, >= min */
+} physrc_dimension_t;
 
 /* ---- Descriptors ------------------------------------------------------- */
 
@@ -192,6 +249,10 @@ typedef struct physrc_descriptor {
     uint64_t capabilities;   /* PHYSRC_CAP_* bits */
     uint32_t variable_count;
     const physrc_variable_t *variables;
+    /* ABI 1.1 (present when struct_size covers them; a 1.0 descriptor ends
+     * above). The dimension table; 0 and NULL when every length is fixed. */
+    uint32_t dimension_count;
+    const physrc_dimension_t *dimensions;
 } physrc_descriptor_t;
 
 /* ---- Components and instances ------------------------------------------ */
@@ -225,7 +286,7 @@ struct physrc_component {
     /*
      * Set `nvr` variables of type F64. `values` holds the concatenated
      * values of all named variables, so `nvalues` must equal the sum of
-     * their lengths. Inputs must be finite. On any error nothing is set.
+     * their (resolved) lengths. Inputs must be finite. On any error nothing is set.
      * Legal states: see the table at the top of this file.
      */
     physrc_status_t (*set_f64)(physrc_instance_t *instance, const uint32_t *vrs, size_t nvr,

@@ -46,6 +46,16 @@ int main(void) {
     FIELD(physrc_descriptor_t, capabilities);
     FIELD(physrc_descriptor_t, variable_count);
     FIELD(physrc_descriptor_t, variables);
+    FIELD(physrc_descriptor_t, dimension_count);
+    FIELD(physrc_descriptor_t, dimensions);
+
+    SIZE(physrc_dimension_t);
+    FIELD(physrc_dimension_t, value_ref);
+    FIELD(physrc_dimension_t, length_ref);
+    FIELD(physrc_dimension_t, factor);
+    FIELD(physrc_dimension_t, reserved);
+    FIELD(physrc_dimension_t, min);
+    FIELD(physrc_dimension_t, max);
 
     SIZE(physrc_component_t);
     FIELD(physrc_component_t, struct_size);

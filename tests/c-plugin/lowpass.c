@@ -76,6 +76,12 @@ static const physrc_descriptor_t descriptor = {
     PHYSRC_CAP_STATE | PHYSRC_CAP_DETERMINISTIC,
     (uint32_t)VARIABLE_COUNT,
     variables,
+#if PHYSRC_ABI_MINOR >= 1
+    /* ABI 1.1: no array here follows a structural parameter. The same source
+     * also builds against the 1.0 header, whose descriptor ends above. */
+    0,
+    NULL,
+#endif
 };
 
 /* ---- Instances ---------------------------------------------------------- */

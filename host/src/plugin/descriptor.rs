@@ -26,6 +26,31 @@ pub struct VarDesc {
     pub start: Start,
     pub unit: String,
     pub description: String,
+    /// ABI 1.1: for an array sized by a structural parameter, which one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length_from: Option<LengthFrom>,
+    /// ABI 1.1: for a structural parameter, its legal values (inclusive).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range: Option<(i64, i64)>,
+}
+
+/// How an array's length follows a structural parameter: `factor` elements
+/// per unit of the parameter.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct LengthFrom {
+    pub parameter: String,
+    pub value_ref: u32,
+    pub factor: usize,
+}
+
+/// One entry of the plugin's dimension table, as read (for the checker).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Dimension {
+    pub value_ref: u32,
+    pub length_ref: u32,
+    pub factor: u32,
+    pub min: i64,
+    pub max: i64,
 }
 
 /// A component's descriptor, as the host sees it.
@@ -38,6 +63,9 @@ pub struct ComponentDesc {
     pub role: Role,
     pub capabilities: u64,
     pub variables: Vec<VarDesc>,
+    /// ABI 1.1: the raw dimension table (empty for a 1.0 plugin).
+    #[serde(skip)]
+    pub dimensions: Vec<Dimension>,
 }
 
 impl ComponentDesc {
@@ -58,6 +86,57 @@ impl ComponentDesc {
         self.variables
             .iter()
             .filter(move |v| v.causality == causality)
+    }
+
+    /// The structural parameters (ABI 1.1): the ones that size arrays.
+    pub fn structural(&self) -> impl Iterator<Item = &VarDesc> {
+        self.variables.iter().filter(|v| v.range.is_some())
+    }
+
+    /// This descriptor with the structural parameters at `values` (value
+    /// reference, value): every sized array takes its resolved length and
+    /// its start values repeat with period `factor`, as the header says.
+    /// A value outside the parameter's range is an error naming it.
+    pub fn with_structure(&self, values: &[(u32, i64)]) -> Result<ComponentDesc, String> {
+        let mut out = self.clone();
+        for &(vr, value) in values {
+            let Some(param) = out.variables.iter_mut().find(|v| v.value_ref == vr) else {
+                continue;
+            };
+            let Some((min, max)) = param.range else {
+                continue;
+            };
+            if !(min..=max).contains(&value) {
+                return Err(format!(
+                    "parameter '{}' of '{}' must be in {min}..={max}, got {value}",
+                    param.name, self.id
+                ));
+            }
+            param.start = Start::I64(vec![value]);
+        }
+        let structure: Vec<(u32, i64)> = out
+            .structural()
+            .filter_map(|v| match &v.start {
+                Start::I64(s) => s.first().map(|&n| (v.value_ref, n)),
+                Start::F64(_) => None,
+            })
+            .collect();
+        for var in &mut out.variables {
+            let Some(rule) = &var.length_from else {
+                continue;
+            };
+            let Some(&(_, n)) = structure.iter().find(|(r, _)| *r == rule.value_ref) else {
+                continue;
+            };
+            let length = rule.factor * n.max(0) as usize;
+            let period = rule.factor.max(1);
+            var.start = match &var.start {
+                Start::F64(s) => Start::F64((0..length).map(|i| s[i % period]).collect()),
+                Start::I64(s) => Start::I64((0..length).map(|i| s[i % period]).collect()),
+            };
+            var.length = length;
+        }
+        Ok(out)
     }
 
     /// Resolve `name` or `name[i]` (0-based) to a variable and element.
@@ -136,13 +215,21 @@ pub unsafe fn read_descriptor(
         return Err("the component's descriptor is NULL".into());
     }
     let size = (*raw).struct_size as usize;
-    if size < size_of::<ffi::physrc_descriptor_t>() {
+    if size < ffi::PHYSRC_DESCRIPTOR_SIZE_1_0 {
         return Err(format!(
             "descriptor struct_size is {size}, at least {} expected for ABI 1",
-            size_of::<ffi::physrc_descriptor_t>()
+            ffi::PHYSRC_DESCRIPTOR_SIZE_1_0
         ));
     }
-    let d = &*raw;
+    // Copy what the plugin's struct holds into a zeroed one of ours: a 1.0
+    // descriptor ends before the 1.1 fields, which then read as absent.
+    let mut copy: ffi::physrc_descriptor_t = std::mem::zeroed();
+    std::ptr::copy_nonoverlapping(
+        raw as *const u8,
+        &mut copy as *mut ffi::physrc_descriptor_t as *mut u8,
+        size.min(size_of::<ffi::physrc_descriptor_t>()),
+    );
+    let d = &copy;
     let id = string(d.id, "descriptor id")?;
     let role = Role::from_code(d.role)
         .ok_or_else(|| format!("component '{id}': unknown role code {}", d.role))?;
@@ -200,9 +287,35 @@ pub unsafe fn read_descriptor(
             start,
             unit: string(v.unit, &what("unit")).unwrap_or_default(),
             description: string(v.description, &what("description")).unwrap_or_default(),
+            length_from: None,
+            range: None,
         });
     }
+    let dimensions = read_dimensions(d, &id)?;
+    for dim in &dimensions {
+        let param = variables
+            .iter()
+            .find(|v| v.value_ref == dim.length_ref)
+            .map(|v| v.name.clone());
+        let Some(parameter) = param else {
+            return Err(format!(
+                "component '{id}': a dimension names parameter value reference {}, which is not in the table",
+                dim.length_ref
+            ));
+        };
+        if let Some(p) = variables.iter_mut().find(|v| v.value_ref == dim.length_ref) {
+            p.range = Some((dim.min, dim.max));
+        }
+        if let Some(a) = variables.iter_mut().find(|v| v.value_ref == dim.value_ref) {
+            a.length_from = Some(LengthFrom {
+                parameter,
+                value_ref: dim.length_ref,
+                factor: dim.factor as usize,
+            });
+        }
+    }
     Ok(ComponentDesc {
+        dimensions,
         name: string(d.name, &format!("component '{id}' name"))?,
         version: string(d.version, &format!("component '{id}' version"))?,
         description: string(d.description, "description").unwrap_or_default(),
@@ -211,4 +324,36 @@ pub unsafe fn read_descriptor(
         capabilities: d.capabilities,
         variables,
     })
+}
+
+/// The ABI 1.1 dimension table (empty for a 1.0 descriptor, whose copy has
+/// a zero count).
+///
+/// # Safety
+/// The table pointer, if non-NULL, points to `dimension_count` entries.
+unsafe fn read_dimensions(
+    d: &ffi::physrc_descriptor_t,
+    id: &str,
+) -> Result<Vec<Dimension>, String> {
+    if d.dimension_count == 0 {
+        return Ok(Vec::new());
+    }
+    if d.dimensions.is_null() {
+        return Err(format!(
+            "component '{id}': {} dimensions but the table is NULL",
+            d.dimension_count
+        ));
+    }
+    Ok(
+        std::slice::from_raw_parts(d.dimensions, d.dimension_count as usize)
+            .iter()
+            .map(|x| Dimension {
+                value_ref: x.value_ref,
+                length_ref: x.length_ref,
+                factor: x.factor,
+                min: x.min,
+                max: x.max,
+            })
+            .collect(),
+    )
 }

@@ -28,6 +28,9 @@ unsafe impl Sync for Library {}
 pub struct Component {
     library: Arc<Library>,
     index: usize,
+    /// The descriptor at chosen structural parameter values (ABI 1.1), if
+    /// any were chosen; otherwise the library's own, at start values.
+    resolved: Option<Arc<ComponentDesc>>,
 }
 
 impl Library {
@@ -169,14 +172,38 @@ impl Library {
             .map(|index| Component {
                 library: Arc::clone(self),
                 index,
+                resolved: None,
             })
             .collect()
     }
 }
 
 impl Component {
+    /// The descriptor, with every array at its resolved length.
     pub fn desc(&self) -> &ComponentDesc {
-        &self.library.components[self.index].0
+        match &self.resolved {
+            Some(desc) => desc,
+            None => &self.library.components[self.index].0,
+        }
+    }
+
+    /// This component with its structural parameters at `values` (value
+    /// reference, value): `desc()` then gives the lengths an instance has
+    /// once those values are set. Out-of-range values are an error.
+    pub fn with_structure(&self, values: &[(u32, i64)]) -> Result<Component, String> {
+        let base = &self.library.components[self.index].0;
+        let relevant: Vec<(u32, i64)> = values
+            .iter()
+            .copied()
+            .filter(|(vr, _)| base.structural().any(|v| v.value_ref == *vr))
+            .collect();
+        let mut out = self.clone();
+        out.resolved = if relevant.is_empty() {
+            None
+        } else {
+            Some(Arc::new(base.with_structure(&relevant)?))
+        };
+        Ok(out)
     }
 
     pub fn id(&self) -> &str {

@@ -5,7 +5,7 @@ mod descriptor;
 mod instance;
 mod library;
 
-pub use descriptor::{parse_address, ComponentDesc, Start, VarDesc};
+pub use descriptor::{parse_address, ComponentDesc, Dimension, LengthFrom, Start, VarDesc};
 pub use instance::{CallError, CallResult, Instance};
 pub use library::{Component, Library};
 

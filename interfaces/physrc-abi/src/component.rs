@@ -12,11 +12,19 @@ pub struct Variable {
     pub value_ref: u32,
     pub var_type: VarType,
     pub causality: Causality,
-    /// Start values; the one matching `var_type` holds `length` values.
+    /// Start values; the one matching `var_type` holds `length` values,
+    /// or, for an array sized by a structural parameter, one block of
+    /// `factor` values that repeats once per unit of the parameter.
     pub start_f64: Vec<f64>,
     pub start_i64: Vec<i64>,
     pub unit: String,
     pub description: String,
+    /// ABI 1.1: the value reference of the structural parameter whose value
+    /// times the block length is this array's length.
+    pub length_from: Option<u32>,
+    /// ABI 1.1: marks a scalar i64 parameter as structural, with its legal
+    /// range (inclusive).
+    pub range: Option<(i64, i64)>,
 }
 
 impl Variable {
@@ -30,6 +38,8 @@ impl Variable {
             start_i64: Vec::new(),
             unit: String::new(),
             description: String::new(),
+            length_from: None,
+            range: None,
         }
     }
 
@@ -62,11 +72,27 @@ impl Variable {
         self
     }
 
+    /// Make this scalar i64 parameter structural: it may size arrays and is
+    /// settable only before initialization, within `min..=max`.
+    pub fn structural(mut self, min: i64, max: i64) -> Variable {
+        self.range = Some((min, max));
+        self
+    }
+
+    /// Size this array by the structural parameter `param`: the start
+    /// values given are one block, repeated once per unit of the parameter.
+    pub fn sized_by(mut self, param: u32) -> Variable {
+        self.length_from = Some(param);
+        self
+    }
+
     pub fn describe(mut self, description: &str) -> Variable {
         self.description = description.to_string();
         self
     }
 
+    /// Number of start values given: the length of a fixed array, the
+    /// block length (the dimension's factor) of a sized one.
     pub fn len(&self) -> usize {
         match self.var_type {
             VarType::F64 => self.start_f64.len(),

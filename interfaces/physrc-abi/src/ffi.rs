@@ -6,7 +6,7 @@
 use std::ffi::{c_char, c_void};
 
 pub const PHYSRC_ABI_MAJOR: u32 = 1;
-pub const PHYSRC_ABI_MINOR: u32 = 0;
+pub const PHYSRC_ABI_MINOR: u32 = 1;
 pub const PHYSRC_ABI_PATCH: u32 = 0;
 pub const PHYSRC_ENTRY_SYMBOL: &[u8] = b"physrc_get_entry\0";
 
@@ -82,6 +82,26 @@ pub struct physrc_descriptor_t {
     pub capabilities: u64,
     pub variable_count: u32,
     pub variables: *const physrc_variable_t,
+    /// ABI 1.1: read only when `struct_size` covers them.
+    pub dimension_count: u32,
+    pub dimensions: *const physrc_dimension_t,
+}
+
+/// Size of a 1.0 descriptor: everything before the 1.1 dimension table.
+pub const PHYSRC_DESCRIPTOR_SIZE_1_0: usize =
+    std::mem::offset_of!(physrc_descriptor_t, dimension_count);
+
+/// ABI 1.1: an array whose length follows a structural parameter
+/// (`length = factor * value of length_ref`); see the header for the rules.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct physrc_dimension_t {
+    pub value_ref: u32,
+    pub length_ref: u32,
+    pub factor: u32,
+    pub reserved: u32,
+    pub min: i64,
+    pub max: i64,
 }
 
 /// Opaque instance handle.

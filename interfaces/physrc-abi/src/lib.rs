@@ -15,9 +15,12 @@ mod component;
 #[doc(hidden)]
 pub mod export;
 pub mod ffi;
+pub mod lifecycle;
+mod panic;
 mod types;
 mod values;
 
 pub use component::{Component, ComponentInfo, Variable};
+pub use panic::panic_message;
 pub use types::{Causality, Role, Status, VarType};
-pub use values::{Layout, Slot, Values};
+pub use values::{Layout, Scalar, Slot, Structure, Values};

@@ -15,10 +15,19 @@ pub struct Slot {
     pub var_type: VarType,
     pub causality: Causality,
     pub offset: usize,
+    /// The resolved length (for a sized array: factor × parameter value).
     pub len: usize,
+    /// For a sized array, the structural parameter that sizes it.
+    pub length_from: Option<u32>,
+    /// For a structural parameter, its legal range.
+    pub range: Option<(i64, i64)>,
 }
 
-/// The variable table of a component, resolved to buffer offsets.
+/// Values of the structural parameters: (value reference, value).
+pub type Structure = Vec<(u32, i64)>;
+
+/// The variable table of a component, resolved to buffer offsets for one
+/// set of structural parameter values.
 #[derive(Debug, Clone)]
 pub struct Layout {
     slots: Vec<Slot>,
@@ -26,27 +35,49 @@ pub struct Layout {
     by_ref: Vec<(u32, usize)>,
     f64_start: Vec<f64>,
     i64_start: Vec<i64>,
+    structure: Structure,
 }
 
 impl Layout {
-    /// Build from the plugin's variable list. Duplicate value references
-    /// are kept out of the lookup (the first wins) so a malformed table
-    /// still loads and the conformance checker can report it.
+    /// The start values of every structural parameter of `vars`.
+    pub fn start_structure(vars: &[crate::Variable]) -> Structure {
+        vars.iter()
+            .filter(|v| v.range.is_some() && v.var_type == VarType::I64 && v.len() == 1)
+            .map(|v| (v.value_ref, v.start_i64[0]))
+            .collect()
+    }
+
+    /// The layout at the start values of the structural parameters.
     pub fn new(vars: &[crate::Variable]) -> Layout {
+        Layout::with_structure(vars, Layout::start_structure(vars))
+    }
+
+    /// Build from the plugin's variable list with the structural parameters
+    /// at `structure`: each sized array repeats its start block once per
+    /// unit of its parameter. Duplicate value references are kept out of
+    /// the lookup (the first wins) so a malformed table still loads and the
+    /// conformance checker can report it.
+    pub fn with_structure(vars: &[crate::Variable], structure: Structure) -> Layout {
         let mut slots = Vec::with_capacity(vars.len());
         let mut by_ref: Vec<(u32, usize)> = Vec::new();
         let (mut f64_start, mut i64_start) = (Vec::new(), Vec::new());
         for (index, v) in vars.iter().enumerate() {
+            let repeats = v.length_from.map_or(1, |p| {
+                structure
+                    .iter()
+                    .find(|&&(r, _)| r == p)
+                    .map_or(1, |&(_, n)| usize::try_from(n).unwrap_or(0))
+            });
             let (offset, len) = match v.var_type {
                 VarType::F64 => {
                     let offset = f64_start.len();
-                    f64_start.extend_from_slice(&v.start_f64);
-                    (offset, v.start_f64.len())
+                    (0..repeats).for_each(|_| f64_start.extend_from_slice(&v.start_f64));
+                    (offset, f64_start.len() - offset)
                 }
                 VarType::I64 => {
                     let offset = i64_start.len();
-                    i64_start.extend_from_slice(&v.start_i64);
-                    (offset, v.start_i64.len())
+                    (0..repeats).for_each(|_| i64_start.extend_from_slice(&v.start_i64));
+                    (offset, i64_start.len() - offset)
                 }
             };
             if !by_ref.iter().any(|&(r, _)| r == v.value_ref) {
@@ -59,6 +90,8 @@ impl Layout {
                 causality: v.causality,
                 offset,
                 len,
+                length_from: v.length_from,
+                range: v.range,
             });
         }
         by_ref.sort_unstable();
@@ -67,6 +100,7 @@ impl Layout {
             by_ref,
             f64_start,
             i64_start,
+            structure,
         }
     }
 
@@ -81,6 +115,11 @@ impl Layout {
             .map(|i| &self.slots[self.by_ref[i].1])
     }
 
+    /// The structural parameter values this layout was resolved for.
+    pub fn structure(&self) -> &Structure {
+        &self.structure
+    }
+
     /// Fresh buffers holding every start value.
     pub fn start_values(self: &Arc<Self>) -> Values {
         Values {
@@ -88,6 +127,15 @@ impl Layout {
             f64s: self.f64_start.clone(),
             i64s: self.i64_start.clone(),
         }
+    }
+
+    /// The start values of one variable at this layout's lengths.
+    pub fn start_f64(&self, slot: &Slot) -> &[f64] {
+        &self.f64_start[slot.offset..slot.offset + slot.len]
+    }
+
+    pub fn start_i64(&self, slot: &Slot) -> &[i64] {
+        &self.i64_start[slot.offset..slot.offset + slot.len]
     }
 }
 
@@ -140,6 +188,69 @@ impl Values {
     /// Raw buffers, in layout order (the export layer serializes these).
     pub(crate) fn raw_mut(&mut self) -> (&mut Vec<f64>, &mut Vec<i64>) {
         (&mut self.f64s, &mut self.i64s)
+    }
+
+    /// The same variables at a new layout's lengths: each variable whose
+    /// length did not change keeps its value, a resized one starts afresh.
+    pub(crate) fn relaid(&self, layout: Arc<Layout>) -> Values {
+        let mut next = layout.start_values();
+        for new in layout.slots() {
+            let Some(old) = self.layout.slot(new.value_ref) else {
+                continue;
+            };
+            if old.len != new.len || old.var_type != new.var_type {
+                continue;
+            }
+            let (from, to) = (old.offset..old.offset + old.len, new.offset);
+            match new.var_type {
+                VarType::F64 => next.f64s[to..to + new.len].copy_from_slice(&self.f64s[from]),
+                VarType::I64 => next.i64s[to..to + new.len].copy_from_slice(&self.i64s[from]),
+            }
+        }
+        next
+    }
+}
+
+/// The two value types of the ABI, so get/set are written once.
+pub trait Scalar: Copy + std::fmt::Display + 'static {
+    const TYPE: VarType;
+    /// Whether a value may be given to an input or parameter (f64: finite).
+    fn acceptable(self) -> bool;
+    /// The value as a structural parameter (only i64 variables are ones).
+    fn to_i64(self) -> i64;
+    fn buffer(values: &Values) -> &[Self];
+    fn buffer_mut(values: &mut Values) -> &mut [Self];
+}
+
+impl Scalar for f64 {
+    const TYPE: VarType = VarType::F64;
+    fn acceptable(self) -> bool {
+        self.is_finite()
+    }
+    fn to_i64(self) -> i64 {
+        self as i64
+    }
+    fn buffer(values: &Values) -> &[f64] {
+        &values.f64s
+    }
+    fn buffer_mut(values: &mut Values) -> &mut [f64] {
+        &mut values.f64s
+    }
+}
+
+impl Scalar for i64 {
+    const TYPE: VarType = VarType::I64;
+    fn acceptable(self) -> bool {
+        true
+    }
+    fn to_i64(self) -> i64 {
+        self
+    }
+    fn buffer(values: &Values) -> &[i64] {
+        &values.i64s
+    }
+    fn buffer_mut(values: &mut Values) -> &mut [i64] {
+        &mut values.i64s
     }
 }
 
