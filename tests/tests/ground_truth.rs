@@ -9,8 +9,6 @@ use common::{build, tempdir};
 use serde_json::Value;
 use std::process::Command;
 
-const NARMA_NAMES: &str = r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
-
 /// A scenario around a model, with NARMA and Legendre tasks.
 fn scenario(model: &str, model_params: &str, drive: &str, nodes: &str, lambda: &str) -> String {
     format!(
@@ -30,7 +28,6 @@ nodes = [{nodes}]
 lambda = {lambda}
 [[task]]
 plugin = "narma"
-{NARMA_NAMES}
 [[task]]
 plugin = "legendre"
 capacity = {{ degrees = 10, delays = 51 }}

@@ -10,12 +10,17 @@
 
 mod common;
 
-use common::{build, records, target_profile_dir, tempdir, workspace_root};
-use physrc::plugin::{CallError, Component, Instance, Library, SearchPath, Start, VarDesc};
+use common::{build, records, tempdir, workspace_root};
+use physrc::plugin::{
+    CallError, Component, ComponentDesc, Instance, Library, SearchPath, Start, VarDesc,
+};
+use physrc_abi::lifecycle::{Call, Phase};
 use physrc_abi::{Causality, Status, VarType};
+use physrc_prng::SplitMix64;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::Arc;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -826,6 +831,7 @@ fn fuzz_abi_call_sequences_on_every_plugin() {
             .args([
                 "--exact",
                 "fuzz_abi_child",
+                "--ignored",
                 "--nocapture",
                 "--test-threads",
                 "1",
@@ -895,12 +901,15 @@ fn fuzz_abi_call_sequences_on_every_plugin() {
     );
 }
 
-/// The child side of the ABI fuzz (does nothing unless started by it).
+/// The child side of the ABI fuzz, started by
+/// `fuzz_abi_call_sequences_on_every_plugin` with the library to fuzz.
+/// Ignored in a normal run; run by hand without a library it fails.
 #[test]
+#[ignore = "the child of fuzz_abi_call_sequences_on_every_plugin; needs PHYSRC_FUZZ_ABI_LIBRARY"]
 fn fuzz_abi_child() {
-    let Some(path) = std::env::var_os("PHYSRC_FUZZ_ABI_LIBRARY") else {
-        return;
-    };
+    let path = std::env::var_os("PHYSRC_FUZZ_ABI_LIBRARY").expect(
+        "PHYSRC_FUZZ_ABI_LIBRARY names the library to fuzz; run fuzz_abi_call_sequences_on_every_plugin instead",
+    );
     let library = Library::open(Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
     let first = fuzz_seed();
     let cases = fuzz_cases(40);
@@ -921,22 +930,15 @@ fn fuzz_abi_child() {
     println!("fuzz done");
 }
 
-/// splitmix64: enough randomness for call sequences.
-struct Rng(u64);
+/// Choices for call sequences, from physrc's one splitmix64.
+struct Rng(SplitMix64);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.0.next_u64() % n.max(1) as u64) as usize
     }
     fn chance(&mut self, p: f64) -> bool {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64 <= p
+        self.0.next_f64() <= p
     }
     fn pick<T: Copy>(&mut self, items: &[T]) -> T {
         items[self.below(items.len())]
@@ -946,18 +948,13 @@ impl Rng {
 /// The values of every variable, by table index.
 type Shadow = Vec<Vec<f64>>;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Instantiated,
-    Initialization,
-    Step,
-    Terminated,
-}
-
 /// One random call sequence on one fresh instance, checking the header's
 /// rules as it goes; then a reset and a normal run.
 struct Fuzzer<'a> {
     component: &'a Component,
+    /// The descriptor at the structural values set so far (ABI 1.1): the
+    /// lengths every get and set must use.
+    desc: Arc<ComponentDesc>,
     rng: Rng,
     phase: Phase,
     /// What the settable variables (parameters, inputs) must hold, as long
@@ -982,19 +979,55 @@ impl<'a> Fuzzer<'a> {
     fn new(component: &'a Component, seed: u64) -> Fuzzer<'a> {
         let mut fuzzer = Fuzzer {
             component,
-            rng: Rng(seed),
+            desc: Arc::new(component.desc().clone()),
+            rng: Rng(SplitMix64::new(seed)),
             phase: Phase::Instantiated,
             shadow: None,
             snapshot: None,
             epoch: 0,
             log: Vec::new(),
         };
-        fuzzer.shadow = Some(fuzzer.vars().iter().map(start_values).collect());
+        fuzzer.shadow = Some(fuzzer.vars().variables.iter().map(start_values).collect());
         fuzzer
     }
 
-    fn vars(&self) -> &'a [VarDesc] {
-        &self.component.desc().variables
+    fn vars(&self) -> Arc<ComponentDesc> {
+        Arc::clone(&self.desc)
+    }
+
+    /// Back at start values and start lengths (after reset).
+    fn restart(&mut self) {
+        self.desc = Arc::new(self.component.desc().clone());
+        self.shadow = Some(self.vars().variables.iter().map(start_values).collect());
+    }
+
+    /// A structural parameter was set: lengths follow it, and the arrays it
+    /// sizes are back at their start values.
+    fn restructure(&mut self, vr: u32, value: i64) {
+        let mut structure: Vec<(u32, i64)> = self
+            .desc
+            .structural()
+            .filter_map(|v| match &v.start {
+                Start::I64(s) => Some((v.value_ref, s[0])),
+                Start::F64(_) => None,
+            })
+            .collect();
+        if let Some(entry) = structure.iter_mut().find(|(r, _)| *r == vr) {
+            entry.1 = value;
+        }
+        let next = self
+            .component
+            .desc()
+            .with_structure(&structure)
+            .expect("a value the plugin accepted is in range");
+        if let Some(shadow) = &mut self.shadow {
+            for (i, (old, new)) in self.desc.variables.iter().zip(&next.variables).enumerate() {
+                if old.length != new.length {
+                    shadow[i] = start_values(new);
+                }
+            }
+        }
+        self.desc = Arc::new(next);
     }
 
     fn violation(&self, what: String) -> String {
@@ -1127,7 +1160,9 @@ impl<'a> Fuzzer<'a> {
         for k in 0..4 {
             inst.do_step(k as f64 * 0.01, 0.01).map_err(fail)?;
             for var in self
-                .vars()
+                .component
+                .desc()
+                .variables
                 .iter()
                 .filter(|v| v.causality == Causality::Output)
             {
@@ -1156,15 +1191,18 @@ impl<'a> Fuzzer<'a> {
 
     /// A value reference: mostly real ones, sometimes unknown.
     fn pick_var(&mut self, var_type: VarType) -> (Option<usize>, u32) {
-        let candidates: Vec<usize> = (0..self.vars().len())
-            .filter(|&i| self.vars()[i].var_type == var_type)
+        let candidates: Vec<usize> = (0..self.desc.variables.len())
+            .filter(|&i| self.desc.variables[i].var_type == var_type)
             .collect();
         if candidates.is_empty() || self.rng.chance(0.1) {
             let vr = self.rng.pick(&[u32::MAX, 999_999, 12345, 1000]);
-            return (self.vars().iter().position(|v| v.value_ref == vr), vr);
+            return (
+                self.vars().variables.iter().position(|v| v.value_ref == vr),
+                vr,
+            );
         }
         let i = self.rng.pick(&candidates);
-        (Some(i), self.vars()[i].value_ref)
+        (Some(i), self.desc.variables[i].value_ref)
     }
 
     fn call(&mut self, inst: &mut Instance) -> Result<(), String> {
@@ -1179,7 +1217,7 @@ impl<'a> Fuzzer<'a> {
             3 | 4 => self.get(inst, var_type),
             5 => {
                 let t = self.rng.pick(&[0.0, 1.0, -5.0, f64::NAN, f64::INFINITY]);
-                let legal = phase == Phase::Instantiated && t.is_finite();
+                let legal = phase.after(Call::EnterInitialization).is_some() && t.is_finite();
                 if self.status(
                     format!("enter_initialization({t})"),
                     inst.enter_initialization(t),
@@ -1192,7 +1230,7 @@ impl<'a> Fuzzer<'a> {
             }
             6 => {
                 // Parameters may be invalid: failure is legal, success only in INITIALIZATION.
-                let legal = phase == Phase::Initialization;
+                let legal = phase.after(Call::ExitInitialization).is_some();
                 if self.status(
                     "exit_initialization".into(),
                     inst.exit_initialization(),
@@ -1209,7 +1247,10 @@ impl<'a> Fuzzer<'a> {
                     .rng
                     .pick(&[0.01, 0.05, 0.001, 0.0, -0.01, f64::NAN, f64::INFINITY]);
                 let t = self.rng.pick(&[0.0, 0.5, 3.0, f64::NAN]);
-                let legal = phase == Phase::Step && h.is_finite() && h > 0.0 && t.is_finite();
+                let legal = phase.after(Call::DoStep).is_some()
+                    && h.is_finite()
+                    && h > 0.0
+                    && t.is_finite();
                 self.status(
                     format!("do_step({t}, {h})"),
                     inst.do_step(t, h),
@@ -1219,7 +1260,7 @@ impl<'a> Fuzzer<'a> {
                 Ok(())
             }
             9 => {
-                let legal = matches!(phase, Phase::Initialization | Phase::Step);
+                let legal = phase.after(Call::Terminate).is_some();
                 if self.status("terminate".into(), inst.terminate(), legal, false)? {
                     self.phase = Phase::Terminated;
                 }
@@ -1229,7 +1270,7 @@ impl<'a> Fuzzer<'a> {
                 self.status("reset".into(), inst.reset(), true, false)?;
                 self.phase = Phase::Instantiated;
                 self.epoch += 1;
-                self.shadow = Some(self.vars().iter().map(start_values).collect());
+                self.restart();
                 Ok(())
             }
             _ => self.state(inst),
@@ -1242,23 +1283,35 @@ impl<'a> Fuzzer<'a> {
             (0..count).map(|_| self.pick_var(var_type)).collect();
         let mut values = Vec::new();
         let mut legal = true;
+        let desc = self.vars();
+        let vars = &desc.variables;
+        let mut structural = Vec::new();
         for &(index, _) in &picks {
             match index {
                 Some(i) => {
-                    let var = &self.vars()[i];
+                    let var = &vars[i];
                     for e in 0..var.length {
                         values.push(self.value(var, e));
                     }
-                    let allowed = match var.causality {
-                        Causality::Parameter => {
-                            matches!(self.phase, Phase::Instantiated | Phase::Initialization)
-                        }
-                        Causality::Input => self.phase != Phase::Terminated,
-                        _ => false,
-                    };
-                    legal &= allowed && var.var_type == var_type;
+                    legal &= self.phase.may_set(var.causality, var.range.is_some())
+                        && var.var_type == var_type;
+                    if let Some((min, max)) = var.range {
+                        let v = values[values.len() - 1];
+                        // As the i64 conversion below will make it.
+                        let v = if v.is_finite() { v as i64 } else { i64::MIN };
+                        legal &= (min..=max).contains(&v);
+                        structural.push((i, var.value_ref, v));
+                    }
                 }
                 None => legal = false,
+            }
+        }
+        // A structural parameter and an array it sizes may not be set together.
+        for &(index, _) in &picks {
+            if let Some(rule) = index.and_then(|i| vars[i].length_from.as_ref()) {
+                if structural.iter().any(|&(_, vr, _)| vr == rule.value_ref) {
+                    legal = false;
+                }
             }
         }
         // Sometimes a wrong count.
@@ -1297,9 +1350,17 @@ impl<'a> Fuzzer<'a> {
                 let mut at = 0;
                 for (index, _) in picks {
                     let i = index.expect("a successful set names real variables");
-                    let len = self.component.desc().variables[i].length;
+                    let len = vars[i].length;
                     shadow[i] = values[at..at + len].to_vec();
                     at += len;
+                }
+            }
+            for (i, vr, value) in structural {
+                if self.desc.variables[i].start != Start::I64(vec![value]) {
+                    self.restructure(vr, value);
+                }
+                if let Some(shadow) = &mut self.shadow {
+                    shadow[i] = vec![value as f64];
                 }
             }
         }
@@ -1308,12 +1369,13 @@ impl<'a> Fuzzer<'a> {
 
     fn get(&mut self, inst: &mut Instance, var_type: VarType) -> Result<(), String> {
         let (index, vr) = self.pick_var(var_type);
-        let mut len = index.map_or(1, |i| self.vars()[i].length);
+        let mut len = index.map_or(1, |i| self.desc.variables[i].length);
         let wrong_len = self.rng.chance(0.1);
         if wrong_len {
             len += 1;
         }
-        let legal = index.is_some_and(|i| self.vars()[i].var_type == var_type) && !wrong_len;
+        let legal =
+            index.is_some_and(|i| self.desc.variables[i].var_type == var_type) && !wrong_len;
         let mut got = vec![0.0; len];
         let result = match var_type {
             VarType::F64 => inst.get_f64(&[vr], &mut got),
@@ -1329,7 +1391,7 @@ impl<'a> Fuzzer<'a> {
         }
         // ERROR has no effect: a settable variable reads what was last set.
         if let (Some(i), Some(shadow)) = (index.filter(|_| legal), &self.shadow) {
-            let var = &self.vars()[i];
+            let var = &self.desc.variables[i];
             if matches!(var.causality, Causality::Parameter | Causality::Input)
                 && !same(&shadow[i], &got)
             {
@@ -1346,7 +1408,7 @@ impl<'a> Fuzzer<'a> {
         if !self.component.desc().supports_state() {
             return Ok(());
         }
-        let legal = self.phase == Phase::Step;
+        let legal = self.phase.after(Call::Snapshot).is_some();
         if self.rng.chance(0.5) || self.snapshot.is_none() {
             let result = inst.get_state();
             let ok = result.is_ok();
@@ -1395,20 +1457,4 @@ fn same(a: &[f64], b: &[f64]) -> bool {
         && a.iter()
             .zip(b)
             .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
-}
-
-#[test]
-fn fuzz_regressions() {
-    // Keep found cases here: (library file, component, seed).
-    let cases: &[(&str, &str, u64)] = &[];
-    let dir = target_profile_dir();
-    for (file, id, seed) in cases {
-        let library = Library::open(&dir.join(file)).unwrap();
-        let component = library
-            .components()
-            .into_iter()
-            .find(|c| c.id() == *id)
-            .unwrap();
-        Fuzzer::new(&component, *seed).run().unwrap();
-    }
 }

@@ -202,14 +202,10 @@ impl Io {
 /// A uniform number in [0, 1) that depends only on (seed, k, lane):
 /// splitmix64 of a mixed key, so any step can be regenerated on its own.
 fn unit(seed: u64, k: usize, lane: usize) -> f64 {
-    let mut z = seed
+    let key = seed
         ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
         ^ (lane as u64).wrapping_mul(0xd1b5_4a32_d192_ed03);
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^= z >> 31;
-    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    physrc_prng::to_unit(physrc_prng::mix(key))
 }
 
 /// "`what` returned STATUS: message".

@@ -2,6 +2,7 @@
 
 use super::CliResult;
 use crate::plugin::{ComponentDesc, SearchPath, Start};
+use anyhow::{anyhow, bail};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
@@ -11,10 +12,45 @@ pub struct Args {
     /// Print the descriptor as JSON.
     #[arg(long)]
     json: bool,
+    /// Show the component with a structural parameter set: NAME=VALUE
+    /// (e.g. `sections=2`); array lengths follow it.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    sets: Vec<String>,
 }
 
 pub fn run(args: Args) -> CliResult {
-    let components = SearchPath::standard(None).resolve_all(&args.plugin)?;
+    let mut components = SearchPath::standard(None).resolve_all(&args.plugin)?;
+    let mut pairs = Vec::new();
+    for set in &args.sets {
+        let (name, value) = set
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set '{set}': expected NAME=VALUE"))?;
+        pairs.push((name.trim(), value.trim()));
+    }
+    for c in &mut components {
+        let known: Vec<&str> = c.desc().variables.iter().map(|v| v.name.as_str()).collect();
+        for (name, _) in &pairs {
+            if !known.contains(name) {
+                bail!(
+                    "--set '{name}': component '{}' has no variable '{name}'",
+                    c.id()
+                );
+            }
+            if c.desc().structural().all(|v| v.name != *name) {
+                bail!(
+                    "--set '{name}': '{name}' of '{}' is not a structural parameter; inspect shows how parameters shape the component, `physrc simulate --set` sets others",
+                    c.id()
+                );
+            }
+        }
+        let structure = c
+            .desc()
+            .structure_from(pairs.iter().copied())
+            .map_err(|e| anyhow!("--set: {e}"))?;
+        *c = c
+            .with_structure(&structure)
+            .map_err(|e| anyhow!("--set: {e}"))?;
+    }
     if args.json {
         let descs: Vec<&ComponentDesc> = components.iter().map(|c| c.desc()).collect();
         let value = if descs.len() == 1 {
@@ -57,16 +93,28 @@ pub fn run(args: Args) -> CliResult {
             "VR", "NAME", "CAUSALITY", "TYPE", "LEN", "START", "UNIT"
         );
         for v in &d.variables {
+            let kind = if v.range.is_some() {
+                "structural".to_string()
+            } else {
+                v.causality.to_string()
+            };
+            let mut description = v.description.clone();
+            if let Some((min, max)) = v.range {
+                description = format!("{description} [{min}..={max}]");
+            }
+            if let Some(rule) = &v.length_from {
+                description = format!("{description} [length {}·{}]", rule.factor, rule.parameter);
+            }
             println!(
                 "{:<4} {:<22} {:<10} {:<4} {:>4}  {:<18} {:<8} {}",
                 v.value_ref,
                 v.name,
-                v.causality,
+                kind,
                 v.var_type,
                 v.length,
                 start_summary(&v.start),
                 v.unit,
-                v.description
+                description
             );
         }
         println!();

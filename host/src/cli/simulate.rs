@@ -53,13 +53,26 @@ pub fn run(args: Args) -> CliResult {
         );
     }
     let component = SearchPath::standard(None).resolve(&args.plugin)?;
-    let desc = component.desc().clone();
-    let mut inst = Instance::new(&component, "simulate")?;
-
+    let mut sets = Vec::new();
     for set in &args.sets {
         let (name, value) = set
             .split_once('=')
             .ok_or_else(|| anyhow!("--set '{set}': expected NAME=VALUE"))?;
+        sets.push((set, name, value));
+    }
+    // Structural parameters first: they fix the lengths every other
+    // setting is checked against (and setting one resets the arrays it sizes).
+    let structure = component
+        .desc()
+        .structure_from(sets.iter().map(|&(_, n, v)| (n, v)))
+        .map_err(|e| anyhow!("--set: {e}"))?;
+    let component = component
+        .with_structure(&structure)
+        .map_err(|e| anyhow!("--set: {e}"))?;
+    let desc = component.desc().clone();
+    let mut inst = Instance::new(&component, "simulate")?;
+    sets.sort_by_key(|&(_, name, _)| desc.structural().all(|v| v.name != name.trim()));
+    for (set, name, value) in sets {
         assign(&mut inst, &desc, name, value).with_context(|| format!("--set '{set}'"))?;
     }
     let table = match &args.input {

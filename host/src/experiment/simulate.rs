@@ -108,7 +108,12 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
     let mut task_buffers: Vec<Vec<Vec<f64>>> = plan
         .tasks
         .iter()
-        .map(|t| t.outputs.iter().map(|(_, len)| vec![0.0; *len]).collect())
+        .map(|t| {
+            t.outputs
+                .iter()
+                .map(|(_, len, _)| vec![0.0; *len])
+                .collect()
+        })
         .collect();
     let mut uk = [0.0];
 
@@ -147,10 +152,10 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
         {
             inst.set_f64(&[task.input_vr], &uk).map_err(at)?;
             inst.do_step(k as f64 * tau, tau).map_err(at)?;
-            for ((vr, _), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
+            for ((vr, _, elements), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
                 inst.get_f64(&[*vr], buffer).map_err(at)?;
-                for &v in buffer.iter() {
-                    targets[(k, col)] = v;
+                for &e in elements {
+                    targets[(k, col)] = buffer[e];
                     col += 1;
                 }
             }

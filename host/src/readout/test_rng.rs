@@ -1,26 +1,20 @@
-//! A tiny seeded generator so tests are deterministic without a rand dependency.
+//! Seeded test data for the readout tests (physrc's one splitmix64), so
+//! tests are deterministic without a rand dependency.
 
 use nalgebra::DMatrix;
+use physrc_prng::SplitMix64;
 
-/// SplitMix64: good enough statistics for test data.
-pub(crate) struct TestRng(u64);
+/// Normal and uniform test data from one seed.
+pub(crate) struct TestRng(SplitMix64);
 
 impl TestRng {
     pub(crate) fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        Self(SplitMix64::new(seed))
     }
 
     /// Uniform on [0, 1).
     pub(crate) fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.next_f64()
     }
 
     /// Standard normal (Box–Muller).

@@ -126,10 +126,14 @@ pub struct TaskSpec {
     pub plugin: String,
     #[serde(default)]
     pub parameters: BTreeMap<String, toml::Value>,
-    /// Names of the task's output elements, in order (e.g. NARMA2..NARMA10);
-    /// default `<task>.<output>[i]`.
-    #[serde(default)]
-    pub names: Vec<String>,
+    /// The targets to score, by the plugin's output names with the readout's
+    /// selector syntax (`"NARMA2"`, `"p[0..51]"`); left out, every f64 output.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<Vec<String>>,
+    /// No longer accepted (it relabelled outputs by position); kept only so
+    /// the planner can point to `outputs` at the right line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub names: Option<toml::Value>,
     /// Treat the output as a memory-capacity grid: element (n−1)·delays + d
     /// is degree n at delay d; C_n = Σ_d MF.
     #[serde(default)]

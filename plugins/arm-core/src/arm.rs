@@ -240,14 +240,16 @@ impl Arm {
                 s[2 * n + 1]
             )));
         }
-        self.q[..n].copy_from_slice(&s[..n]);
-        self.qd[..n].copy_from_slice(&s[n..2 * n]);
         if let Some(i) = s[2 * n + 2..].iter().position(|&f| f < 0.0) {
             return Err(ArmError::InvalidInput(format!(
                 "held PMA force {i} must be >= 0, got {}",
                 s[2 * n + 2 + i]
             )));
         }
+        // Everything is valid: only now commit, so a refused snapshot leaves
+        // the arm as it was (the header's promise for an ERROR).
+        self.q[..n].copy_from_slice(&s[..n]);
+        self.qd[..n].copy_from_slice(&s[n..2 * n]);
         self.t = s[2 * n];
         self.integrator.set_next_step(s[2 * n + 1]);
         self.force[..n].copy_from_slice(&s[2 * n + 2..]);

@@ -1,34 +1,12 @@
-//! Input drivers shared by tests, benchmarks and figures: a tiny deterministic
-//! PRNG, the paper's random input, and a pressure step response.
+//! Input drivers shared by tests, benchmarks and figures: the paper's random
+//! input and a pressure step response, seeded through `physrc-prng`.
 
 use crate::arm::Arm;
 use crate::error::ArmError;
 use crate::params::{ArmParams, Model};
 
-/// SplitMix64 (Steele, Lea & Flood 2014): small, fast, deterministic.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// Generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform on [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+/// The seeded generator of the drivers: physrc's one splitmix64.
+pub use physrc_prng::SplitMix64;
 
 /// The paper's drive (Torres et al. 2018 §III): the three base-section PMAs
 /// get p_j = p_dz + w_j · u_k · 100 kPa with w_j ~ U(0, A) per run and
@@ -45,7 +23,7 @@ impl PaperInput {
     /// Draws the weights for amplitude A from `seed`.
     pub fn new(amplitude: f64, seed: u64, p_deadzone: f64) -> Self {
         let mut rng = SplitMix64::new(seed);
-        let weights = [(); 3].map(|_| amplitude * rng.uniform());
+        let weights = [(); 3].map(|_| amplitude * rng.next_f64());
         Self {
             weights,
             rng,
@@ -55,7 +33,7 @@ impl PaperInput {
 
     /// Draws the next u_k and writes the pressures for it (`out` has 3N entries).
     pub fn next(&mut self, out: &mut [f64]) -> f64 {
-        let u = self.rng.uniform();
+        let u = self.rng.next_f64();
         out.fill(0.0);
         for j in 0..3 {
             out[j] = self.p_deadzone + self.weights[j] * u * 100e3;

@@ -1,18 +1,21 @@
-//! The physrc component face of the arm, shared by the `cc-arm` and
-//! `cog-arm` plugin crates (feature `plugin`): the variable table, the
-//! mapping of parameters onto [`ArmParams`], and [`export_arm!`], which
-//! each plugin crate invokes once with its model.
+//! The physrc component face of the arm: the variable tables of `cc-arm`
+//! and `cog-arm` (each offering only the parameters that act on its model),
+//! the mapping of parameters onto [`ArmParams`], and [`export_arms!`], which
+//! the `arm` plugin crate invokes once to export both components.
 
-use crate::params::{ArmParams, Model, MAX_DOF, MAX_SECTIONS};
+use crate::params::{ArmParams, Model, MAX_SECTIONS};
 use crate::Arm;
 pub use physrc_abi;
 use physrc_abi::{Causality, ComponentInfo, Role, Values, Variable};
 
 // Value references. Parameters 0.., inputs 100.., outputs 200..
 const SECTIONS: u32 = 0;
+/// Integral model only: Gauss-Legendre points per section.
 const QUAD_ORDER: u32 = 15;
-/// f64 parameters: (value ref, name, unit, description).
-const F64_PARAMS: [(u32, &str, &str, &str); 17] = [
+/// COG model only: scale of each section's own inertia.
+const COG_BETA: u32 = 16;
+/// f64 parameters both models use: (value ref, name, unit, description).
+const F64_PARAMS: [(u32, &str, &str, &str); 16] = [
     (1, "radius", "m", "PMA distance from the neutral axis"),
     (2, "length", "m", "unactuated section length L0"),
     (
@@ -62,12 +65,6 @@ const F64_PARAMS: [(u32, &str, &str, &str); 17] = [
         "m",
         "radius of the area the pressure acts on",
     ),
-    (
-        16,
-        "cog_beta",
-        "1",
-        "scale of each section's own inertia (cog-arm only)",
-    ),
     (17, "max_step", "s", "largest internal integrator step"),
     (
         18,
@@ -99,22 +96,26 @@ fn field(p: &mut ArmParams, vr: u32) -> &mut f64 {
         12 => &mut p.p_deadzone,
         13 => &mut p.p_max,
         14 => &mut p.piston_radius,
-        16 => &mut p.cog_beta,
         17 => &mut p.max_step,
         18 => &mut p.tolerance,
         _ => unreachable!("value reference {vr} is not an f64 arm parameter"),
     }
 }
 
-/// The descriptor of an arm component.
+/// The descriptor of an arm component: the shared parameters, then the one
+/// that acts only on this model, then the arrays of 3 values per section.
 pub fn info(model: Model, id: &str, name: &str, description: &str) -> ComponentInfo {
     let mut defaults = ArmParams::for_model(model);
-    let mut variables = vec![
-        Variable::i64("sections", SECTIONS, Causality::Parameter, defaults.sections as i64)
-            .describe(&format!("number of sections N, 1..={MAX_SECTIONS}; arrays hold 3·{MAX_SECTIONS} values, those beyond 3N stay 0")),
-        Variable::i64("quad_order", QUAD_ORDER, Causality::Parameter, defaults.quad_order as i64)
-            .describe("Gauss-Legendre points per section for M and the Coriolis term"),
-    ];
+    let mut variables = vec![Variable::i64(
+        "sections",
+        SECTIONS,
+        Causality::Parameter,
+        defaults.sections as i64,
+    )
+    .structural(1, MAX_SECTIONS as i64)
+    .describe(&format!(
+        "number of sections N, 1..={MAX_SECTIONS}; the arrays hold 3N values"
+    ))];
     for (vr, name, unit, description) in F64_PARAMS {
         variables.push(
             Variable::f64(name, vr, Causality::Parameter, *field(&mut defaults, vr))
@@ -122,15 +123,35 @@ pub fn info(model: Model, id: &str, name: &str, description: &str) -> ComponentI
                 .describe(description),
         );
     }
+    variables.push(match model {
+        Model::Integral => Variable::i64(
+            "quad_order",
+            QUAD_ORDER,
+            Causality::Parameter,
+            defaults.quad_order as i64,
+        )
+        .describe("Gauss-Legendre points per section for M and the Coriolis term"),
+        Model::Cog => Variable::f64(
+            "cog_beta",
+            COG_BETA,
+            Causality::Parameter,
+            defaults.cog_beta,
+        )
+        .unit("1")
+        .describe("scale of each section's own inertia about its centre of gravity"),
+    });
+    let per_section = |name: &str, vr: u32, causality: Causality| {
+        Variable::f64s(name, vr, causality, &[0.0; 3]).sized_by(SECTIONS)
+    };
     variables.extend([
-        Variable::f64s("pressure", PRESSURE, Causality::Input, &[0.0; MAX_DOF])
+        per_section("pressure", PRESSURE, Causality::Input)
             .unit("Pa")
             .describe("PMA gauge pressures, section-major: pressure[3i + j] drives PMA j of section i"),
-        Variable::f64s("tip", TIP, Causality::Output, &[0.0; MAX_DOF])
+        per_section("tip", TIP, Causality::Output)
             .unit("m")
             .describe("tip position of each section in the base frame: tip[3i..3i+3] = (x, y, z) of section i"),
-        Variable::f64s("q", Q, Causality::Output, &[0.0; MAX_DOF]).unit("m").describe("PMA length changes"),
-        Variable::f64s("qdot", QDOT, Causality::Output, &[0.0; MAX_DOF]).unit("m/s").describe("PMA length rates"),
+        per_section("q", Q, Causality::Output).unit("m").describe("PMA length changes"),
+        per_section("qdot", QDOT, Causality::Output).unit("m/s").describe("PMA length rates"),
         Variable::f64("kinetic_energy", KINETIC, Causality::Output, 0.0).unit("J"),
         Variable::f64("potential_energy", POTENTIAL, Causality::Output, 0.0)
             .unit("J")
@@ -163,9 +184,14 @@ impl ArmInstance {
             ));
         }
         p.sections = sections as usize;
-        let quad = params.i64(QUAD_ORDER);
-        p.quad_order = usize::try_from(quad)
-            .map_err(|_| format!("parameter 'quad_order' must be positive, got {quad}"))?;
+        match model {
+            Model::Integral => {
+                let quad = params.i64(QUAD_ORDER);
+                p.quad_order = usize::try_from(quad)
+                    .map_err(|_| format!("parameter 'quad_order' must be positive, got {quad}"))?;
+            }
+            Model::Cog => p.cog_beta = params.f64(COG_BETA),
+        }
         for (vr, _, _, _) in F64_PARAMS {
             *field(&mut p, vr) = params.f64(vr);
         }
@@ -178,16 +204,14 @@ impl ArmInstance {
     }
 
     pub fn step(&mut self, vars: &Values, h: f64) -> Result<(), String> {
-        let n = self.pressures.len();
-        self.pressures.copy_from_slice(&vars.f64s(PRESSURE)[..n]);
+        self.pressures.copy_from_slice(vars.f64s(PRESSURE));
         self.arm.step(&self.pressures, h).map_err(|e| e.to_string())
     }
 
     pub fn write_outputs(&self, vars: &mut Values) {
-        let n = self.pressures.len();
-        vars.f64s_mut(TIP)[..n].copy_from_slice(self.arm.tips());
-        vars.f64s_mut(Q)[..n].copy_from_slice(self.arm.q());
-        vars.f64s_mut(QDOT)[..n].copy_from_slice(self.arm.qdot());
+        vars.f64s_mut(TIP).copy_from_slice(self.arm.tips());
+        vars.f64s_mut(Q).copy_from_slice(self.arm.q());
+        vars.f64s_mut(QDOT).copy_from_slice(self.arm.qdot());
         vars.f64s_mut(KINETIC)[0] = self.arm.kinetic_energy();
         vars.f64s_mut(POTENTIAL)[0] = self.arm.potential_energy();
     }
@@ -201,15 +225,40 @@ impl ArmInstance {
     }
 }
 
-/// Define and export an arm plugin: `export_arm!(CcArm, Model::Integral, "cc-arm", "name", "description")`.
+/// `cc-arm`'s descriptor text.
+pub const CC_ARM: (&str, &str) = (
+    "Soft continuum arm, integral-Lagrangian",
+    "Pneumatic multisection soft continuum arm hanging from a fixed base (three sections by \
+     default): constant-curvature sections, mass distributed along each arc (M and Coriolis \
+     terms by Gauss-Legendre quadrature), linear PMA stiffness and damping, pressure dead zone \
+     and saturation. Inputs are the PMA gauge pressures (Pa); outputs the tip of every section \
+     in the base frame.",
+);
+
+/// `cog-arm`'s descriptor text.
+pub const COG_ARM: (&str, &str) = (
+    "Soft continuum arm, lumped centre-of-gravity masses",
+    "The cc-arm kinematics, elasticity, damping and actuation, with each section's mass lumped \
+     at its centre of gravity (self-terms scaled by cog_beta). Same statics as cc-arm, cheaper \
+     dynamics.",
+);
+
+/// Define both arm components in the calling crate and export them as
+/// its physrc entry (a trait impl must live beside its type, so the types
+/// are made there): `physrc_arm::export_arms!();`.
 #[macro_export]
-macro_rules! export_arm {
-    ($ty:ident, $model:expr, $id:literal, $name:literal, $description:expr) => {
+macro_rules! export_arms {
+    () => {
+        $crate::export_arms!(@one CcArm, $crate::Model::Integral, "cc-arm", $crate::plugin::CC_ARM);
+        $crate::export_arms!(@one CogArm, $crate::Model::Cog, "cog-arm", $crate::plugin::COG_ARM);
+        $crate::plugin::physrc_abi::export_components!(CcArm, CogArm);
+    };
+    (@one $ty:ident, $model:expr, $id:literal, $text:expr) => {
         pub struct $ty($crate::plugin::ArmInstance);
 
         impl $crate::plugin::physrc_abi::Component for $ty {
             fn info() -> $crate::plugin::physrc_abi::ComponentInfo {
-                $crate::plugin::info($model, $id, $name, $description)
+                $crate::plugin::info($model, $id, $text.0, $text.1)
             }
             fn build(
                 params: &$crate::plugin::physrc_abi::Values,
@@ -239,7 +288,5 @@ macro_rules! export_arm {
                 self.0.load_state(state)
             }
         }
-
-        $crate::plugin::physrc_abi::export_components!($ty);
     };
 }

@@ -187,3 +187,30 @@ fn divergence_is_an_error_not_a_panic() {
         ),
     }
 }
+
+/// A snapshot refused for its last field (a negative held force) leaves the
+/// arm exactly as it was: everything is validated before anything is
+/// committed. (The arm once copied q and q̇ before checking the forces.)
+#[test]
+fn a_refused_snapshot_changes_nothing() {
+    let mut moved = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    let p = [500e3, 150e3, 300e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..20 {
+        moved.step(&p, 0.0125).unwrap();
+    }
+    let mut bad = moved.state_vec();
+    let last = bad.len() - 1;
+    bad[last] = -1.0;
+    let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    let before = arm.state_vec();
+    assert_ne!(before[..9], bad[..9], "the bad snapshot has other q");
+    let e = arm.set_state(&bad).unwrap_err();
+    assert!(e.to_string().contains("held PMA force"), "{e}");
+    assert_eq!(arm.state_vec(), before);
+    assert_eq!(
+        arm.tips(),
+        Arm::new(ArmParams::default(), Model::Integral)
+            .unwrap()
+            .tips()
+    );
+}

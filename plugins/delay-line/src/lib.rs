@@ -33,10 +33,14 @@ impl Component for DelayLine {
             deterministic: true,
             variables: vec![
                 Variable::i64("taps", TAPS, Causality::Parameter, 51)
-                    .describe(&format!("number of delays K, 1..={MAX_TAPS}")),
+                    .structural(1, MAX_TAPS as i64)
+                    .describe(&format!(
+                        "number of delays K, 1..={MAX_TAPS}; y has K values"
+                    )),
                 Variable::f64("u", U, Causality::Input, 0.0).describe("input sample u_k"),
-                Variable::f64s("y", Y, Causality::Output, &[0.0; MAX_TAPS])
-                    .describe("y[i] = u_{k-i} for i < K, 0 beyond"),
+                Variable::f64s("y", Y, Causality::Output, &[0.0])
+                    .sized_by(TAPS)
+                    .describe("y[i] = u_{k-i}"),
             ],
         }
     }
@@ -63,7 +67,7 @@ impl Component for DelayLine {
 
     fn write_outputs(&self, vars: &mut Values) {
         let y = vars.f64s_mut(Y);
-        for (i, out) in y.iter_mut().take(self.taps).enumerate() {
+        for (i, out) in y.iter_mut().enumerate() {
             *out = self.history[(self.head + self.taps - i) % self.taps];
         }
     }

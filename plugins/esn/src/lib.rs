@@ -87,7 +87,8 @@ impl Component for Esn {
             deterministic: true,
             variables: vec![
                 Variable::i64("n", N, Causality::Parameter, 100)
-                    .describe(&format!("number of nodes, 1..={MAX_NODES}")),
+                    .structural(1, MAX_NODES as i64)
+                    .describe(&format!("number of nodes, 1..={MAX_NODES}; x has n values")),
                 Variable::f64(
                     "spectral_radius",
                     SPECTRAL_RADIUS,
@@ -110,8 +111,9 @@ impl Component for Esn {
                      (u in [0, 1] already has a nonzero mean)",
                 ),
                 Variable::f64("u", U, Causality::Input, 0.0).describe("input sample u_k"),
-                Variable::f64s("x", X, Causality::Output, &[0.0; MAX_NODES])
-                    .describe("node states x_k[i] in (-1, 1) for i < n; 0 for i >= n"),
+                Variable::f64s("x", X, Causality::Output, &[0.0])
+                    .sized_by(N)
+                    .describe("node states x_k[i] in (-1, 1)"),
             ],
         }
     }
@@ -190,9 +192,7 @@ impl Component for Esn {
     }
 
     fn write_outputs(&self, vars: &mut Values) {
-        let out = vars.f64s_mut(X);
-        out[..self.n].copy_from_slice(self.x.as_slice());
-        out[self.n..].fill(0.0);
+        vars.f64s_mut(X).copy_from_slice(self.x.as_slice());
     }
 
     fn supports_state() -> bool {

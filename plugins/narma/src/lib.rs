@@ -1,5 +1,5 @@
 //! `narma`: the NARMA emulation targets of the paper (Torres, Nakajima &
-//! Godage 2018, DESIGN §4). Driven by the same input stream u_k as the body,
+//! Godage 2018; see README.md). Driven by the same input stream u_k as the body,
 //! it produces the nine targets NARMA2, NARMA3, ..., NARMA10 that the
 //! readout is trained to reproduce.
 //!
@@ -13,6 +13,7 @@ use physrc_abi::{Causality, Component, ComponentInfo, Role, Values, Variable};
 
 const SCALE: u32 = 0;
 const U: u32 = 1;
+/// Value reference of output NARMA2; NARMA(i+2) is `Y + i`.
 const Y: u32 = 2;
 
 /// NARMA2 plus NARMA3..=NARMA10.
@@ -56,25 +57,30 @@ impl Component for Narma {
             id: "narma".into(),
             name: "NARMA targets".into(),
             version: env!("CARGO_PKG_VERSION").into(),
-            description: "NARMA emulation targets: y[0] = NARMA2, y[i] = NARMA(i+2) for i = 1..8 \
-                          (NARMA3..NARMA10), driven by nu_k = scale * u_k. Alignment: each \
-                          do_step consumes the current input u_k, and afterwards y holds y_k, the \
+            description: "NARMA emulation targets NARMA2, NARMA3, ..., NARMA10 (one scalar output \
+                          each, named so), driven by nu_k = scale * u_k. Alignment: each \
+                          do_step consumes the current input u_k, and afterwards each holds y_k, the \
                           target paired with input u_k (NARMA2 uses nu_k^3, NARMAn uses \
                           nu_{k-n+1} nu_k). One do_step is one timestep whatever h is. History \
                           before the first step is zero."
                 .into(),
             role: Role::Task,
             deterministic: true,
-            variables: vec![
+            variables: std::iter::once(
                 Variable::f64("scale", SCALE, Causality::Parameter, 0.2).describe(
                     "nu_k = scale * u_k; 0.2 maps u in [0, 1] to the paper's [0, 0.2], which \
                      keeps NARMA10 stable",
                 ),
+            )
+            .chain(std::iter::once(
                 Variable::f64("u", U, Causality::Input, 0.0).describe("input sample u_k"),
-                Variable::f64s("y", Y, Causality::Output, &[0.0; TASKS]).describe(
-                    "targets after consuming u_k: y[0] = NARMA2, y[1..9] = NARMA3..NARMA10",
-                ),
-            ],
+            ))
+            .chain((0..TASKS).map(|i| {
+                let n = order(i);
+                Variable::f64(&format!("NARMA{n}"), Y + i as u32, Causality::Output, 0.0)
+                    .describe(&format!("the NARMA{n} target after consuming u_k"))
+            }))
+            .collect(),
         }
     }
 
@@ -114,8 +120,8 @@ impl Component for Narma {
     }
 
     fn write_outputs(&self, vars: &mut Values) {
-        for (out, hist) in vars.f64s_mut(Y).iter_mut().zip(&self.y) {
-            *out = hist[0];
+        for (i, hist) in self.y.iter().enumerate() {
+            vars.f64s_mut(Y + i as u32)[0] = hist[0];
         }
     }
 
@@ -156,6 +162,11 @@ mod tests {
     use physrc_abi::Layout;
     use std::sync::Arc;
 
+    /// NARMA2..NARMA10 in order.
+    fn outputs(v: &Values) -> Vec<f64> {
+        (0..TASKS).map(|i| v.f64(Y + i as u32)).collect()
+    }
+
     fn values(scale: f64) -> Values {
         let layout = Arc::new(Layout::new(&Narma::info().variables));
         let mut v = layout.start_values();
@@ -172,7 +183,7 @@ mod tests {
                 v.f64s_mut(U)[0] = uk;
                 c.step(&v, 0.0, 1.0).unwrap();
                 c.write_outputs(&mut v);
-                v.f64s(Y).to_vec()
+                outputs(&v)
             })
             .collect()
     }
@@ -273,7 +284,7 @@ mod tests {
             b.step(&w, 0.0, 1.0).unwrap();
             a.write_outputs(&mut v);
             b.write_outputs(&mut w);
-            assert_eq!(v.f64s(Y), w.f64s(Y));
+            assert_eq!(outputs(&v), outputs(&w));
         }
         assert!(b.load_state(&snap[1..]).is_err());
     }

@@ -10,14 +10,14 @@ use physrc_arm::ArmParams;
 /// Random PMA lengths inside the walls (bending up to ~3 rad per section).
 pub fn random_q(rng: &mut SplitMix64, p: &ArmParams) -> Vec<f64> {
     (0..p.dof())
-        .map(|_| p.l_min + (p.l_max - p.l_min) * rng.uniform())
+        .map(|_| p.l_min + (p.l_max - p.l_min) * rng.next_f64())
         .collect()
 }
 
 /// Random vector with entries in [-scale, scale].
 pub fn random_vec(rng: &mut SplitMix64, n: usize, scale: f64) -> Vec<f64> {
     (0..n)
-        .map(|_| scale * (2.0 * rng.uniform() - 1.0))
+        .map(|_| scale * (2.0 * rng.next_f64() - 1.0))
         .collect()
 }
 

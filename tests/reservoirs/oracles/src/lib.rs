@@ -77,13 +77,9 @@ pub struct Noise {
 }
 
 impl Noise {
-    /// splitmix64: plenty for test noise.
+    /// splitmix64 (physrc's one): plenty for test noise.
     fn next(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        physrc_prng::to_unit(physrc_prng::splitmix64(&mut self.state))
     }
 }
 

@@ -1,5 +1,6 @@
-//! `physrc-prng`: the pseudo-random number generator behind physrc's seeded
-//! plugins (`random-input`, `esn`).
+//! `physrc-prng`: the one pseudo-random number generator of physrc, used by
+//! the seeded plugins (`random-input`, `esn`), the host (trial weights, the
+//! checker's drive signals) and the tests (synthetic data, the ABI fuzzer).
 //!
 //! The generator is xoshiro256** (Blackman & Vigna, 2018): 256 bits of state,
 //! period 2^256 − 1, passes BigCrush and PractRand, and four 64-bit words of
@@ -21,6 +22,40 @@ pub fn splitmix64(state: &mut u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
+}
+
+/// splitmix64 as a small generator of its own: for test data, call
+/// sequences and drive signals, where 64 bits of state are plenty and a
+/// stream that can be restarted from any seed is all that is needed.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub fn new(seed: u64) -> Self {
+        SplitMix64(seed)
+    }
+
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        splitmix64(&mut self.0)
+    }
+
+    /// Uniform on [0, 1) from the top 53 bits.
+    pub fn next_f64(&mut self) -> f64 {
+        to_unit(self.next_u64())
+    }
+}
+
+/// splitmix64's output for one key without keeping a stream: a value that
+/// depends only on `key`, so any position can be regenerated on its own.
+pub fn mix(key: u64) -> u64 {
+    let mut state = key;
+    splitmix64(&mut state)
+}
+
+/// The top 53 bits of `bits` as a uniform number in [0, 1).
+pub fn to_unit(bits: u64) -> f64 {
+    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// Number of f64 words [`Xoshiro256StarStar::save`] writes.
@@ -86,7 +121,7 @@ impl Xoshiro256StarStar {
     /// [0, 1) is equally likely. The top bits are used because they are the
     /// generator's best.
     pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        to_unit(self.next_u64())
     }
 
     /// Uniform on [low, high). Requires finite `low < high` with finite
