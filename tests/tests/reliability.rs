@@ -723,6 +723,135 @@ fn an_output_folder_of_another_scenario_is_refused_unless_forced() {
     assert!(now.iter().all(|r| r["tau"] == 0.5));
 }
 
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused_at_once_naming_the_first() {
+    let dir = tempdir("reliability-lock");
+    std::fs::write(dir.join("s.toml"), resumable_scenario()).unwrap();
+    std::fs::write(
+        dir.join("other.toml"),
+        resumable_scenario().replace("seed = 9", "seed = 10"),
+    )
+    .unwrap();
+    let mut first = start_and_wait(&dir, &[], 1);
+    for scenario in ["s.toml", "other.toml"] {
+        let started = Instant::now();
+        let out = run_in(&dir, &["run", scenario, "--output", "out", "-q"]);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{scenario}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains(&format!("out is in use by pid {} (run, `", first.id())),
+            "{stderr}"
+        );
+        assert!(
+            stderr.contains("run s.toml --output out -j 2`)"),
+            "{stderr}"
+        );
+        assert!(started.elapsed() < Duration::from_secs(10));
+        // `report` and `merge` into the busy folder wait their turn too.
+        let out = run_in(&dir, &["report", "out"]);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+        assert!(text(&out.stderr).contains("is in use by pid"));
+    }
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // The killed run's lock is stale: the next run takes it over and
+    // finishes with the uninterrupted results.
+    let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q", "-j", "2"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("took over the lock"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(&comparable(&dir.join("out")), reference());
+}
+
+#[test]
+fn a_log_mixing_two_scenarios_is_refused_by_run_and_report() {
+    let dir = tempdir("reliability-mixed");
+    std::fs::write(dir.join("a.toml"), BASE).unwrap();
+    std::fs::write(dir.join("b.toml"), BASE.replace("tau = 1.0", "tau = 0.5")).unwrap();
+    for (s, out) in [("a.toml", "a"), ("b.toml", "b")] {
+        assert!(run_in(&dir, &["run", s, "--output", out, "-q"])
+            .status
+            .success());
+    }
+    // A foreign record appended to a's log (as two racing runs once did).
+    let foreign = std::fs::read_to_string(dir.join("b/trials.jsonl")).unwrap();
+    let foreign = foreign.lines().next().unwrap();
+    let log = dir.join("a/trials.jsonl");
+    let mut mixed = std::fs::read_to_string(&log).unwrap();
+    mixed.push_str(foreign);
+    mixed.push('\n');
+    std::fs::write(&log, mixed).unwrap();
+    for args in [
+        &["report", "a"][..],
+        &["run", "a.toml", "--output", "a", "-q"],
+    ] {
+        let out = run_in(&dir, args);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("a/trials.jsonl:3: a record of scenario 'b'"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("the log mixes two scenarios"), "{stderr}");
+    }
+}
+
+#[test]
+fn a_trial_killed_by_the_timeout_runs_again_with_a_longer_one() {
+    let dir = tempdir("reliability-retry");
+    // Mode 9: one step of every trial takes a second.
+    let scenario = flaky("9", 2).replace("fail_above = 0.5", "fail_above = -1e9");
+    std::fs::write(dir.join("s.toml"), scenario).unwrap();
+    let run = |timeout: &str| {
+        run_in(
+            &dir,
+            &[
+                "run",
+                "s.toml",
+                "--output",
+                "out",
+                "-q",
+                "--trial-timeout",
+                timeout,
+            ],
+        )
+    };
+    let out = run("0.3");
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let first = records(&dir.join("out"));
+    assert_eq!(first.len(), 2);
+    for r in &first {
+        assert_eq!(r["status"], "failed");
+        assert_eq!(r["transient"], true, "{r}");
+        assert_eq!(r["attempts"], 1);
+    }
+    let out = run("60");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("2 trial(s) run, 0 skipped (already done), 0 failed"),
+        "{}",
+        text(&out.stdout)
+    );
+    let log = records(&dir.join("out"));
+    let retried: Vec<&Value> = log.iter().filter(|r| r["status"] == "ok").collect();
+    assert_eq!(retried.len(), 2, "{log:?}");
+    assert!(retried.iter().all(|r| r["attempts"] == 2));
+    // The report counts the trials once, as ok.
+    let out = run_in(&dir, &["report", "out"]);
+    assert!(
+        text(&out.stdout).starts_with("2 trial(s) ok, 0 failed"),
+        "{}",
+        text(&out.stdout)
+    );
+    // A final failure is not retried: the third run has nothing to do.
+    let out = run("60");
+    assert!(text(&out.stdout).contains("0 trial(s) run, 2 skipped"));
+}
+
 // ------------------------------------------------------------------- fuzzing
 
 /// Cases of a fuzz test: PHYSRC_FUZZ_CASES, else `default`.

@@ -5,7 +5,7 @@ use crate::check::{self, Options, Verdict};
 use anyhow::Context;
 use std::io::Write;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -42,15 +42,10 @@ pub fn run(args: Args) -> CliResult {
     if let Some(name) = &args.run_one {
         return Ok(check::run_child(name, args.component.as_deref(), &plugin));
     }
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        anyhow::bail!(
-            "--timeout: must be a number of seconds > 0, got {}",
-            args.timeout
-        );
-    }
+    let timeout = super::args::seconds("--timeout", args.timeout)?;
     let options = Options {
         exe: std::env::current_exe().context("cannot find the physrc executable to re-run")?,
-        timeout: Duration::from_secs_f64(args.timeout),
+        timeout,
         jobs: args
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),

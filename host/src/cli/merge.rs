@@ -11,7 +11,8 @@
 
 use super::CliResult;
 use crate::report::merge::{self, Shard};
-use anyhow::bail;
+use crate::run::lock::LOCK;
+use anyhow::{bail, Context};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -39,6 +40,10 @@ fn same(a: &std::path::Path, b: &std::path::Path) -> bool {
 }
 
 pub fn run(args: Args) -> CliResult {
+    // Held from the first read to the report: no run may append meanwhile.
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    let _lock = crate::run::lock::FolderLock::acquire(&args.output, "merge")?;
     let mut shards: Vec<Shard> = Vec::new();
     for d in &args.dirs {
         if shards.iter().any(|s| same(&s.dir, d)) {
@@ -55,7 +60,7 @@ pub fn run(args: Args) -> CliResult {
             );
             shards.push(merge::load(out)?);
         } else if std::fs::read_dir(out)
-            .map(|mut d| d.next().is_some())
+            .map(|mut d| d.any(|e| e.map_or(true, |e| e.file_name() != LOCK)))
             .unwrap_or(false)
         {
             bail!(

@@ -2,6 +2,7 @@
 //! Subcommands print for people by default; `--json` where offered is for
 //! tools and scripts.
 
+mod args;
 mod bench;
 mod check;
 mod inspect;
@@ -52,8 +53,43 @@ enum Command {
     Trial(trial::Args),
 }
 
-/// Parse arguments, run the subcommand, map errors to an exit status.
+/// Parse arguments, run the subcommand, map errors to an exit status. A
+/// reader that closed its end of stdout early (`physrc list | head`) ends
+/// the command quietly with status 0, as it does for other Unix tools.
 pub fn main() -> ExitCode {
+    quiet_broken_pipes();
+    match std::panic::catch_unwind(dispatch) {
+        Ok(code) => code,
+        Err(payload) if is_broken_pipe(panic_text(&*payload)) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// The message of a panic payload (`panic!` gives `&str` or `String`).
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("")
+}
+
+/// What `println!` panics with when stdout's reader has gone away.
+fn is_broken_pipe(message: &str) -> bool {
+    message.starts_with("failed printing to std") && message.contains("Broken pipe")
+}
+
+/// Keep the default panic message for every panic but a broken pipe's.
+fn quiet_broken_pipes() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(panic_text(info.payload())) {
+            default(info);
+        }
+    }));
+}
+
+fn dispatch() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::List(args) => list::run(args),

@@ -12,6 +12,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CliResult {
+    let _lock = crate::run::lock::FolderLock::acquire(&args.dir, "report")?;
     let w = crate::report::write_all(&args.dir, false)?;
     println!(
         "{} trial(s) ok, {} failed; report: {}; summary: {}; {} figure(s) in {}",

@@ -49,17 +49,18 @@ pub fn run_cmd(args: Args) -> CliResult {
         shard: args.shard,
         force: args.force,
         isolate: args.isolate || scenario.base.run.isolate.unwrap_or(false),
-        trial_timeout: match args.trial_timeout.or(scenario.base.run.trial_timeout) {
-            Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
-            Some(s) => anyhow::bail!("--trial-timeout must be a number of seconds > 0, got {s}"),
-            None => None,
+        trial_timeout: match (args.trial_timeout, scenario.base.run.trial_timeout) {
+            (Some(s), _) => Some(super::args::seconds("--trial-timeout", s)?),
+            (None, Some(s)) => Some(super::args::seconds(
+                &format!("{}: [run] trial_timeout", args.scenario.display()),
+                s,
+            )?),
+            (None, None) => None,
         },
         quiet: args.quiet,
     };
     let summary = run(&scenario, &options)?;
-    if summary.records.len() <= 2 * scenario.base.sweep.trials as usize {
-        print_point_table(&summary.records);
-    }
+    print_point_tables(&summary.records);
     let complete = summary.records.len() == summary.total;
     if args.shard.is_none() && complete {
         crate::report::write_all(&summary.output, !args.quiet)?;
@@ -120,8 +121,35 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// Points beyond which the console shows no tables (the report has them).
+const CONSOLE_POINTS: usize = 4;
+
+/// One table per grid point, each labelled by its own point (never an
+/// average across points); none for a larger grid.
+pub fn print_point_tables(records: &[TrialRecord]) {
+    let mut points: Vec<usize> = records.iter().map(|r| r.point_index).collect();
+    points.dedup();
+    points.sort_unstable();
+    points.dedup();
+    if points.len() > CONSOLE_POINTS {
+        println!(
+            "{} grid points: see the report for the scores of each",
+            points.len()
+        );
+        return;
+    }
+    for p in points {
+        let of_point: Vec<TrialRecord> = records
+            .iter()
+            .filter(|r| r.point_index == p)
+            .cloned()
+            .collect();
+        print_point_table(&of_point);
+    }
+}
+
 /// The scores of the trials of one point, averaged, each beside its baselines.
-pub fn print_point_table(records: &[TrialRecord]) {
+fn print_point_table(records: &[TrialRecord]) {
     let ok: Vec<&TrialRecord> = records
         .iter()
         .filter(|r| r.status == TrialStatus::Ok)

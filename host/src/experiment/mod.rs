@@ -80,6 +80,8 @@ pub fn failed_record(scenario: &Scenario, point: &Point, trial: u32, error: Stri
         seed: scenario.trial_seed(point, trial),
         status: TrialStatus::Failed,
         error: Some(error),
+        transient: false,
+        attempts: 1,
         amplitude: point.spec.drive.amplitude,
         tau: point.spec.timing.tau,
         input_seed: None,

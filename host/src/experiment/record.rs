@@ -84,6 +84,14 @@ pub struct TrialRecord {
     pub status: TrialStatus,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// A failure from outside the trial (its worker timed out, was killed
+    /// or lost): the next run of the scenario tries the trial again. A
+    /// failure without it (the plugin refused, the model diverged) is final.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub transient: bool,
+    /// How many times this trial was started, this attempt included.
+    #[serde(default = "one")]
+    pub attempts: u32,
     /// The point's main knobs, repeated for convenience.
     #[serde(deserialize_with = "lenient::number")]
     pub amplitude: f64,
@@ -107,6 +115,16 @@ impl TrialRecord {
     pub fn key(&self) -> (String, u32) {
         (self.point_label.clone(), self.trial)
     }
+
+    /// Whether the trial is done for good: ok, or failed for a reason of
+    /// its own (a transient failure is retried).
+    pub fn is_final(&self) -> bool {
+        !self.transient
+    }
+}
+
+fn one() -> u32 {
+    1
 }
 
 /// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN.

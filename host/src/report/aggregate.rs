@@ -365,6 +365,8 @@ pub(crate) mod tests {
                 TrialStatus::Failed
             },
             error: (!ok).then(|| "plugin crashed".to_string()),
+            transient: false,
+            attempts: 1,
             amplitude: a,
             tau,
             input_seed: None,

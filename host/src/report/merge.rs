@@ -115,11 +115,12 @@ pub struct Merged {
     pub warnings: Vec<String>,
 }
 
-/// A record's content for comparison: everything but timings and version.
+/// A record's content for comparison: everything but timings, attempts and version.
 fn content(r: &TrialRecord) -> serde_json::Value {
     let mut v = serde_json::to_value(r).unwrap_or_default();
     if let Some(o) = v.as_object_mut() {
         o.remove("timings");
+        o.remove("attempts");
         o.remove("physrc_version");
     }
     v
@@ -160,6 +161,11 @@ pub fn merge(shards: &[Shard]) -> anyhow::Result<Merged> {
                 );
             }
             match kept.get(&r.key()) {
+                // A transient failure gives way to any other record of its trial.
+                Some((other, _)) if !other.record.is_final() => {
+                    kept.insert(r.key(), (e, &s.dir));
+                }
+                Some(_) if !r.is_final() => {}
                 None => {
                     kept.insert(r.key(), (e, &s.dir));
                 }

@@ -37,7 +37,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
             dir.display()
         );
     }
-    let records = crate::run::output::read_records(&trials)?;
+    let records = crate::run::output::read_log(dir)?;
     let (series, bad_series) = series::read(&dir.join(SERIES))?;
     let table = aggregate::Table::from_records(&records);
     let expected = expected(dir);

@@ -4,6 +4,7 @@
 //! cleanly on SIGINT/SIGTERM.
 
 mod dump;
+pub mod lock;
 pub mod output;
 
 pub use crate::experiment::failed_record;
@@ -69,6 +70,9 @@ pub struct RunSummary {
     pub interrupted: bool,
     /// Records of this run and earlier ones, in trial order.
     pub records: Vec<TrialRecord>,
+    /// The output folder stays locked until the summary is dropped, so the
+    /// report written after the run cannot interleave with another run.
+    pub lock: lock::FolderLock,
 }
 
 /// One unit of work.
@@ -131,11 +135,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .clone()
         .unwrap_or_else(|| scenario.output_dir());
     let mut out = OutputDir::open(&out_path, scenario, options.force)?;
-    let previous: Vec<TrialRecord> = output::read_records(&out_path.join(output::TRIALS))?
-        .into_iter()
-        .filter(|r| r.scenario_hash == scenario.hash)
-        .collect();
+    let previous = output::read_log(&out_path)?;
     let done = output::finished(&previous);
+    let attempts = output::attempts(&previous);
 
     let trials = scenario.base.sweep.trials;
     let all: Vec<Job> = (0..points.len())
@@ -181,7 +183,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             let mut guard = shared.lock().unwrap_or_else(|e| e.into_inner());
             let (out, records, error) = &mut *guard;
             match result {
-                JobResult::Done(record, series) => {
+                JobResult::Done(mut record, series) => {
+                    let key = (point.label(), job.trial);
+                    record.attempts = attempts.get(&key).map_or(1, |n| n + 1);
                     if let Err(e) = out.append(&record) {
                         error.get_or_insert(
                             e.context(format!("writing the trial log in {}", out_path.display())),
@@ -246,6 +250,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     let ran = new_records.len();
     let mut records = previous;
     records.extend(new_records);
+    let mut records = output::settle(records);
     records.sort_by_key(|a| (a.point_index, a.trial));
     Ok(RunSummary {
         output: out_path,
@@ -256,6 +261,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         not_started,
         interrupted,
         records,
+        lock: out.into_lock(),
     })
 }
 
@@ -407,7 +413,7 @@ fn isolated_trial(
         let error = format!(
             "the trial ran longer than the trial timeout of {limit} s; its worker was killed"
         );
-        return JobResult::Done(Box::new(failed_record(scenario, point, trial, error)), None);
+        return transient(scenario, point, trial, error);
     }
     let stdout = String::from_utf8_lossy(&child.stdout);
     let stderr = String::from_utf8_lossy(&child.stderr);
@@ -425,7 +431,7 @@ fn isolated_trial(
             Some(Err(e)) => format!("the worker's record is malformed: {e}"),
             _ => "the worker exited without printing a record".to_string(),
         };
-        return JobResult::Done(Box::new(failed_record(scenario, point, trial, error)), None);
+        return transient(scenario, point, trial, error);
     }
     if child.status.code() == Some(WORKER_SETUP_FAILED as i32) {
         return JobResult::Abort(anyhow::anyhow!(
@@ -441,7 +447,32 @@ fn isolated_trial(
         error.push_str(": ");
         error.push_str(&tail);
     }
+    if killed_from_outside(&child.status) {
+        return transient(scenario, point, trial, error);
+    }
     JobResult::Done(Box::new(failed_record(scenario, point, trial, error)), None)
+}
+
+/// A failure from outside the trial: recorded, and retried by the next run.
+fn transient(scenario: &Scenario, point: &Point, trial: u32, error: String) -> JobResult {
+    let mut record = failed_record(scenario, point, trial, error);
+    record.transient = true;
+    JobResult::Done(Box::new(record), None)
+}
+
+/// SIGKILL (the out-of-memory killer, an administrator) and SIGXCPU (a
+/// CPU-time limit) come from outside: the trial itself may well be fine.
+fn killed_from_outside(status: &std::process::ExitStatus) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        matches!(status.signal(), Some(libc::SIGKILL | libc::SIGXCPU))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = status;
+        false
+    }
 }
 
 /// The last few non-empty lines of a worker's stderr, on one line.

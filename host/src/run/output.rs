@@ -1,9 +1,11 @@
 //! The output folder of a scenario run: `scenario.toml` (a copy of what was
 //! run), `meta.json` (content hash, version), `trials.jsonl` (one record per
 //! finished trial, appended and flushed as each finishes), `series.jsonl`
-//! (short time series for figures). Appending is the only write, so a
-//! killed run loses at most the trials in flight.
+//! (short time series for figures), `.physrc.lock` (see [`super::lock`]).
+//! Appending is the only write, so a killed run loses at most the trials in
+//! flight.
 
+use super::lock::FolderLock;
 use crate::experiment::TrialRecord;
 use crate::scenario::Scenario;
 use anyhow::{bail, Context};
@@ -23,11 +25,12 @@ pub struct Meta {
     pub physrc_version: String,
 }
 
-/// An output folder opened for appending.
+/// An output folder opened for appending, locked while open.
 pub struct OutputDir {
     pub path: PathBuf,
     trials: File,
     series: File,
+    lock: FolderLock,
 }
 
 impl OutputDir {
@@ -38,6 +41,7 @@ impl OutputDir {
     pub fn open(path: &Path, scenario: &Scenario, force: bool) -> anyhow::Result<OutputDir> {
         std::fs::create_dir_all(path)
             .with_context(|| format!("cannot create output folder {}", path.display()))?;
+        let lock = FolderLock::acquire(path, "run")?;
         if let Some((name, hash)) = existing_scenario(path)? {
             if hash != scenario.hash {
                 if !force {
@@ -81,7 +85,14 @@ impl OutputDir {
             path: path.to_path_buf(),
             trials: append(TRIALS)?,
             series: append(SERIES)?,
+            lock,
         })
+    }
+
+    /// Close the files but keep the folder locked, for writers that follow
+    /// the run (its report).
+    pub fn into_lock(self) -> FolderLock {
+        self.lock
     }
 
     /// Append one record as one line and flush it to disk.
@@ -198,6 +209,11 @@ fn repair_torn_tail(path: &Path) -> anyhow::Result<()> {
 /// Read every complete record of a trial log. A torn last line (a run
 /// killed mid-write) is skipped; any other malformed line is an error.
 pub fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
+    Ok(read_numbered(path)?.into_iter().map(|(_, r)| r).collect())
+}
+
+/// The records with their 1-based line numbers.
+fn read_numbered(path: &Path) -> anyhow::Result<Vec<(usize, TrialRecord)>> {
     let file = match File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
@@ -210,7 +226,7 @@ pub fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
             continue;
         }
         match serde_json::from_str::<TrialRecord>(line) {
-            Ok(r) => records.push(r),
+            Ok(r) => records.push((i + 1, r)),
             Err(_) if i + 1 == lines.len() => {}
             Err(e) => bail!("{}:{}: not a trial record: {e}", path.display(), i + 1),
         }
@@ -218,9 +234,78 @@ pub fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
     Ok(records)
 }
 
-/// Keys of the trials a log already holds (ok or failed: both are final).
+/// Read the trial log of the output folder `dir`, refusing it if any
+/// record is of another scenario than the folder's (`meta.json`, or else
+/// the first record): such a log mixes two runs and no report of it is
+/// right. Transient failures that a later record of the same trial
+/// replaces are dropped (see [`settle`]).
+pub fn read_log(dir: &Path) -> anyhow::Result<Vec<TrialRecord>> {
+    let path = dir.join(TRIALS);
+    let records = read_numbered(&path)?;
+    if let Some((name, hash)) = existing_scenario(dir)? {
+        check_hashes(&path, &records, &name, &hash)?;
+    }
+    Ok(settle(records.into_iter().map(|(_, r)| r).collect()))
+}
+
+/// The located error for the first record not of scenario `hash`.
+fn check_hashes(
+    path: &Path,
+    records: &[(usize, TrialRecord)],
+    name: &str,
+    hash: &str,
+) -> anyhow::Result<()> {
+    if let Some((line, r)) = records.iter().find(|(_, r)| r.scenario_hash != hash) {
+        bail!(
+            "{}:{line}: a record of scenario '{}' (hash {}), but the folder holds '{name}' \
+             (hash {hash}, {META}): the log mixes two scenarios; move the foreign lines out \
+             or run into another folder",
+            path.display(),
+            r.scenario,
+            r.scenario_hash,
+        );
+    }
+    Ok(())
+}
+
+/// The log as its final word per trial: a transient failure is dropped
+/// when a later record of the same trial exists; of several transient
+/// failures of a trial still to be retried, the last one stays. Order is
+/// kept otherwise.
+pub fn settle(records: Vec<TrialRecord>) -> Vec<TrialRecord> {
+    let settled: BTreeSet<(String, u32)> = finished(&records);
+    let mut last_transient = std::collections::BTreeMap::new();
+    for (i, r) in records.iter().enumerate().filter(|(_, r)| !r.is_final()) {
+        last_transient.insert(r.key(), i);
+    }
+    records
+        .into_iter()
+        .enumerate()
+        .filter(|(i, r)| {
+            r.is_final() || (!settled.contains(&r.key()) && last_transient.get(&r.key()) == Some(i))
+        })
+        .map(|(_, r)| r)
+        .collect()
+}
+
+/// Keys of the trials a log holds for good (ok, or failed for a reason of
+/// their own); transient failures are not among them, so they run again.
 pub fn finished(records: &[TrialRecord]) -> BTreeSet<(String, u32)> {
-    records.iter().map(TrialRecord::key).collect()
+    records
+        .iter()
+        .filter(|r| r.is_final())
+        .map(TrialRecord::key)
+        .collect()
+}
+
+/// How many times each trial was attempted, by the log.
+pub fn attempts(records: &[TrialRecord]) -> std::collections::BTreeMap<(String, u32), u32> {
+    let mut n = std::collections::BTreeMap::new();
+    for r in records {
+        let a = n.entry(r.key()).or_insert(0);
+        *a = (*a).max(r.attempts);
+    }
+    n
 }
 
 #[cfg(test)]

@@ -149,13 +149,15 @@ enum FailMode {
     InitError,
     /// `step` never returns.
     Hang,
+    /// `step` takes a second once, then the trial goes on normally.
+    Slow,
 }
 
 impl FailMode {
     fn from_code(code: i64) -> Option<FailMode> {
         use FailMode::*;
         [
-            Never, Nan, Panic, Abort, Segfault, StepError, Diverge, InitError, Hang,
+            Never, Nan, Panic, Abort, Segfault, StepError, Diverge, InitError, Hang, Slow,
         ]
         .get(usize::try_from(code).ok()?)
         .copied()
@@ -185,7 +187,7 @@ impl Component for Flaky {
             deterministic: true,
             variables: vec![
                 Variable::i64("fail_mode", FAIL_MODE, Causality::Parameter, 0).describe(
-                    "0 never, 1 NaN output, 2 panic, 3 abort, 4 segfault, 5 step error, 6 diverge to inf, 7 init error, 8 hang",
+                    "0 never, 1 NaN output, 2 panic, 3 abort, 4 segfault, 5 step error, 6 diverge to inf, 7 init error, 8 hang, 9 one slow step (1 s)",
                 ),
                 Variable::i64("fail_after", FAIL_AFTER, Causality::Parameter, 0)
                     .describe("steps that succeed before the failure"),
@@ -200,7 +202,7 @@ impl Component for Flaky {
     fn build(params: &Values, _: f64) -> Result<Self, String> {
         let code = params.i64(FAIL_MODE);
         let mode = FailMode::from_code(code)
-            .ok_or_else(|| format!("parameter 'fail_mode' must be in 0..=8, got {code}"))?;
+            .ok_or_else(|| format!("parameter 'fail_mode' must be in 0..=9, got {code}"))?;
         if mode == FailMode::InitError {
             return Err("fail_mode = 7: refusing to initialise, as asked".into());
         }
@@ -239,6 +241,10 @@ impl Component for Flaky {
             FailMode::StepError => {
                 return Err(format!("flaky: step {} fails, as asked", self.steps))
             }
+            FailMode::Slow if self.steps == self.fail_after + 1 => {
+                std::thread::sleep(std::time::Duration::from_secs(1));
+            }
+            FailMode::Slow => {}
             FailMode::Hang => loop {
                 std::thread::sleep(std::time::Duration::from_secs(3600));
             },
