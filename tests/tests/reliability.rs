@@ -1186,7 +1186,7 @@ impl<'a> Fuzzer<'a> {
         let start = start_values(var).get(element).copied().unwrap_or(0.0);
         if self.component.id() == "flaky" && var.name == "fail_mode" {
             // Modes 3, 4 and 8 abort, segfault and hang on purpose: not findings.
-            return self.rng.pick(&[0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 9.0, -1.0]);
+            return self.rng.pick(&[0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 10.0, -1.0]);
         }
         if self.rng.chance(0.7) {
             return match self.rng.below(4) {
