@@ -100,6 +100,22 @@ fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
 }
 
 #[test]
+fn delay_line_without_washout_still_recalls_51_delays() {
+    // Every reservoir and target starts from the same zero history, so the
+    // first 50 steps need no washout to be recalled exactly.
+    let text = scenario(
+        "delay-line",
+        "taps = 64",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"y\"",
+        "\"auto\"",
+    ) + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n";
+    let record = run("delay-line-washout-0", &text);
+    let c = capacity(&record, "capacity");
+    assert_eq!(format!("{:.3}", c[0]), "51.000", "C_1 = {}", c[0]);
+}
+
+#[test]
 fn narma2_regressors_fit_narma2_exactly() {
     // Weight 1 so the oracle sees u_k itself; λ = 0: plain least squares.
     let text = scenario(

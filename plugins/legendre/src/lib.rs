@@ -6,8 +6,8 @@
 //! MF_{n,d} of different (n, d) measure non-overlapping capacities and sum
 //! to C_n.
 //!
-//! Inputs before the first step count as u = 0.5 (the centre of [0, 1],
-//! P_n(0)); they only affect the first 50 steps, which fall in the washout.
+//! Inputs before the first step count as u = 0, as the history of NARMA and
+//! of every reservoir does (zero history); they affect the first 50 steps.
 
 use physrc_abi::{Causality, Component, ComponentInfo, Role, Values, Variable};
 
@@ -20,7 +20,7 @@ const DEGREES: usize = 10;
 const MAX_DELAY: usize = 50;
 const DELAYS: usize = MAX_DELAY + 1;
 /// The input assumed before the first step.
-const PRE_INPUT: f64 = 0.5;
+const PRE_INPUT: f64 = 0.0;
 
 /// P_1(x) ..= P_DEGREES(x) by Bonnet's recurrence
 /// (n+1) P_{n+1} = (2n+1) x P_n − n P_{n−1}, which is stable on [−1, 1]
@@ -56,8 +56,8 @@ impl Component for Legendre {
                           three-term recurrence. Alignment: each do_step consumes the current \
                           input u_k, and afterwards p holds the targets for timestep k (d = 0 is \
                           u_k itself). One do_step is one timestep whatever h is. Inputs before \
-                          the first step count as u = 0.5; they only affect the first 50 steps \
-                          (washout)."
+                          the first step count as u = 0 (zero history, as NARMA and the models); \
+                          they affect the first 50 steps."
                 .into(),
             role: Role::Task,
             deterministic: true,
@@ -121,7 +121,7 @@ impl Component for Legendre {
     }
 }
 
-/// Start values of `p`: every delay holds the pre-input 0.5, as after `build`.
+/// Start values of `p`: every delay holds the pre-input 0, as after `build`.
 fn start_outputs() -> Vec<f64> {
     let per_degree = legendre_all(2.0 * PRE_INPUT - 1.0);
     per_degree
