@@ -852,6 +852,38 @@ fn a_trial_killed_by_the_timeout_runs_again_with_a_longer_one() {
     assert!(text(&out.stdout).contains("0 trial(s) run, 2 skipped"));
 }
 
+#[test]
+fn only_a_scenario_naming_a_findings_profile_gets_a_findings_section() {
+    let dir = tempdir("reliability-findings");
+    std::fs::write(dir.join("plain.toml"), BASE).unwrap();
+    let profiled = format!("{BASE}[report]\nfindings = \"torres2018\"\n");
+    std::fs::write(dir.join("paper.toml"), &profiled).unwrap();
+    for (s, has) in [("plain", false), ("paper", true)] {
+        let out = run_in(&dir, &["run", &format!("{s}.toml"), "--output", s, "-q"]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let report = std::fs::read_to_string(dir.join(s).join("report.md")).unwrap();
+        assert_eq!(report.contains("## The paper's findings"), has, "{s}");
+        assert_eq!(report.contains("Torres, Nakajima & Godage"), has, "{s}");
+    }
+    // The profile does not change results: same hash, so the same folder.
+    let out = run_in(&dir, &["run", "paper.toml", "--output", "plain", "-q"]);
+    assert!(text(&out.stdout).contains("0 trial(s) run, 2 skipped"));
+    std::fs::write(
+        dir.join("bad.toml"),
+        profiled.replace("torres2018", "smith"),
+    )
+    .unwrap();
+    let out = run_in(&dir, &["run", "bad.toml", "-q"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("key 'report.findings'")
+            && stderr.contains("no findings profile 'smith'; known: torres2018"),
+        "{stderr}"
+    );
+}
+
 // ------------------------------------------------------------------- fuzzing
 
 /// Cases of a fuzz test: PHYSRC_FUZZ_CASES, else `default`.

@@ -1,10 +1,11 @@
-//! `report.md`: the run at a glance — findings of the paper and whether
-//! this run reproduces them, trials per point (done, failed, missing),
-//! NMSE per target beside its baselines, capacities, and the figures.
+//! `report.md`: the run at a glance — trials per point (done, failed,
+//! missing), NMSE per target beside its baselines, capacities, the figures,
+//! and, when the scenario names a findings profile, a paper's findings and
+//! whether this run reproduces them.
 
 use super::aggregate::{PointAgg, Table};
 use super::figures::Figure;
-use super::findings::{self, Finding};
+use super::findings;
 use super::grid::num;
 use super::stats::Stat;
 use std::collections::BTreeMap;
@@ -31,6 +32,8 @@ pub struct Inputs<'a> {
     pub version: &'a str,
     pub series_lines: usize,
     pub bad_series_lines: usize,
+    /// The scenario's `[report] findings` profile, if any.
+    pub findings: Option<&'a str>,
 }
 
 pub fn render(i: &Inputs) -> String {
@@ -88,7 +91,9 @@ pub fn render(i: &Inputs) -> String {
     if t.failed() > 0 {
         let _ = writeln!(s, "\nFailed trials are left out of every mean and counted in the `failed` column; see their `error` field in `trials.jsonl`.");
     }
-    findings_section(&mut s, t);
+    if let Some(profile) = i.findings {
+        s.push_str(&findings::section(profile, t));
+    }
     trials_section(&mut s, t, i.expected);
     nmse_section(&mut s, t);
     capacity_section(&mut s, t);
@@ -114,64 +119,8 @@ fn or_dash(s: &str) -> &str {
     }
 }
 
-fn findings_section(s: &mut String, t: &Table) {
-    let _ = writeln!(s, "\n## The paper's findings\n");
-    let _ = writeln!(
-        s,
-        "Torres, Nakajima & Godage (2018), checked on this run's means over successful trials (points whose trials all failed are left out). Findings 1–4 are decided on the paper's NMSE (NMSE_paper = Σ(ŷ−y)²/Σŷ²) and, as a second opinion, on NMSE_var; 5–8 on the capacities."
-    );
-    let slices = t.slices();
-    let mut criteria: Vec<(u8, &'static str)> = Vec::new();
-    for slice in &slices {
-        let found = findings::evaluate(&slice.points);
-        if !slice.label.is_empty() {
-            let _ = writeln!(s, "\n### {}", slice.label);
-        }
-        let count = |v: findings::Verdict| found.iter().filter(|f| f.check.verdict == v).count();
-        let _ = writeln!(
-            s,
-            "\n{} reproduced, {} not reproduced, {} not testable.\n",
-            count(findings::Verdict::Reproduced),
-            count(findings::Verdict::NotReproduced),
-            count(findings::Verdict::NotTestable)
-        );
-        let _ = writeln!(
-            s,
-            "| # | finding | verdict | numbers | NMSE_var verdict | NMSE_var numbers |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|");
-        for f in &found {
-            row(s, f);
-            if !criteria.iter().any(|(id, _)| *id == f.id) {
-                criteria.push((f.id, f.criterion));
-            }
-        }
-    }
-    let _ = writeln!(s, "\nCriteria:\n");
-    for (id, c) in criteria {
-        let _ = writeln!(s, "{id}. {c}");
-    }
-}
-
-fn row(s: &mut String, f: &Finding) {
-    let (vv, ve) = match &f.var_check {
-        Some(c) => (c.verdict.text().to_string(), cell(&c.evidence)),
-        None => ("—".to_string(), "—".to_string()),
-    };
-    let _ = writeln!(
-        s,
-        "| {} | {} | **{}** | {} | {} | {} |",
-        f.id,
-        cell(f.claim),
-        f.check.verdict.text(),
-        cell(&f.check.evidence),
-        vv,
-        ve
-    );
-}
-
 /// Text safe inside a Markdown table cell.
-fn cell(text: &str) -> String {
+pub fn cell(text: &str) -> String {
     text.replace('|', "\\|").replace('\n', " ")
 }
 

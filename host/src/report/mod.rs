@@ -40,7 +40,9 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
     let records = crate::run::output::read_log(dir)?;
     let (series, bad_series) = series::read(&dir.join(SERIES))?;
     let table = aggregate::Table::from_records(&records);
-    let expected = expected(dir);
+    let copy = scenario_copy(dir);
+    let expected = copy.as_ref().and_then(expected);
+    let profile = copy.as_ref().and_then(|s| s.base.report.findings.clone());
 
     let summary_path = dir.join(summary::FILE);
     std::fs::write(&summary_path, summary::csv(&table))
@@ -53,6 +55,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
         version: env!("CARGO_PKG_VERSION"),
         series_lines: series.len(),
         bad_series_lines: bad_series,
+        findings: profile.as_deref(),
     });
     let report = dir.join(markdown::FILE);
     std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
@@ -77,12 +80,15 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
     Ok(written)
 }
 
-/// Trials per point that the folder's copy of its scenario expects; None
-/// if there is no readable copy.
-fn expected(dir: &Path) -> Option<markdown::Expected> {
+/// The folder's copy of its scenario, if readable.
+fn scenario_copy(dir: &Path) -> Option<crate::scenario::Scenario> {
     let path = dir.join("scenario.toml");
     let text = std::fs::read_to_string(&path).ok()?;
-    let scenario = crate::scenario::Scenario::parse(&path, &text).ok()?;
+    crate::scenario::Scenario::parse(&path, &text).ok()
+}
+
+/// Trials per point that the scenario expects; None if its grid is unusable.
+fn expected(scenario: &crate::scenario::Scenario) -> Option<markdown::Expected> {
     let points = scenario.points().ok()?;
     let trials = scenario.base.sweep.trials;
     Some(markdown::Expected {

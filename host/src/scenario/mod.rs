@@ -128,6 +128,7 @@ impl Scenario {
         hashed.remove("description");
         hashed.remove("run");
         hashed.remove("dump");
+        hashed.remove("report");
         let hash = format!(
             "{:016x}",
             fnv1a(
@@ -356,6 +357,17 @@ impl Scenario {
     ) -> Result<(), ScenarioError> {
         let at = |key: &str| self.override_key(key, overrides);
         let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
+        if let Some(profile) = &spec.report.findings {
+            if !crate::report::findings::PROFILES.contains(&profile.as_str()) {
+                return err(
+                    "report.findings",
+                    format!(
+                        "no findings profile '{profile}'; known: {}",
+                        crate::report::findings::PROFILES.join(", ")
+                    ),
+                );
+            }
+        }
         if !(spec.timing.tau.is_finite() && spec.timing.tau > 0.0) {
             return err(
                 "timing.tau",

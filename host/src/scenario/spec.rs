@@ -38,6 +38,8 @@ pub struct ScenarioSpec {
     pub dump: Dump,
     #[serde(default)]
     pub run: RunOptions,
+    #[serde(default)]
+    pub report: ReportOptions,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -186,6 +188,16 @@ pub struct RunOptions {
     /// recorded as failed (a plugin that hangs); implies `isolate`.
     #[serde(default)]
     pub trial_timeout: Option<f64>,
+}
+
+/// What the report adds to the generic tables and figures.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportOptions {
+    /// A findings profile: a paper's claims checked on this run (e.g.
+    /// "torres2018"); none by default.
+    #[serde(default)]
+    pub findings: Option<String>,
 }
 
 fn one() -> f64 {

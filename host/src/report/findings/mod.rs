@@ -1,17 +1,35 @@
-//! The paper's findings, decided from an aggregated table: for each, whether
-//! this run reproduces it, with the numbers that decide it. Pure functions
-//! of the aggregates (no I/O), so each criterion is unit-tested on synthetic
-//! tables where it holds and where it does not.
+//! Findings profiles: a paper's claims, decided from an aggregated table —
+//! for each, whether this run reproduces it, with the numbers that decide
+//! it. A scenario opts in with `[report] findings = "<profile>"`; a run
+//! without one gets the generic report only. This module is the one place
+//! that knows any paper: today the one profile `torres2018` (Torres,
+//! Nakajima & Godage 2018); a second paper's would sit beside it as its own
+//! submodules and an entry in [`PROFILES`] and [`section`].
+//!
+//! Pure functions of the aggregates (no I/O), so each criterion is
+//! unit-tested on synthetic tables where it holds and where it does not.
 //!
 //! Findings 1–4 are decided on the paper's NMSE (NMSE_paper) and, as a
 //! second opinion, on NMSE_var; 5–8 on the capacities.
 
 mod capacity;
 mod nmse;
+mod section;
 #[cfg(test)]
 mod tests;
 
-use super::aggregate::PointAgg;
+use super::aggregate::{PointAgg, Table};
+
+/// The profiles a scenario may name in `[report] findings`.
+pub const PROFILES: &[&str] = &["torres2018"];
+
+/// The report section of `profile` (one of [`PROFILES`]) for table `t`.
+pub fn section(profile: &str, t: &Table) -> String {
+    match profile {
+        "torres2018" => section::section(t),
+        other => format!("\n(unknown findings profile '{other}': no findings section)\n"),
+    }
+}
 use super::grid::{num, Grid};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
