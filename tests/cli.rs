@@ -1,7 +1,7 @@
 //! The `physrc` command line as a user runs it: list, inspect, simulate,
 //! and clear errors for bad input.
 
-use physrc_tests::{run_physrc, scratch};
+use physrc_tests::{c_fixture, library_file, physrc, plugin_library, run_physrc, scratch};
 
 #[test]
 fn list_shows_the_reference_plugins() {
@@ -16,6 +16,73 @@ fn list_shows_the_reference_plugins() {
             out.stdout
         );
     }
+}
+
+/// `physrc ARGS` with `dir` as the only extra search folder.
+fn with_path(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    physrc()
+        .env("PHYSRC_PLUGIN_PATH", dir)
+        .args(args)
+        .output()
+        .expect("physrc runs")
+}
+
+#[test]
+fn a_library_that_aborts_when_loaded_costs_list_one_line() {
+    let dir = scratch("abort-on-load");
+    let lib = dir.join(library_file("abort-on-load"));
+    std::fs::copy(c_fixture("abort-on-load"), &lib).unwrap();
+    let out = with_path(&dir, &["list"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let name = library_file("abort-on-load");
+    let about: Vec<&str> = stdout.lines().filter(|l| l.contains(&name)).collect();
+    assert_eq!(about.len(), 1, "{stdout}");
+    assert!(
+        about[0].starts_with("skipped: ")
+            && about[0].contains("crashed while loading (signal 6, SIGABRT)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.lines().any(|l| l.starts_with("delay-line ")),
+        "{stdout}"
+    );
+    // A mistyped id scans the path too: a clear error, not a crash.
+    let out = with_path(&dir, &["inspect", "delay-lin"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("no plugin with a component 'delay-lin'"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_component_id_offered_twice_is_an_error_naming_both_libraries() {
+    let dir = scratch("duplicate-id");
+    let copy = dir.join(library_file("delay-line-copy"));
+    let original = plugin_library("delay-line");
+    std::fs::copy(&original, &copy).unwrap();
+    for args in [
+        &["inspect", "delay-line"][..],
+        &["simulate", "delay-line", "--stop-time", "1", "--step", "1"],
+    ] {
+        let out = with_path(&dir, args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("two plugins on the search path have a component 'delay-line'")
+                && stderr.contains(&copy.display().to_string())
+                && stderr.contains(&*original.file_name().unwrap().to_string_lossy()),
+            "{stderr}"
+        );
+    }
+    let out = with_path(&dir, &["list"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("skipped: two plugins have a component 'delay-line'"),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -11,3 +11,4 @@ pub mod readout;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod signals;

@@ -267,8 +267,8 @@ impl ChildReport {
                 timeout.as_secs_f64()
             ));
         };
-        if let Some(signal) = signal_of(&status) {
-            let name = signal_name(signal);
+        if let Some(signal) = crate::signals::of(&status) {
+            let name = crate::signals::name(signal);
             let what = if name == "SIGABRT" {
                 "aborted"
             } else {
@@ -294,40 +294,5 @@ impl ChildReport {
             .as_ref()
             .map(|l| format!("; stderr: {l}"))
             .unwrap_or_default()
-    }
-}
-
-#[cfg(unix)]
-fn signal_of(status: &ExitStatus) -> Option<i32> {
-    std::os::unix::process::ExitStatusExt::signal(status)
-}
-
-#[cfg(not(unix))]
-fn signal_of(_status: &ExitStatus) -> Option<i32> {
-    None
-}
-
-fn signal_name(signal: i32) -> &'static str {
-    #[cfg(unix)]
-    {
-        match signal {
-            libc::SIGSEGV => "SIGSEGV",
-            libc::SIGABRT => "SIGABRT",
-            libc::SIGBUS => "SIGBUS",
-            libc::SIGFPE => "SIGFPE",
-            libc::SIGILL => "SIGILL",
-            libc::SIGKILL => "SIGKILL",
-            libc::SIGTERM => "SIGTERM",
-            libc::SIGINT => "SIGINT",
-            libc::SIGTRAP => "SIGTRAP",
-            libc::SIGPIPE => "SIGPIPE",
-            libc::SIGSYS => "SIGSYS",
-            _ => "unknown signal",
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = signal;
-        "unknown signal"
     }
 }

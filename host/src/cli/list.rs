@@ -29,6 +29,17 @@ pub fn run(args: Args) -> CliResult {
             Err(e) => broken.push(e.to_string()),
         }
     }
+    // Two libraries offering one id: resolving that id is an error, say so here too.
+    for (i, r) in rows.iter().enumerate() {
+        if let Some(first) = rows[..i].iter().find(|f| f["id"] == r["id"]) {
+            broken.push(format!(
+                "two plugins have a component '{}': {} and {}; resolving it by id fails",
+                r["id"].as_str().unwrap_or(""),
+                first["path"].as_str().unwrap_or(""),
+                r["path"].as_str().unwrap_or("")
+            ));
+        }
+    }
     if args.json {
         println!(
             "{}",

@@ -51,6 +51,9 @@ enum Command {
     /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
     #[command(hide = true)]
     Trial(trial::Args),
+    /// Load one library and report by exit status (the search-path probe).
+    #[command(hide = true, name = "probe-library")]
+    ProbeLibrary { library: std::path::PathBuf },
 }
 
 /// Parse arguments, run the subcommand, map errors to an exit status. A
@@ -100,6 +103,9 @@ fn dispatch() -> ExitCode {
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Trial(args) => trial::run(args),
+        Command::ProbeLibrary { library } => {
+            Ok(ExitCode::from(crate::plugin::probe::child(&library) as u8))
+        }
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
     };

@@ -4,6 +4,7 @@
 mod descriptor;
 mod instance;
 mod library;
+pub mod probe;
 
 pub use descriptor::{parse_address, ComponentDesc, Start, VarDesc};
 pub use instance::{CallError, CallResult, Instance};
@@ -34,6 +35,12 @@ pub enum PluginError {
     },
     #[error("plugin library {} holds {} components ({}); name one by id", path.display(), ids.len(), ids.join(", "))]
     Ambiguous { path: PathBuf, ids: Vec<String> },
+    #[error("two plugins on the search path have a component '{id}': {} and {}; remove one or name it by path", first.display(), second.display())]
+    Duplicate {
+        id: String,
+        first: PathBuf,
+        second: PathBuf,
+    },
 }
 
 /// File name suffix of shared libraries on this platform.
@@ -91,14 +98,36 @@ impl SearchPath {
 
     /// Load every plugin on the path. Files that are not physrc plugins are
     /// skipped; broken plugins are returned as errors so `list` can show them.
+    /// Each library is probed in a child process first (see [`probe`]), so
+    /// one that crashes while loading is an error here, not our crash.
     pub fn discover(&self) -> Vec<Result<Arc<Library>, PluginError>> {
+        let mut seen: Vec<PathBuf> = Vec::new();
         self.candidates()
             .into_iter()
-            .filter_map(|path| match Library::open(&path) {
-                Err(PluginError::Load { reason, .. }) if reason.contains("not a physrc plugin") => {
-                    None
+            // The same file reached through two folders (a link) is one library.
+            .filter(|path| {
+                let real = path.canonicalize().unwrap_or_else(|_| path.clone());
+                let new = !seen.contains(&real);
+                seen.push(real);
+                new
+            })
+            .filter_map(|path| {
+                match probe::check(&path).map_or_else(
+                    |reason| {
+                        Err(PluginError::Load {
+                            path: path.clone(),
+                            reason,
+                        })
+                    },
+                    |()| Library::open(&path),
+                ) {
+                    Err(PluginError::Load { reason, .. })
+                        if reason.contains("not a physrc plugin") =>
+                    {
+                        None
+                    }
+                    other => Some(other),
                 }
-                other => Some(other),
             })
             .collect()
     }
@@ -117,31 +146,26 @@ impl SearchPath {
                 }),
             };
         }
-        // Fast path: the conventional file name of a crate named like the id.
-        let conventional = format!(
-            "{}{}{}",
-            std::env::consts::DLL_PREFIX,
-            name.replace('-', "_"),
-            LIBRARY_SUFFIX
-        );
-        for dir in &self.dirs {
-            let path = dir.join(&conventional);
-            if path.is_file() {
-                if let Ok(library) = Library::open(&path) {
-                    if let Some(c) = library.components().into_iter().find(|c| c.id() == name) {
-                        return Ok(c);
-                    }
+        // Every library is scanned, so an id offered twice is caught.
+        let mut found = Vec::new();
+        let mut hit: Option<Component> = None;
+        for library in self.discover().into_iter().flatten() {
+            for c in library.components() {
+                if c.id() != name {
+                    found.push(c.id().to_string());
+                } else if let Some(first) = &hit {
+                    return Err(PluginError::Duplicate {
+                        id: name.to_string(),
+                        first: first.library().path().to_path_buf(),
+                        second: library.path().to_path_buf(),
+                    });
+                } else {
+                    hit = Some(c);
                 }
             }
         }
-        let mut found = Vec::new();
-        for library in self.discover().into_iter().flatten() {
-            for c in library.components() {
-                if c.id() == name {
-                    return Ok(c);
-                }
-                found.push(c.id().to_string());
-            }
+        if let Some(c) = hit {
+            return Ok(c);
         }
         found.sort();
         found.dedup();

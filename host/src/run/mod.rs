@@ -354,6 +354,8 @@ fn isolated_trial(
             .arg(&scenario.hash)
             .arg("--output")
             .arg(out_path)
+            // This process has probed the search path while planning.
+            .env(crate::plugin::probe::TRUSTED_ENV, "1")
             .stdin(Stdio::piped())
             .stderr(Stdio::piped())
             .stdout(Stdio::piped());
@@ -465,8 +467,10 @@ fn transient(scenario: &Scenario, point: &Point, trial: u32, error: String) -> J
 fn killed_from_outside(status: &std::process::ExitStatus) -> bool {
     #[cfg(unix)]
     {
-        use std::os::unix::process::ExitStatusExt;
-        matches!(status.signal(), Some(libc::SIGKILL | libc::SIGXCPU))
+        matches!(
+            crate::signals::of(status),
+            Some(libc::SIGKILL | libc::SIGXCPU)
+        )
     }
     #[cfg(not(unix))]
     {
@@ -496,8 +500,10 @@ fn stderr_tail(stderr: &str) -> String {
 fn stopped_from_outside(status: &std::process::ExitStatus) -> bool {
     #[cfg(unix)]
     {
-        use std::os::unix::process::ExitStatusExt;
-        matches!(status.signal(), Some(1 | 2 | 15))
+        matches!(
+            crate::signals::of(status),
+            Some(libc::SIGHUP | libc::SIGINT | libc::SIGTERM)
+        )
     }
     #[cfg(not(unix))]
     {
@@ -506,35 +512,7 @@ fn stopped_from_outside(status: &std::process::ExitStatus) -> bool {
     }
 }
 
-/// "crashed with signal 11 (SIGSEGV)" or "exited with status 3".
-pub fn describe_exit(status: &std::process::ExitStatus) -> String {
-    #[cfg(unix)]
-    {
-        use std::os::unix::process::ExitStatusExt;
-        if let Some(sig) = status.signal() {
-            let name = match sig {
-                1 => " (SIGHUP)",
-                2 => " (SIGINT)",
-                4 => " (SIGILL)",
-                6 => " (SIGABRT)",
-                7 => " (SIGBUS)",
-                8 => " (SIGFPE)",
-                9 => " (SIGKILL: killed from outside, e.g. by the out-of-memory killer)",
-                11 => " (SIGSEGV)",
-                13 => " (SIGPIPE)",
-                15 => " (SIGTERM)",
-                24 => " (SIGXCPU: CPU time limit)",
-                31 => " (SIGSYS)",
-                _ => "",
-            };
-            return format!("crashed with signal {sig}{name}");
-        }
-    }
-    match status.code() {
-        Some(c) => format!("exited with status {c}"),
-        None => "ended abnormally".into(),
-    }
-}
+pub use crate::signals::describe_exit;
 
 #[cfg(test)]
 mod tests {
