@@ -222,3 +222,72 @@ fn csv_row_with_missing_values_is_named() {
         out.stderr
     );
 }
+
+#[test]
+fn spreadsheet_csv_with_quotes_and_a_byte_order_mark_is_read() {
+    let table = "\u{feff}\"time\",\"u\"\n0,1\n\"1\",2\n";
+    let out = simulate_with(
+        "csv-bom",
+        table,
+        &["--set", "taps=2", "--outputs", "y[0],y[1]"],
+    );
+    assert!(out.success(), "{out:?}");
+    assert_eq!(
+        out.stdout,
+        "time,y[0],y[1]\n0.0,0.0,0.0\n1.0,1.0,0.0\n2.0,2.0,1.0\n"
+    );
+}
+
+#[test]
+fn a_repeated_or_earlier_time_is_refused_with_its_line() {
+    for (table, line) in [
+        ("time,u\n0,1\n1,2\n1,3\n", "u.csv:4"),
+        ("time,u\n0,1\n2,2\n1,3\n", "u.csv:4"),
+    ] {
+        let out = simulate_with("csv-repeat", table, &[]);
+        assert!(!out.success(), "{out:?}");
+        assert!(
+            out.stderr.contains(line) && out.stderr.contains("times must increase"),
+            "{}",
+            out.stderr
+        );
+    }
+}
+
+#[test]
+fn stop_times_are_whole_steps_within_the_budget_and_may_be_negative_values() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["--stop-time", "2.5", "--step", "1"], "error: --stop-time 2.5 is not a whole number of steps of 1 s (2.5 steps); use --stop-time 2 or 3"),
+        (&["--stop-time", "1e12", "--step", "1e-9"], "more than the 10000000 one simulate runs"),
+        (&["--stop-time", "-1", "--step", "1"], "error: --stop-time: must be a finite number >= 0, got -1"),
+        (&["--stop-time=-1", "--step", "1"], "error: --stop-time: must be a finite number >= 0, got -1"),
+        (&["--stop-time", "1", "--step", "-0.5"], "error: --step: must be a finite number > 0, got -0.5"),
+    ];
+    for (args, want) in cases {
+        let mut all = vec!["simulate", "delay-line"];
+        all.extend_from_slice(args);
+        let out = run_physrc(all);
+        assert_eq!(out.code, Some(2), "{args:?}: {out:?}");
+        assert!(out.stderr.contains(want), "{args:?}: {}", out.stderr);
+        assert_eq!(out.stderr.trim_end().lines().count(), 1, "{}", out.stderr);
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_with_status_0() {
+    use std::process::Stdio;
+    for args in [&["list", "--json"][..], &["inspect", "cc-arm"]] {
+        let mut child = physrc()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Hang up before it writes (it scans the search path first), as a
+        // `| head` that has seen enough does.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {out:?}");
+        assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{args:?}");
+    }
+}

@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod check;
+mod input_table;
 mod inspect;
 mod list;
 mod merge;

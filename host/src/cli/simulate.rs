@@ -1,12 +1,13 @@
 //! `physrc simulate`: drive one component with parameters and constant or
 //! tabulated (zero-order-hold) inputs and write its outputs over time as CSV.
 
+use super::input_table::InputTable;
 use super::CliResult;
 use crate::plugin::{ComponentDesc, Instance, SearchPath, VarDesc};
 use anyhow::{anyhow, bail, Context};
 use physrc_abi::{Causality, VarType};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
@@ -20,11 +21,12 @@ pub struct Args {
     /// (`name` or `name[i]`); each row's values hold until the next row's time.
     #[arg(long, value_name = "FILE.csv")]
     input: Option<PathBuf>,
-    /// Simulated time to stop at (s).
-    #[arg(long, value_name = "T")]
+    /// Simulated time to stop at (s): a whole number of steps, at most
+    /// `MAX_STEPS` of them.
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     stop_time: f64,
     /// Communication step (s).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_negative_numbers = true)]
     step: f64,
     /// Output columns to write (comma-separated `name` or `name[i]`); default: every output.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
@@ -52,6 +54,7 @@ pub fn run(args: Args) -> CliResult {
             args.stop_time
         );
     }
+    let steps = step_count(args.stop_time, args.step)?;
     let component = SearchPath::standard(None).resolve(&args.plugin)?;
     let desc = component.desc().clone();
     let mut inst = Instance::new(&component, "simulate")?;
@@ -83,7 +86,6 @@ pub fn run(args: Args) -> CliResult {
         .collect();
     writeln!(out, "{}", header.join(","))?;
 
-    let steps = (args.stop_time / args.step).round() as u64;
     write_row(&mut out, &mut inst, &columns, 0.0)?;
     for k in 0..steps {
         let t = k as f64 * args.step;
@@ -95,6 +97,32 @@ pub fn run(args: Args) -> CliResult {
     }
     out.flush()?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The most steps one `simulate` runs (one CSV row each): 10 million rows
+/// are already a file of gigabytes.
+pub const MAX_STEPS: u64 = 10_000_000;
+
+/// The number of steps from 0 to `stop_time`, refused unless it is whole
+/// (a run never silently stops elsewhere than asked) and within [`MAX_STEPS`].
+fn step_count(stop_time: f64, step: f64) -> anyhow::Result<u64> {
+    let n = stop_time / step;
+    let whole = n.round();
+    if (n - whole).abs() > 1e-9 * whole.max(1.0) {
+        bail!(
+            "--stop-time {stop_time} is not a whole number of steps of {step} s ({n} steps); \
+             use --stop-time {} or {}",
+            n.floor() * step,
+            n.ceil() * step
+        );
+    }
+    if whole > MAX_STEPS as f64 {
+        bail!(
+            "--stop-time {stop_time} with --step {step} is {whole:e} steps, more than the \
+             {MAX_STEPS} one simulate runs; use a longer step or a shorter time"
+        );
+    }
+    Ok(whole as u64)
 }
 
 /// Set one parameter or input (or one element of it) from text.
@@ -210,131 +238,4 @@ fn write_row(
     }
     writeln!(out)?;
     Ok(())
-}
-
-/// A zero-order-hold input table.
-struct InputTable {
-    /// (value_ref, element, length) per column.
-    targets: Vec<(u32, usize, usize)>,
-    times: Vec<f64>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl InputTable {
-    fn read(path: &Path, desc: &ComponentDesc) -> anyhow::Result<InputTable> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let at = |line: usize| format!("{}:{line}", path.display());
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-        let (hline, header) = lines
-            .next()
-            .ok_or_else(|| anyhow!("{}: the table is empty", path.display()))?;
-        let names: Vec<&str> = header.split(',').map(str::trim).collect();
-        if names.first() != Some(&"time") {
-            bail!(
-                "{}: the first column must be 'time', got '{}'",
-                at(hline + 1),
-                names[0]
-            );
-        }
-        let mut targets = Vec::new();
-        for (col, name) in names.iter().enumerate().skip(1) {
-            let (var, element) = desc
-                .address(name)
-                .map_err(|e| anyhow!("{} column {}: {e}", at(hline + 1), col + 1))?;
-            if var.causality != Causality::Input || var.var_type != VarType::F64 {
-                bail!(
-                    "{} column {}: '{}' is not an f64 input",
-                    at(hline + 1),
-                    col + 1,
-                    var.name
-                );
-            }
-            if element.is_none() && var.length > 1 {
-                bail!(
-                    "{} column {}: '{}' is an array; name one element as {}[i]",
-                    at(hline + 1),
-                    col + 1,
-                    var.name,
-                    var.name
-                );
-            }
-            targets.push((var.value_ref, element.unwrap_or(0), var.length));
-        }
-        let (mut times, mut rows) = (Vec::new(), Vec::new());
-        for (lineno, line) in lines {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != names.len() {
-                bail!(
-                    "{}: {} values, the header has {}",
-                    at(lineno + 1),
-                    cells.len(),
-                    names.len()
-                );
-            }
-            let mut values = Vec::with_capacity(cells.len());
-            for (col, cell) in cells.iter().enumerate() {
-                let v: f64 = cell.parse().map_err(|_| {
-                    anyhow!(
-                        "{} column {}: '{cell}' is not a number",
-                        at(lineno + 1),
-                        col + 1
-                    )
-                })?;
-                if !v.is_finite() {
-                    bail!(
-                        "{} column {}: value must be finite",
-                        at(lineno + 1),
-                        col + 1
-                    );
-                }
-                values.push(v);
-            }
-            if let Some(&last) = times.last() {
-                if values[0] < last {
-                    bail!(
-                        "{}: time {} goes back from {last}",
-                        at(lineno + 1),
-                        values[0]
-                    );
-                }
-            }
-            times.push(values[0]);
-            rows.push(values[1..].to_vec());
-        }
-        if times.is_empty() {
-            bail!("{}: the table has a header but no rows", path.display());
-        }
-        Ok(InputTable {
-            targets,
-            times,
-            rows,
-        })
-    }
-
-    /// Set the inputs held at time `t`: the last row whose time is <= t.
-    /// Before the first row nothing is set (start values hold).
-    fn apply(&self, inst: &mut Instance, t: f64) -> anyhow::Result<()> {
-        // Tolerate the rounding of t = k·h against tabulated times.
-        let tol = 1e-9 * t.abs().max(1.0);
-        let n = self.times.partition_point(|&x| x <= t + tol);
-        if n == 0 {
-            return Ok(());
-        }
-        let row = &self.rows[n - 1];
-        for (&(vr, element, len), &value) in self.targets.iter().zip(row) {
-            if len == 1 {
-                inst.set_f64(&[vr], &[value])?;
-            } else {
-                let mut all = vec![0.0; len];
-                inst.get_f64(&[vr], &mut all)?;
-                all[element] = value;
-                inst.set_f64(&[vr], &all)?;
-            }
-        }
-        Ok(())
-    }
 }

@@ -1,0 +1,161 @@
+//! The input table of `physrc simulate`: CSV with a first column `time`,
+//! then one column per input (`name` or `name[i]`); each row's values hold
+//! from its time until the next row's (zero-order hold). Read with the
+//! `csv` crate, so quoted headers and a UTF-8 byte-order mark (as
+//! spreadsheet tools and pandas write them) are read like plain ones.
+//! Times must increase strictly: a repeated time would hide a row.
+
+use crate::plugin::{ComponentDesc, Instance};
+use anyhow::{anyhow, bail, Context};
+use physrc_abi::{Causality, VarType};
+use std::path::Path;
+
+/// A zero-order-hold input table.
+pub struct InputTable {
+    /// (value_ref, element, length) per column.
+    targets: Vec<(u32, usize, usize)>,
+    times: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl InputTable {
+    pub fn read(path: &Path, desc: &ComponentDesc) -> anyhow::Result<InputTable> {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        InputTable::parse(path, &bytes, desc)
+    }
+
+    /// Parse `bytes`, the contents of `path` (named in errors).
+    pub fn parse(path: &Path, bytes: &[u8], desc: &ComponentDesc) -> anyhow::Result<InputTable> {
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        let at = |line: u64| format!("{}:{line}", path.display());
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(bytes);
+        let mut records = reader.records();
+        let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line());
+        let read = |r: Option<Result<csv::StringRecord, csv::Error>>| -> anyhow::Result<Option<csv::StringRecord>> {
+            match r {
+                None => Ok(None),
+                Some(Ok(r)) => Ok(Some(r)),
+                Some(Err(e)) => {
+                    let line = e.position().map_or(0, |p| p.line());
+                    Err(anyhow!("{}: not CSV: {e}", at(line)))
+                }
+            }
+        };
+        // Blank lines are skipped by the reader; a row of one empty cell too.
+        let blank = |r: &csv::StringRecord| r.iter().all(str::is_empty);
+        let header = loop {
+            match read(records.next())? {
+                None => bail!("{}: the table is empty", path.display()),
+                Some(r) if blank(&r) => continue,
+                Some(r) => break r,
+            }
+        };
+        let hline = line_of(&header);
+        let names: Vec<&str> = header.iter().collect();
+        if names.first() != Some(&"time") {
+            bail!(
+                "{}: the first column must be 'time', got '{}'",
+                at(hline),
+                names[0]
+            );
+        }
+        let mut targets = Vec::new();
+        for (col, name) in names.iter().enumerate().skip(1) {
+            let (var, element) = desc
+                .address(name)
+                .map_err(|e| anyhow!("{} column {}: {e}", at(hline), col + 1))?;
+            if var.causality != Causality::Input || var.var_type != VarType::F64 {
+                bail!(
+                    "{} column {}: '{}' is not an f64 input",
+                    at(hline),
+                    col + 1,
+                    var.name
+                );
+            }
+            if element.is_none() && var.length > 1 {
+                bail!(
+                    "{} column {}: '{}' is an array; name one element as {}[i]",
+                    at(hline),
+                    col + 1,
+                    var.name,
+                    var.name
+                );
+            }
+            targets.push((var.value_ref, element.unwrap_or(0), var.length));
+        }
+        let (mut times, mut rows) = (Vec::new(), Vec::<Vec<f64>>::new());
+        while let Some(record) = read(records.next())? {
+            if blank(&record) {
+                continue;
+            }
+            let line = line_of(&record);
+            if record.len() != names.len() {
+                bail!(
+                    "{}: {} values, the header has {}",
+                    at(line),
+                    record.len(),
+                    names.len()
+                );
+            }
+            let mut values = Vec::with_capacity(record.len());
+            for (col, cell) in record.iter().enumerate() {
+                let v: f64 = cell.parse().map_err(|_| {
+                    anyhow!("{} column {}: '{cell}' is not a number", at(line), col + 1)
+                })?;
+                if !v.is_finite() {
+                    bail!("{} column {}: value must be finite", at(line), col + 1);
+                }
+                values.push(v);
+            }
+            if let Some(&last) = times.last() {
+                if values[0] <= last {
+                    bail!(
+                        "{}: time {} does not come after the previous row's {last}; \
+                         times must increase from row to row",
+                        at(line),
+                        values[0]
+                    );
+                }
+            }
+            times.push(values[0]);
+            rows.push(values[1..].to_vec());
+        }
+        if times.is_empty() {
+            bail!("{}: the table has a header but no rows", path.display());
+        }
+        Ok(InputTable {
+            targets,
+            times,
+            rows,
+        })
+    }
+
+    /// Set the inputs held at time `t`: the last row whose time is <= t.
+    /// Before the first row nothing is set (start values hold).
+    pub fn apply(&self, inst: &mut Instance, t: f64) -> anyhow::Result<()> {
+        // Tolerate the rounding of t = k·h against tabulated times.
+        let tol = 1e-9 * t.abs().max(1.0);
+        let n = self.times.partition_point(|&x| x <= t + tol);
+        if n == 0 {
+            return Ok(());
+        }
+        let row = &self.rows[n - 1];
+        for (&(vr, element, len), &value) in self.targets.iter().zip(row) {
+            if len == 1 {
+                inst.set_f64(&[vr], &[value])?;
+            } else {
+                let mut all = vec![0.0; len];
+                inst.get_f64(&[vr], &mut all)?;
+                all[element] = value;
+                inst.set_f64(&[vr], &all)?;
+            }
+        }
+        Ok(())
+    }
+}
