@@ -92,6 +92,69 @@ pub(crate) fn cross_validate(blocks: &[RowSums], total: &RowSums, grid: &[f64]) 
     errors
 }
 
+/// The widest the λ grid is ever extended to: below 1e-14 (relative to unit
+/// feature variance) a ridge fit is least squares to rounding; above 1e6
+/// every weight is practically zero.
+pub(crate) const LAMBDA_FLOOR: f64 = 1e-14;
+pub(crate) const LAMBDA_CEILING: f64 = 1e6;
+/// Values added per extension at a grid edge.
+const EXTENSION: usize = 5;
+
+/// [`cross_validate`], and while some target's best λ is at an edge of the
+/// grid, extend the grid past that edge (same log spacing, [`EXTENSION`]
+/// values at a time, within [`LAMBDA_FLOOR`]..[`LAMBDA_CEILING`]) and score
+/// the new values too: a choice at the edge may only be the grid's limit.
+/// Returns the grid as finally scored, increasing.
+pub(crate) fn cross_validate_widening(
+    blocks: &[RowSums],
+    total: &RowSums,
+    mut grid: Vec<f64>,
+) -> (Vec<f64>, CvErrors) {
+    let mut errors = cross_validate(blocks, total, &grid);
+    if grid.len() < 2 {
+        return (grid, errors);
+    }
+    let ratio = grid[1] / grid[0];
+    let slack = 1.0 + 1e-9;
+    loop {
+        let best = errors.best_lambdas(&grid);
+        let (low, high) = (grid[0], grid[grid.len() - 1]);
+        let below: Vec<f64> = if best.contains(&low) {
+            (1..=EXTENSION)
+                .rev()
+                .map(|i| low / ratio.powi(i as i32))
+                .filter(|&l| l * slack >= LAMBDA_FLOOR)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let above: Vec<f64> = if best.contains(&high) {
+            (1..=EXTENSION)
+                .map(|i| high * ratio.powi(i as i32))
+                .filter(|&l| l <= LAMBDA_CEILING * slack)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if below.is_empty() && above.is_empty() {
+            return (grid, errors);
+        }
+        let lower = cross_validate(blocks, total, &below);
+        let upper = cross_validate(blocks, total, &above);
+        let rows = below.len() + grid.len() + above.len();
+        let targets = errors.penalized.ncols();
+        let mut penalized = DMatrix::zeros(rows, targets);
+        let parts = [&lower.penalized, &errors.penalized, &upper.penalized];
+        let mut at = 0;
+        for part in parts {
+            penalized.rows_mut(at, part.nrows()).copy_from(part);
+            at += part.nrows();
+        }
+        errors.penalized = penalized;
+        grid = below.into_iter().chain(grid).chain(above).collect();
+    }
+}
+
 /// Adds one fold's validation SSE for every λ and target to `errors`.
 fn score_fold(train: &RowSums, validation: &RowSums, grid: &[f64], errors: &mut CvErrors) {
     let n = train.rows as f64;

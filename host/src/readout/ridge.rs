@@ -50,7 +50,9 @@ impl Default for LambdaChoice {
 
 /// 20 values log-spaced from 1e-8 (practically least squares) to 1e3
 /// (practically the mean only): standardized features make the Gram ZᵀZ/n
-/// have unit diagonal, so its eigenvalues lie in [0, F].
+/// have unit diagonal, so its eigenvalues lie in [0, F]. Cross-validation
+/// extends it past an edge that a target's choice hits (see
+/// `cv::cross_validate_widening`).
 pub fn default_grid() -> Vec<f64> {
     log_grid(1e-8, 1e3, 20)
 }
@@ -128,7 +130,7 @@ impl Ridge {
                     .map(|block| RowSums::over(&z, &y_centered, block))
                     .collect();
                 let total = RowSums::total(&blocks);
-                let errors = cv::cross_validate(&blocks, &total, &grid);
+                let (grid, errors) = cv::cross_validate_widening(&blocks, &total, grid);
                 let lambdas = errors.best_lambdas(&grid);
                 let mse = errors.mse(rows);
                 (total, lambdas, Some(CvSummary { grid, folds, mse }))

@@ -134,6 +134,12 @@ fn cv_errors_match_brute_force_refits_per_fold() {
     )
     .unwrap();
     let summary = ridge.cv_summary().unwrap();
+    // The noise-free target's best λ is at the lower edge: the grid was
+    // extended below it, and the given values are scored as given.
+    assert!(summary.grid.len() > grid.len());
+    let given = summary.grid.iter().position(|&l| l == grid[0]).unwrap();
+    assert_eq!(&summary.grid[given..given + grid.len()], &grid[..]);
+    let grid = summary.grid.clone();
 
     // Refit on each fold's training rows from scratch and score its block.
     let mut sse = DMatrix::zeros(grid.len(), y.ncols());
@@ -300,4 +306,46 @@ fn fit_time_at_paper_scale() {
     println!(
         "T={rows} F={features} P={targets}, 5 folds x 20 λ: fastest {fastest:?}, mean {mean:?}"
     );
+}
+
+#[test]
+fn a_choice_at_an_edge_of_the_grid_widens_it() {
+    let mut rng = TestRng::new(21);
+    let x = rng.normal_matrix(400, 5);
+    // Noise-free and linear: every smaller λ validates better, down to the floor.
+    // Pure noise: every larger λ validates better, up to the ceiling.
+    let exact = noisy_linear_targets(&mut rng, &x, &[0.0]);
+    let mut y = DMatrix::zeros(400, 2);
+    y.column_mut(0).copy_from(&exact.column(0));
+    y.column_mut(1)
+        .copy_from(&DVector::from_fn(400, |_, _| rng.normal()));
+    let grid = log_grid(1e-4, 1e-2, 3);
+    let fit = Ridge::fit(&x, &y, LambdaChoice::Auto { grid, folds: 5 }).unwrap();
+    let cv = fit.cv_summary().unwrap();
+    assert!(cv.grid.windows(2).all(|w| w[0] < w[1]), "{:?}", cv.grid);
+    assert!(
+        fit.lambdas()[0] < 1e-4,
+        "{:?} over {:?}",
+        fit.lambdas(),
+        cv.grid
+    );
+    assert!(cv.grid[0] < 1e-13, "{:?}", cv.grid);
+    assert!(
+        fit.lambdas()[1] > 1e-2,
+        "{:?} over {:?}",
+        fit.lambdas(),
+        cv.grid
+    );
+    assert_eq!(cv.mse.nrows(), cv.grid.len());
+    // The widened grid's scores are those of scoring it whole at once.
+    let whole = Ridge::fit(
+        &x,
+        &y,
+        LambdaChoice::Auto {
+            grid: cv.grid.clone(),
+            folds: 5,
+        },
+    )
+    .unwrap();
+    assert_eq!(whole.lambdas(), fit.lambdas());
 }
