@@ -65,11 +65,12 @@ fn rejected_write(
     write: impl FnOnce(&mut Instance) -> crate::plugin::CallResult,
 ) -> Result<(), String> {
     let before = read(inst, var).map_err(|e| failed(&format!("reading '{}'", var.name), &e))?;
-    p.note(rejected(inst, what, write));
+    let verdict = rejected(inst, what, write);
     let after = read(inst, var).map_err(|e| failed(&format!("reading '{}'", var.name), &e))?;
     if let Some(d) = differs(var, &after, &before) {
-        p.push(format!("{what} was rejected but took effect: {d}"));
+        p.push(super::calls::took_effect(what, &verdict, &d));
     }
+    p.note(verdict);
     Ok(())
 }
 

@@ -7,6 +7,20 @@ use physrc_abi::{Status, VarType};
 
 /// Make a call that the header says must fail with ERROR (and a reason);
 /// `Err` says how it did not.
+/// The text of [`rejected`]'s complaint about a call that returned OK.
+pub const ACCEPTED: &str = "returned OK, expected ERROR";
+
+/// What to say when a call expected to be rejected changed a value anyway:
+/// `verdict` is [`rejected`]'s result for that call.
+pub fn took_effect(what: &str, verdict: &Result<(), String>, difference: &str) -> String {
+    let accepted = matches!(verdict, Err(m) if m.ends_with(ACCEPTED));
+    if accepted {
+        format!("{what} was accepted (OK) and took effect: {difference}")
+    } else {
+        format!("{what} was rejected but took effect: {difference}")
+    }
+}
+
 pub fn rejected<T>(
     inst: &mut Instance,
     what: &str,
@@ -14,7 +28,7 @@ pub fn rejected<T>(
 ) -> Result<(), String> {
     mark(what);
     match call(inst) {
-        Ok(_) => Err(format!("{what} returned OK, expected ERROR")),
+        Ok(_) => Err(format!("{what} {ACCEPTED}")),
         Err(e) if e.status == Status::Error => {
             if e.message.trim().is_empty() {
                 Err(format!(
@@ -42,7 +56,11 @@ pub fn from_code(inst: &mut Instance, function: &'static str, code: i32) -> Call
         message = inst.take_log().pop().map(|m| m.1).unwrap_or_default();
     }
     if status.code() != code {
-        message = format!("unknown status code {code}; {message}");
+        message = if message.is_empty() {
+            format!("unknown status code {code} (and no reason given)")
+        } else {
+            format!("unknown status code {code}; {message}")
+        };
     }
     Err(CallError {
         component: inst.component().id().to_string(),
@@ -150,4 +168,22 @@ pub fn at_start(inst: &mut Instance, vars: &[&VarDesc], state: &str) -> Result<(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn a_write_that_returned_ok_is_not_called_rejected() {
+        let ok: Result<(), String> = Err(format!("setting 'gain' {ACCEPTED}"));
+        assert_eq!(
+            took_effect("setting 'gain'", &ok, "1 → 2"),
+            "setting 'gain' was accepted (OK) and took effect: 1 → 2"
+        );
+        assert_eq!(
+            took_effect("setting 'gain'", &Ok(()), "1 → 2"),
+            "setting 'gain' was rejected but took effect: 1 → 2"
+        );
+    }
 }

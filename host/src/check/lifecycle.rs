@@ -284,13 +284,12 @@ pub fn call_sequence(component: &Component) -> CheckResult {
         let what = format!("setting {} '{}' in state STEP", v.causality, v.name);
         let before =
             read(&mut inst, v).map_err(|e| failed(&format!("reading '{}'", v.name), &e))?;
-        p.note(rejected(&mut inst, &what, |i| {
-            write(i, v, &perturbed(&before))
-        }));
+        let verdict = rejected(&mut inst, &what, |i| write(i, v, &perturbed(&before)));
         let after = read(&mut inst, v).map_err(|e| failed(&format!("reading '{}'", v.name), &e))?;
         if let Some(d) = super::calls::differs(v, &after, &before) {
-            p.push(format!("{what} was rejected but took effect: {d}"));
+            p.push(super::calls::took_effect(&what, &verdict, &d));
         }
+        p.note(verdict);
     }
     rows.extend(run(&io, &mut inst, SEED, 10..20)?);
     if let Some(reference) = &reference {
