@@ -1,7 +1,7 @@
 //! The `physrc` command line as a user runs it: list, inspect, simulate,
 //! and clear errors for bad input.
 
-use physrc_tests::{run_physrc, scratch};
+use physrc_tests::{c_fixture, library_file, physrc, plugin_library, run_physrc, scratch};
 
 #[test]
 fn list_shows_the_reference_plugins() {
@@ -16,6 +16,73 @@ fn list_shows_the_reference_plugins() {
             out.stdout
         );
     }
+}
+
+/// `physrc ARGS` with `dir` as the only extra search folder.
+fn with_path(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    physrc()
+        .env("PHYSRC_PLUGIN_PATH", dir)
+        .args(args)
+        .output()
+        .expect("physrc runs")
+}
+
+#[test]
+fn a_library_that_aborts_when_loaded_costs_list_one_line() {
+    let dir = scratch("abort-on-load");
+    let lib = dir.join(library_file("abort-on-load"));
+    std::fs::copy(c_fixture("abort-on-load"), &lib).unwrap();
+    let out = with_path(&dir, &["list"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let name = library_file("abort-on-load");
+    let about: Vec<&str> = stdout.lines().filter(|l| l.contains(&name)).collect();
+    assert_eq!(about.len(), 1, "{stdout}");
+    assert!(
+        about[0].starts_with("skipped: ")
+            && about[0].contains("crashed while loading (signal 6, SIGABRT)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.lines().any(|l| l.starts_with("delay-line ")),
+        "{stdout}"
+    );
+    // A mistyped id scans the path too: a clear error, not a crash.
+    let out = with_path(&dir, &["inspect", "delay-lin"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("no plugin with a component 'delay-lin'"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_component_id_offered_twice_is_an_error_naming_both_libraries() {
+    let dir = scratch("duplicate-id");
+    let copy = dir.join(library_file("delay-line-copy"));
+    let original = plugin_library("delay-line");
+    std::fs::copy(&original, &copy).unwrap();
+    for args in [
+        &["inspect", "delay-line"][..],
+        &["simulate", "delay-line", "--stop-time", "1", "--step", "1"],
+    ] {
+        let out = with_path(&dir, args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("two plugins on the search path have a component 'delay-line'")
+                && stderr.contains(&copy.display().to_string())
+                && stderr.contains(&*original.file_name().unwrap().to_string_lossy()),
+            "{stderr}"
+        );
+    }
+    let out = with_path(&dir, &["list"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("skipped: two plugins have a component 'delay-line'"),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -154,4 +221,73 @@ fn csv_row_with_missing_values_is_named() {
         "the error does not point at u.csv line 3:\n{}",
         out.stderr
     );
+}
+
+#[test]
+fn spreadsheet_csv_with_quotes_and_a_byte_order_mark_is_read() {
+    let table = "\u{feff}\"time\",\"u\"\n0,1\n\"1\",2\n";
+    let out = simulate_with(
+        "csv-bom",
+        table,
+        &["--set", "taps=2", "--outputs", "y[0],y[1]"],
+    );
+    assert!(out.success(), "{out:?}");
+    assert_eq!(
+        out.stdout,
+        "time,y[0],y[1]\n0.0,0.0,0.0\n1.0,1.0,0.0\n2.0,2.0,1.0\n"
+    );
+}
+
+#[test]
+fn a_repeated_or_earlier_time_is_refused_with_its_line() {
+    for (table, line) in [
+        ("time,u\n0,1\n1,2\n1,3\n", "u.csv:4"),
+        ("time,u\n0,1\n2,2\n1,3\n", "u.csv:4"),
+    ] {
+        let out = simulate_with("csv-repeat", table, &[]);
+        assert!(!out.success(), "{out:?}");
+        assert!(
+            out.stderr.contains(line) && out.stderr.contains("times must increase"),
+            "{}",
+            out.stderr
+        );
+    }
+}
+
+#[test]
+fn stop_times_are_whole_steps_within_the_budget_and_may_be_negative_values() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["--stop-time", "2.5", "--step", "1"], "error: --stop-time 2.5 is not a whole number of steps of 1 s (2.5 steps); use --stop-time 2 or 3"),
+        (&["--stop-time", "1e12", "--step", "1e-9"], "more than the 10000000 one simulate runs"),
+        (&["--stop-time", "-1", "--step", "1"], "error: --stop-time: must be a finite number >= 0, got -1"),
+        (&["--stop-time=-1", "--step", "1"], "error: --stop-time: must be a finite number >= 0, got -1"),
+        (&["--stop-time", "1", "--step", "-0.5"], "error: --step: must be a finite number > 0, got -0.5"),
+    ];
+    for (args, want) in cases {
+        let mut all = vec!["simulate", "delay-line"];
+        all.extend_from_slice(args);
+        let out = run_physrc(all);
+        assert_eq!(out.code, Some(2), "{args:?}: {out:?}");
+        assert!(out.stderr.contains(want), "{args:?}: {}", out.stderr);
+        assert_eq!(out.stderr.trim_end().lines().count(), 1, "{}", out.stderr);
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_with_status_0() {
+    use std::process::Stdio;
+    for args in [&["list", "--json"][..], &["inspect", "cc-arm"]] {
+        let mut child = physrc()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Hang up before it writes (it scans the search path first), as a
+        // `| head` that has seen enough does.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {out:?}");
+        assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{args:?}");
+    }
 }

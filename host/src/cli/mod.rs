@@ -2,8 +2,10 @@
 //! Subcommands print for people by default; `--json` where offered is for
 //! tools and scripts.
 
+mod args;
 mod bench;
 mod check;
+mod input_table;
 mod inspect;
 mod list;
 mod merge;
@@ -50,10 +52,48 @@ enum Command {
     /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
     #[command(hide = true)]
     Trial(trial::Args),
+    /// Load one library and report by exit status (the search-path probe).
+    #[command(hide = true, name = "probe-library")]
+    ProbeLibrary { library: std::path::PathBuf },
 }
 
-/// Parse arguments, run the subcommand, map errors to an exit status.
+/// Parse arguments, run the subcommand, map errors to an exit status. A
+/// reader that closed its end of stdout early (`physrc list | head`) ends
+/// the command quietly with status 0, as it does for other Unix tools.
 pub fn main() -> ExitCode {
+    quiet_broken_pipes();
+    match std::panic::catch_unwind(dispatch) {
+        Ok(code) => code,
+        Err(payload) if is_broken_pipe(panic_text(&*payload)) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// The message of a panic payload (`panic!` gives `&str` or `String`).
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("")
+}
+
+/// What `println!` panics with when stdout's reader has gone away.
+fn is_broken_pipe(message: &str) -> bool {
+    message.starts_with("failed printing to std") && message.contains("Broken pipe")
+}
+
+/// Keep the default panic message for every panic but a broken pipe's.
+fn quiet_broken_pipes() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(panic_text(info.payload())) {
+            default(info);
+        }
+    }));
+}
+
+fn dispatch() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::List(args) => list::run(args),
@@ -64,6 +104,9 @@ pub fn main() -> ExitCode {
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Trial(args) => trial::run(args),
+        Command::ProbeLibrary { library } => {
+            Ok(ExitCode::from(crate::plugin::probe::child(&library) as u8))
+        }
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
     };
