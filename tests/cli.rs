@@ -37,7 +37,10 @@ fn inspect_json_has_the_variable_table() {
     assert_eq!(var("taps")["start"], serde_json::json!([51]));
     assert_eq!(var("u")["causality"], "input");
     assert_eq!(var("y")["causality"], "output");
-    assert_eq!(var("y")["length"], 64);
+    assert_eq!(var("y")["length"], 51, "y has `taps` elements");
+    assert_eq!(var("y")["length_from"]["parameter"], "taps");
+    assert_eq!(var("y")["length_from"]["factor"], 1);
+    assert_eq!(var("taps")["range"], serde_json::json!([1, 64]));
     for v in vars {
         for key in [
             "value_ref",
@@ -153,5 +156,111 @@ fn csv_row_with_missing_values_is_named() {
         out.stderr.contains("u.csv:3"),
         "the error does not point at u.csv line 3:\n{}",
         out.stderr
+    );
+}
+
+/// The descriptor of `plugin` with `sets` applied, as `inspect --json` prints it.
+fn inspect_json(plugin: &str, sets: &[&str]) -> serde_json::Value {
+    let mut args = vec!["inspect", plugin, "--json"];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    let out = run_physrc(args);
+    assert!(out.success(), "physrc inspect failed: {out:?}");
+    serde_json::from_str(&out.stdout).expect("inspect --json prints JSON")
+}
+
+fn lengths(json: &serde_json::Value) -> std::collections::BTreeMap<String, u64> {
+    json["variables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            (
+                v["name"].as_str().unwrap().to_string(),
+                v["length"].as_u64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// ABI 1.1: array lengths follow the structural parameter they name.
+#[test]
+fn inspect_set_shows_lengths_that_follow_the_structural_parameter() {
+    for (sections, n) in [(2, 6), (3, 9), (4, 12)] {
+        let set = format!("sections={sections}");
+        for arm in ["cc-arm", "cog-arm"] {
+            let l = lengths(&inspect_json(arm, &[&set]));
+            for array in ["pressure", "tip", "q", "qdot"] {
+                assert_eq!(l[array], n, "{arm} {array} with {set}");
+            }
+        }
+    }
+    assert_eq!(lengths(&inspect_json("esn", &["n=7"]))["x"], 7);
+    assert_eq!(lengths(&inspect_json("delay-line", &["taps=5"]))["y"], 5);
+    let out = run_physrc(["inspect", "cc-arm", "--set", "sections=5"]);
+    assert!(!out.success());
+    assert!(
+        out.stderr.contains("'sections'")
+            && out.stderr.contains("1..=4")
+            && out.stderr.contains("5"),
+        "{}",
+        out.stderr
+    );
+}
+
+/// Each arm offers only the parameters that act on its model.
+#[test]
+fn each_arm_offers_only_its_own_parameters() {
+    let cc = lengths(&inspect_json("cc-arm", &[]));
+    let cog = lengths(&inspect_json("cog-arm", &[]));
+    assert!(
+        cc.contains_key("quad_order") && !cc.contains_key("cog_beta"),
+        "{cc:?}"
+    );
+    assert!(
+        cog.contains_key("cog_beta") && !cog.contains_key("quad_order"),
+        "{cog:?}"
+    );
+}
+
+/// An element past the resolved length is refused, naming index and length.
+#[test]
+fn simulate_refuses_an_element_beyond_the_resolved_length() {
+    let out = run_physrc([
+        "simulate",
+        "cc-arm",
+        "--set",
+        "pressure[9]=5e5",
+        "--stop-time",
+        "0.1",
+        "--step",
+        "0.05",
+    ]);
+    assert_eq!(out.code, Some(2), "{out:?}");
+    assert!(
+        out.stderr.contains("index 9") && out.stderr.contains("'pressure' has 9 element(s)"),
+        "{}",
+        out.stderr
+    );
+    // With four sections the same element exists.
+    let out = run_physrc([
+        "simulate",
+        "cc-arm",
+        "--set",
+        "pressure[9]=5e5",
+        "--set",
+        "sections=4",
+        "--stop-time",
+        "0.05",
+        "--step",
+        "0.05",
+        "--outputs",
+        "tip",
+    ]);
+    assert!(out.success(), "{out:?}");
+    assert_eq!(
+        out.stdout.lines().next().unwrap().split(',').count(),
+        1 + 12
     );
 }

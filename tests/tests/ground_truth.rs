@@ -159,3 +159,86 @@ fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
         "ESN NARMA2 NMSE_var {esn} vs input-only {input_only}"
     );
 }
+
+/// Tasks are selected, not renamed: `outputs` keeps exactly the named
+/// targets, under the plugin's names, with the scores the full run gives
+/// them (each target is fitted on its own).
+#[test]
+fn selected_narma_targets_are_exactly_those_named() {
+    let full = scenario(
+        "delay-line",
+        "taps = 20",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"y\"",
+        "1e-6",
+    );
+    let selected = full.replacen(
+        "plugin = \"narma\"\n",
+        "plugin = \"narma\"\noutputs = [\"NARMA10\", \"NARMA2\"]\n",
+        1,
+    );
+    assert_ne!(full, selected);
+    let all = run("select-all", &full);
+    let some = run("select-two", &selected);
+    let names: Vec<&str> = some["targets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["NARMA10", "NARMA2"]);
+    assert_eq!(all["targets"].as_array().unwrap().len(), 9);
+    for name in names {
+        assert_eq!(
+            target(&some, name)["readout"],
+            target(&all, name)["readout"],
+            "{name}"
+        );
+    }
+}
+
+/// The old positional `names` key is refused at its line, pointing to `outputs`;
+/// a node index past the resolved length is refused at its key.
+#[test]
+fn renaming_and_out_of_range_nodes_are_located_errors() {
+    let (physrc, _) = build();
+    let base = scenario(
+        "delay-line",
+        "taps = 20",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"y[20]\"",
+        "1e-6",
+    );
+    let dir = tempdir("selection-errors");
+    let plan = |name: &str, text: &str| {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = Command::new(&physrc)
+            .args(["run".as_ref(), file.as_os_str(), "--output".as_ref()])
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = plan("node", &base);
+    assert!(
+        e.contains("readout.nodes") && e.contains("index 20") && e.contains("'y' has 20"),
+        "{e}"
+    );
+    let renamed = base.replace("\"y[20]\"", "\"y\"").replacen(
+        "plugin = \"narma\"\n",
+        "plugin = \"narma\"\nnames = [\"NARMA2\"]\n",
+        1,
+    );
+    let e = plan("names", &renamed);
+    assert!(e.contains("task.0.names") && e.contains("outputs"), "{e}");
+    let line = 1 + renamed
+        .lines()
+        .position(|l| l.starts_with("names"))
+        .unwrap();
+    assert!(
+        e.contains(&format!("names.toml:{line}:")),
+        "located at line {line}: {e}"
+    );
+}

@@ -59,7 +59,8 @@ pub fn lifecycle(component: &Component) -> CheckResult {
         "enter_initialization".into(),
         inst.enter_initialization(0.0),
     )?;
-    for v in params.iter().chain(&inputs) {
+    // Structural parameters (ABI 1.1) are settable only before this state.
+    for v in params.iter().chain(&inputs).filter(|v| v.range.is_none()) {
         mark(&format!("setting '{}' in INITIALIZATION", v.name));
         ok(
             format!(

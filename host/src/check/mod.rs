@@ -1,12 +1,13 @@
 //! The conformance checker behind `physrc check PLUGIN`: the contract every
-//! plugin, ours or a user's, is held to (DESIGN.md §6).
+//! plugin, ours or a user's, is held to (the rules of `physrc.h`; see
+//! docs/architecture.md).
 //!
 //! Each check runs in a child process of its own ([`runner`] re-invokes
 //! this executable; [`child`] is that process's side), so a plugin that
 //! crashes, aborts or hangs fails that one check and the others still run.
 //! The checks themselves are grouped by topic: [`descriptor`] (static
 //! table), [`lifecycle`] (call sequences, many instances), [`arguments`]
-//! (bad arguments), [`reproducible`] (bit-identical reruns, isolation,
+//! (bad arguments), [`structural`] (ABI 1.1 lengths), [`reproducible`] (bit-identical reruns, isolation,
 //! threads, snapshots) and [`faults`] (non-finite outputs, FATAL, FPU state).
 
 mod arguments;
@@ -19,6 +20,7 @@ mod fpu;
 mod lifecycle;
 mod reproducible;
 mod runner;
+mod structural;
 
 pub use child::run_child;
 pub use runner::{check_plugin, Options, Outcome, Verdict};
@@ -80,6 +82,11 @@ pub const CHECKS: &[Check] = &[
         name: "wrong-length",
         about: "nvalues that does not match the variables' lengths returns ERROR",
         run: arguments::wrong_length,
+    },
+    Check {
+        name: "structural",
+        about: "ABI 1.1: lengths follow their structural parameter; out-of-range values and counts for another length return ERROR",
+        run: structural::structural,
     },
     Check {
         name: "wrong-type",

@@ -190,6 +190,19 @@ impl Values {
         (&mut self.f64s, &mut self.i64s)
     }
 
+    /// These values laid out again for the structural parameter values they
+    /// now hold, as the export layer does when the host sets one (for a
+    /// plugin's unit tests, which write parameters directly).
+    pub fn restructured(&self, vars: &[crate::Variable]) -> Values {
+        let structure = self
+            .layout
+            .structure()
+            .iter()
+            .map(|&(vr, _)| (vr, self.i64(vr)))
+            .collect();
+        self.relaid(Arc::new(Layout::with_structure(vars, structure)))
+    }
+
     /// The same variables at a new layout's lengths: each variable whose
     /// length did not change keeps its value, a resized one starts afresh.
     pub(crate) fn relaid(&self, layout: Arc<Layout>) -> Values {

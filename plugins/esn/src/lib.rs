@@ -232,7 +232,8 @@ mod tests {
     fn values(set: impl FnOnce(&mut Values)) -> Values {
         let mut v = Arc::new(Layout::new(&Esn::info().variables)).start_values();
         set(&mut v);
-        v
+        // `x` follows `n`, as it would when the host sets it.
+        v.restructured(&Esn::info().variables)
     }
 
     fn drive(c: &mut Esn, v: &mut Values, u: &[f64]) -> Vec<Vec<f64>> {
