@@ -311,3 +311,18 @@ fn a_changed_rounding_mode_is_named() {
         out.stdout
     );
 }
+
+/// ABI 1.1: a dimension that names an output as its "structural parameter"
+/// fails the structural check, which says why.
+#[test]
+fn a_false_dimension_fails_the_structural_check() {
+    let out = check(&c_fixture("false-dimension"), &[]);
+    assert_eq!(out.code, Some(1), "{out:?}");
+    let structural = line(&out, "structural");
+    assert!(
+        structural.starts_with("FAIL")
+            && structural.contains("'steps' sizes 'y' but is not a scalar i64 parameter"),
+        "{}",
+        out.stdout
+    );
+}

@@ -37,6 +37,7 @@
 #define FIXTURE_ON_TERMINATE(inst) ((void)(inst))
 #endif
 /* FIXTURE_STEP_IN_ANY_STATE: skip do_step's state check. */
+/* FIXTURE_DIMENSION: one ABI 1.1 dimension entry the plugin does not honour. */
 
 /* ---- Variables ---------------------------------------------------------- */
 
@@ -66,6 +67,17 @@ static const physrc_variable_t variables[] = {
 
 #define VARIABLE_COUNT (sizeof variables / sizeof variables[0])
 
+#if PHYSRC_ABI_MINOR >= 1
+#ifdef FIXTURE_DIMENSION
+static const physrc_dimension_t dimensions[] = {FIXTURE_DIMENSION};
+#define DIMENSION_COUNT 1u
+#define DIMENSION_TABLE dimensions
+#else
+#define DIMENSION_COUNT 0u
+#define DIMENSION_TABLE NULL
+#endif
+#endif
+
 static const physrc_descriptor_t descriptor = {
     sizeof(physrc_descriptor_t),
     FIXTURE_ID,
@@ -77,10 +89,11 @@ static const physrc_descriptor_t descriptor = {
     (uint32_t)VARIABLE_COUNT,
     variables,
 #if PHYSRC_ABI_MINOR >= 1
-    /* ABI 1.1: no array here follows a structural parameter. The same source
-     * also builds against the 1.0 header, whose descriptor ends above. */
-    0,
-    NULL,
+    /* ABI 1.1: no array here follows a structural parameter (unless a fixture
+     * claims one). The same source also builds against the 1.0 header, whose
+     * descriptor ends above. */
+    DIMENSION_COUNT,
+    DIMENSION_TABLE,
 #endif
 };
 

@@ -43,13 +43,9 @@ pub fn run_child(name: &str, component: Option<&str>, plugin: &str) -> ExitCode 
         }
     }))
     .unwrap_or_else(|payload| {
-        let message = payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_default();
         Err(format!(
-            "checker error: the check itself panicked: {message}"
+            "checker error: the check itself panicked: {}",
+            physrc_abi::panic_message(&*payload)
         ))
     });
     match result {

@@ -125,16 +125,7 @@ fn follows(component: &Component, param: &VarDesc, value: i64) -> Result<(), Str
         Instance::new(component, "structural").map_err(|e| format!("instantiate failed: {e}"))?;
     inst.set_i64(&[param.value_ref], &[value])
         .map_err(|e| format!("setting {}={value} (in range) failed: {e}", param.name))?;
-    let sized: Vec<&VarDesc> = resized
-        .desc()
-        .variables
-        .iter()
-        .filter(|v| {
-            v.length_from
-                .as_ref()
-                .is_some_and(|r| r.value_ref == param.value_ref)
-        })
-        .collect();
+    let sized = sized_by(resized.desc(), param);
     at_start(&mut inst, &sized, &format!("with {}={value}", param.name))?;
     for var in &sized {
         let old = base.variable(&var.name).expect("same table");
@@ -154,32 +145,30 @@ fn follows(component: &Component, param: &VarDesc, value: i64) -> Result<(), Str
         .and_then(|_| i.exit_initialization())
         .map_err(|e| format!("initialization with {}={value} failed: {e}", param.name))?;
     for var in &sized {
-        let now = read(&mut i, var).map_err(|e| {
+        read(&mut i, var).map_err(|e| {
             format!(
                 "reading '{}' ({} values) after initialization with {}={value}: {e}",
                 var.name, var.length, param.name
             )
         })?;
-        let n = match &now {
-            Start::F64(v) => v.len(),
-            Start::I64(v) => v.len(),
-        };
-        debug_assert_eq!(n, var.length);
     }
     rejected(&mut i, &format!("setting {} in STEP", param.name), |i| {
         i.set_i64(&[param.value_ref], &[value])
     })?;
     i.reset().map_err(|e| format!("reset failed: {e}"))?;
-    let sized_base: Vec<&VarDesc> = base
-        .variables
+    at_start(&mut i, &sized_by(base, param), "after reset")
+}
+
+/// The arrays `param` sizes, at the lengths `desc` resolves.
+fn sized_by<'a>(desc: &'a ComponentDesc, param: &VarDesc) -> Vec<&'a VarDesc> {
+    desc.variables
         .iter()
         .filter(|v| {
             v.length_from
                 .as_ref()
                 .is_some_and(|r| r.value_ref == param.value_ref)
         })
-        .collect();
-    at_start(&mut i, &sized_base, "after reset")
+        .collect()
 }
 
 /// An out-of-range value returns ERROR and the lengths stay as they were.

@@ -278,26 +278,3 @@ fn log_grid_spans_its_endpoints() {
     assert!((grid[0] - 1e-8).abs() < 1e-22 && (grid[19] - 1e3).abs() < 1e-9);
     assert!(grid.windows(2).all(|pair| pair[1] > pair[0]));
 }
-
-/// Run with `cargo test --release -p physrc --lib fit_time -- --ignored --nocapture`.
-#[test]
-#[ignore = "timing; meaningful only in release"]
-fn fit_time_at_paper_scale() {
-    let mut rng = TestRng::new(9);
-    let (rows, features, targets) = (2000, 91, 530);
-    let x = rng.normal_matrix(rows, features);
-    let mixing = rng.normal_matrix(features, targets);
-    let y = &x * mixing + rng.normal_matrix(rows, targets);
-    let runs = 10;
-    let mut times = Vec::new();
-    for _ in 0..runs {
-        let start = std::time::Instant::now();
-        std::hint::black_box(Ridge::fit(&x, &y, LambdaChoice::auto()).unwrap());
-        times.push(start.elapsed());
-    }
-    let fastest = times.iter().min().unwrap();
-    let mean = times.iter().sum::<std::time::Duration>() / runs;
-    println!(
-        "T={rows} F={features} P={targets}, 5 folds x 20 λ: fastest {fastest:?}, mean {mean:?}"
-    );
-}

@@ -1,5 +1,5 @@
 //! Linearization at the hanging rest pose: mass-matrix eigenvalues, undamped
-//! frequencies and d/M decay rates (checks the numbers quoted in DESIGN §3.1).
+//! frequencies and d/M decay rates (checks the numbers quoted in README.md, "The arm model").
 //!
 //! `cargo run --release -p physrc-arm --example modes`
 

@@ -1,5 +1,5 @@
 //! Inertial and gravitational terms of the EOM
-//! M(q) q̈ + C(q, q̇) q̇ + D q̇ + G(q) + K(q) = F (DESIGN §3.1).
+//! M(q) q̈ + C(q, q̇) q̇ + D q̇ + G(q) + K(q) = F (docs/architecture.md, "The arm model").
 //!
 //! How it is computed (one pass base → tip, no per-step allocation):
 //! * Each section is described in its own base frame (origin O, rotation W),

@@ -1,4 +1,4 @@
-//! Singularity-free constant-curvature kinematics (DESIGN §3.1): one section's
+//! Singularity-free constant-curvature kinematics (docs/architecture.md, "The arm model"): one section's
 //! points, CoG and tip frame with their derivatives, and the chain of sections.
 //!
 //! A section's configuration is σ = (s, u_x, u_y), linear in its three PMA

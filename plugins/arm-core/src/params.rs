@@ -1,5 +1,5 @@
 //! Physical constants and solver settings of the arm, with the defaults of
-//! DESIGN §3 (Torres, Nakajima & Godage 2018; Godage et al. 2016), and their
+//! README.md, "The arm model" (Torres, Nakajima & Godage 2018; Godage et al. 2016), and their
 //! validation.
 
 use crate::error::ArmError;
@@ -11,7 +11,7 @@ pub const MAX_DOF: usize = 3 * MAX_SECTIONS;
 /// Largest Gauss–Legendre order accepted.
 pub const MAX_QUAD_ORDER: usize = 16;
 
-/// Which mass distribution the dynamics uses (DESIGN §3.1 vs §3.2).
+/// Which mass distribution the dynamics uses (the integral and centre-of-gravity models of docs/architecture.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Model {
     /// `cc-arm`: mass spread uniformly along each section's arc; M and the
@@ -26,9 +26,9 @@ pub enum Model {
 /// pressures in Pa (gauge), forces in N, times in s.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmParams {
-    /// Number of serially attached sections (DESIGN: 3). 1..=MAX_SECTIONS.
+    /// Number of serially attached sections (default 3). 1..=MAX_SECTIONS.
     pub sections: usize,
-    /// Radial distance of the PMAs from the neutral axis (DESIGN: 0.0125 m).
+    /// Radial distance of the PMAs from the neutral axis (default 0.0125 m).
     pub radius: f64,
     /// Unactuated section length L0 (paper §II-A: 0.15 m).
     pub length: f64,
@@ -38,17 +38,17 @@ pub struct ArmParams {
     /// (paper §II-A: 60° joint offset = π/3).
     pub twist: f64,
     /// Gravitational acceleration along the base +z axis: the arm hangs
-    /// (DESIGN: 9.81 m/s²).
+    /// (default 9.81 m/s²).
     pub gravity: f64,
-    /// Stiffness of one PMA (DESIGN: 1550 N/m, i.e. 0.065 m at 500 kPa above
+    /// Stiffness of one PMA (default 1550 N/m, i.e. 0.065 m at 500 kPa above
     /// the dead zone on an 8 mm piston).
     pub stiffness: f64,
-    /// Viscous damping of one PMA, D = d·I (DESIGN: 100 N·s/m; it sets the
+    /// Viscous damping of one PMA, D = d·I (default 100 N·s/m; it sets the
     /// arm's memory).
     pub damping: f64,
-    /// Lower end of the free PMA length change (DESIGN: −0.01 m).
+    /// Lower end of the free PMA length change (default −0.01 m).
     pub l_min: f64,
-    /// Upper end of the free PMA length change (DESIGN: 0.075 m).
+    /// Upper end of the free PMA length change (default 0.075 m).
     pub l_max: f64,
     /// Final stiffness of the walls outside [l_min, l_max] (safeguard, not
     /// part of normal motion; 1e5 N/m ≈ 65 × the PMA stiffness).
