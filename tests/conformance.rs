@@ -318,7 +318,7 @@ fn a_changed_rounding_mode_is_named() {
 fn a_false_dimension_fails_the_structural_check() {
     let out = check(&c_fixture("false-dimension"), &[]);
     assert_eq!(out.code, Some(1), "{out:?}");
-    let structural = line(&out, "structural");
+    let structural = line(&out, "false-dimension/structural");
     assert!(
         structural.starts_with("FAIL")
             && structural.contains("'steps' sizes 'y' but is not a scalar i64 parameter"),
