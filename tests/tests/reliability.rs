@@ -125,6 +125,13 @@ fn every_broken_scenario_gets_one_clear_line() {
             "invalid TOML: expected newline, `#` (in `tau = 1.0.0`)",
         ),
         broken(
+            "escaping-name",
+            "seed = 3",
+            "name = \"../../x\"\nseed = 3",
+            "1:8: key 'name'",
+            "'../../x' cannot name a folder under runs/",
+        ),
+        broken(
             "unknown-key",
             "samples_per_step = 1",
             "samples_per_step = 1\ntua = 2",

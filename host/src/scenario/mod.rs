@@ -144,6 +144,7 @@ impl Scenario {
             base,
             hash,
         };
+        scenario.validate_name()?;
         scenario.validate_sweep()?;
         scenario.validate(&scenario.base, &[])?;
         Ok(scenario)
@@ -316,6 +317,28 @@ impl Scenario {
             ));
         }
         Ok(count)
+    }
+
+    /// The name becomes the default folder `runs/<name>`: it must stay there.
+    fn validate_name(&self) -> Result<(), ScenarioError> {
+        let Some(name) = &self.base.name else {
+            return Ok(());
+        };
+        let bad = name.is_empty()
+            || name == "."
+            || name.contains("..")
+            || name.contains(['/', '\\', '\0'])
+            || name.trim() != name;
+        if bad {
+            return Err(self.error(
+                "name",
+                format!(
+                    "'{name}' cannot name a folder under runs/: use letters, digits, '-', '_' or \
+                     '.' without path separators or '..' (or set `output` for another folder)"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn validate_sweep(&self) -> Result<(), ScenarioError> {
