@@ -16,7 +16,8 @@ pub struct Args {
     /// Column for the x axis.
     #[arg(long, default_value = "time")]
     x: String,
-    /// Comma-separated columns for one panel; repeat for more panels (default: every column but x).
+    /// Comma-separated columns for one panel (at most 8); repeat for more
+    /// panels (default: every column but x, 8 to a panel).
     #[arg(long = "y", value_name = "LIST")]
     panels: Vec<String>,
     /// Label each panel's y axis (one per --y, in order).
@@ -29,6 +30,11 @@ pub struct Args {
     #[arg(long, short = 'o')]
     output: PathBuf,
 }
+
+/// Series drawn in one panel at most: beyond, colours and the legend blur.
+const PANEL_SERIES: usize = 8;
+/// Panels one figure holds at most.
+const MAX_PANELS: usize = 12;
 
 pub fn run(args: Args) -> CliResult {
     let text = std::fs::read_to_string(&args.csv)
@@ -58,11 +64,21 @@ pub fn run(args: Args) -> CliResult {
     }
     let xi = column(&args.x)?;
     let panels: Vec<Vec<String>> = if args.panels.is_empty() {
-        vec![header
+        // Every column but x, at most PANEL_SERIES to a panel.
+        let all: Vec<String> = header
             .iter()
             .filter(|h| **h != args.x)
             .map(|h| h.to_string())
-            .collect()]
+            .collect();
+        if all.len() > PANEL_SERIES * MAX_PANELS {
+            bail!(
+                "{}: {} columns would need more than {MAX_PANELS} panels; choose some with \
+                 --y LIST (repeat --y for more panels)",
+                args.csv.display(),
+                all.len()
+            );
+        }
+        all.chunks(PANEL_SERIES).map(<[String]>::to_vec).collect()
     } else {
         args.panels
             .iter()
@@ -74,6 +90,14 @@ pub fn run(args: Args) -> CliResult {
         .any(|p| p.is_empty() || p.iter().any(|s| s.is_empty()))
     {
         bail!("--y: every list must name at least one column");
+    }
+    if let Some(p) = panels.iter().find(|p| p.len() > PANEL_SERIES) {
+        bail!(
+            "--y '{}': {} columns in one panel, at most {PANEL_SERIES} stay readable; split \
+             them over several --y lists",
+            p.join(","),
+            p.len()
+        );
     }
     let mut specs = Vec::new();
     for (k, names) in panels.iter().enumerate() {
@@ -87,7 +111,11 @@ pub fn run(args: Args) -> CliResult {
         }
         specs.push(LinePanel {
             title: String::new(),
-            x_label: args.x.clone(),
+            x_label: if args.x == "time" {
+                "time (s)".to_string()
+            } else {
+                args.x.clone()
+            },
             y_label: args.y_labels.get(k).cloned().unwrap_or_default(),
             x_ticks: None,
             log_y: false,

@@ -47,6 +47,13 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                 rows as u32 * h + 40,
                 &title,
                 |root| {
+                    // One scale for every degree: a small C_n looks small.
+                    let all = (0..degrees).flat_map(|n| {
+                        grid.matrix(|p| cap(p).map_or(f64::NAN, |c| c.capacity[n].mean))
+                            .into_iter()
+                            .flatten()
+                    });
+                    let shared = super::colour::Scale::fit(all, false);
                     for (n, panel) in root
                         .split_evenly((rows, cols))
                         .iter()
@@ -57,8 +64,8 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                             panel,
                             &HeatMap {
                                 title: format!("C_{} (mean)", n + 1),
-                                x_label: "A".into(),
-                                y_label: "τ (s)".into(),
+                                x_label: super::AMPLITUDE_AXIS.into(),
+                                y_label: super::TAU_AXIS.into(),
                                 x_ticks: grid.amps.iter().map(|a| num(*a)).collect(),
                                 y_ticks: grid.taus.iter().map(|t| num(*t)).collect(),
                                 values: grid
@@ -66,6 +73,8 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                                 notes: heatmap::notes(grid),
                                 log: false,
                                 format: two,
+                                bar_label: "mean C_n (linear, shared)".into(),
+                                shared: Some(shared),
                             },
                         )?;
                     }
@@ -75,7 +84,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
             out.push(Figure {
                 file: format!("{FOLDER}/capacity_maps{}.svg", layout.suffix),
                 title,
-                description: format!("heat maps of mean C_n over A × τ, one per degree n = 1..{degrees}, linear colour scale"),
+                description: format!("heat maps of mean C_n over A × τ, one per degree n = 1..{degrees}, on one linear colour scale shared by all panels"),
                 svg,
             });
         }
@@ -138,7 +147,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                     root,
                     &LinePanel {
                         title: String::new(),
-                        x_label: "degree".into(),
+                        x_label: "Legendre degree n".into(),
                         y_label: "C_n (mean ± std)".into(),
                         x_ticks: Some(ticks),
                         log_y: false,
@@ -264,8 +273,8 @@ fn mf_profiles(task: &str, degrees: usize, layout: &Layout) -> anyhow::Result<Ve
                     panel,
                     &LinePanel {
                         title: format!("degree n = {}", n + 1),
-                        x_label: "delay d".into(),
-                        y_label: "MF (mean ± std)".into(),
+                        x_label: "delay d (timesteps)".into(),
+                        y_label: "MF (0–1, mean ± std)".into(),
                         x_ticks: None,
                         log_y: false,
                         lines: lines_,

@@ -19,14 +19,20 @@ pub struct HeatMap {
     pub notes: Vec<Vec<String>>,
     pub log: bool,
     pub format: fn(f64) -> String,
+    /// What the colour bar shows, e.g. "NMSE_paper (log scale)".
+    pub bar_label: String,
+    /// A scale shared with other panels; None fits this panel's values.
+    pub shared: Option<Scale>,
 }
 
-const BAR_WIDTH: u32 = 90;
+const BAR_WIDTH: u32 = 112;
 
 pub fn draw(area: &Area, h: &HeatMap) -> anyhow::Result<()> {
     let (width, _) = area.dim_in_pixel();
     let (main, bar) = area.split_horizontally(width.saturating_sub(BAR_WIDTH));
-    let scale = Scale::fit(h.values.iter().flatten().copied(), h.log);
+    let scale = h
+        .shared
+        .unwrap_or_else(|| Scale::fit(h.values.iter().flatten().copied(), h.log));
     let (nx, ny) = (h.x_ticks.len().max(1), h.y_ticks.len().max(1));
     let centres = |n: usize| (0..n).map(|i| i as f64 + 0.5).collect::<Vec<_>>();
     let mut chart = ChartBuilder::on(&main)
@@ -87,18 +93,24 @@ pub fn draw(area: &Area, h: &HeatMap) -> anyhow::Result<()> {
             }
         }
     }
-    colour_bar(&bar, &scale, h.format)
+    colour_bar(&bar, &scale, h.format, &h.bar_label)
 }
 
-/// A vertical colour bar for `scale`, labelled in data units.
-fn colour_bar(area: &Area, scale: &Scale, format: fn(f64) -> String) -> anyhow::Result<()> {
+/// A vertical colour bar for `scale`, its ticks in data units and its axis
+/// titled `label`.
+fn colour_bar(
+    area: &Area,
+    scale: &Scale,
+    format: fn(f64) -> String,
+    label: &str,
+) -> anyhow::Result<()> {
     let ticks = bar_ticks(scale);
     let mut chart = ChartBuilder::on(area)
         .margin_top(34)
         .margin_bottom(50)
         .margin_left(6)
         .margin_right(4)
-        .set_label_area_size(LabelAreaPosition::Right, 58)
+        .set_label_area_size(LabelAreaPosition::Right, 80)
         .build_cartesian_2d(0f64..1f64, Axis::new(scale.lo..scale.hi, ticks))?;
     let log = scale.log;
     chart
@@ -112,7 +124,9 @@ fn colour_bar(area: &Area, scale: &Scale, format: fn(f64) -> String) -> anyhow::
                 format(*v)
             }
         })
+        .y_desc(label)
         .label_style(("sans-serif", 11))
+        .axis_desc_style(("sans-serif", 12))
         .draw()?;
     let steps = 64;
     let dy = (scale.hi - scale.lo) / steps as f64;

@@ -26,6 +26,9 @@ pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// The folder, below the output folder, that holds the figures.
 pub const FOLDER: &str = "figures";
+/// Axis titles of the (A, τ) maps: A is a bound on dimensionless weights.
+pub const AMPLITUDE_AXIS: &str = "A (input-weight bound, no unit)";
+pub const TAU_AXIS: &str = "τ (s)";
 
 /// One written figure.
 #[derive(Debug, Clone)]

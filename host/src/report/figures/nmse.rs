@@ -47,14 +47,16 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                             panel,
                             &HeatMap {
                                 title: format!("{metric} (mean-only baseline ≈ {})", sci(baseline)),
-                                x_label: "A".into(),
-                                y_label: "τ (s)".into(),
+                                x_label: super::AMPLITUDE_AXIS.into(),
+                                y_label: super::TAU_AXIS.into(),
                                 x_ticks: grid.amps.iter().map(|a| num(*a)).collect(),
                                 y_ticks: grid.taus.iter().map(|t| num(*t)).collect(),
                                 values,
                                 notes: heatmap::notes(grid),
                                 log: true,
                                 format: sci,
+                                bar_label: format!("mean {metric} (log scale)"),
+                                shared: None,
                             },
                         )?;
                     }

@@ -52,6 +52,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
         panel(
             &panels[0],
             &format!("input u — {}", s.point_label),
+            "u (no unit)",
             x0,
             x1,
             vec![("u".into(), u, palette(0))],
@@ -84,6 +85,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
         panel(
             &panels[1],
             &format!("{} nodes, each normalized to [0, 1]", s.nodes.len()),
+            "node (normalized)",
             x0,
             x1,
             nodes,
@@ -100,6 +102,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
             panel(
                 &panels[2 + k],
                 &format!("{name}: target (black) and readout output (red)"),
+                name,
                 x0,
                 x1,
                 vec![
@@ -115,9 +118,15 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
 
 type Trace = (String, Vec<(f64, f64)>, RGBColor);
 
+/// Traces up to which a panel gets a legend; beyond, colours only tell
+/// lines apart and the caption names what they are.
+const LEGEND_MAX: usize = 12;
+
+#[allow(clippy::too_many_arguments)]
 fn panel(
     area: &Area,
     caption: &str,
+    y_label: &str,
     x0: f64,
     x1: f64,
     traces: Vec<Trace>,
@@ -155,21 +164,42 @@ fn panel(
         .bold_line_style(RGBColor(235, 235, 235))
         .x_label_formatter(&|v| short(*v))
         .y_label_formatter(&|v| short(*v))
-        .x_desc(if bottom { "timestep k" } else { "" })
+        .x_desc(if bottom {
+            "timestep k (one step lasts τ s)"
+        } else {
+            ""
+        })
+        .y_desc(y_label)
         .label_style(("sans-serif", 11))
+        .axis_desc_style(("sans-serif", 11))
         .draw()?;
     let many = traces.len() > 3;
-    for (_, pts, colour) in traces {
+    let legend = traces.len() > 1 && traces.len() <= LEGEND_MAX;
+    for (name, pts, colour) in traces {
         let stride = pts.len().div_ceil(MAX_POINTS).max(1);
         let style = if many {
             colour.mix(0.55).stroke_width(1)
         } else {
             colour.stroke_width(1)
         };
-        chart.draw_series(LineSeries::new(
+        let drawn = chart.draw_series(LineSeries::new(
             pts.into_iter().step_by(stride).filter(|p| p.1.is_finite()),
             style,
         ))?;
+        if legend {
+            drawn.label(name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+            });
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .border_style(RGBColor(160, 160, 160))
+            .background_style(WHITE.mix(0.85))
+            .label_font(("sans-serif", 10))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
     }
     Ok(())
 }
