@@ -149,3 +149,29 @@ fn the_time_series_figure_shows_the_point_nearest_the_papers() {
         .contains("NARMA2: target (black) and readout output (red)"));
     assert!(ts.svg.contains("2 nodes, each normalized"));
 }
+
+#[test]
+fn maps_title_their_colour_bars_and_axes_with_scale_and_units() {
+    let records = records_at(&[(1.0, 0.5), (2.0, 0.5), (1.0, 1.0), (2.0, 1.0)]);
+    let figs = build(&Table::from_records(&records), &[]).unwrap();
+    let find = |start: &str| {
+        figs.iter()
+            .find(|f| f.file.starts_with(start))
+            .unwrap_or_else(|| panic!("no {start}"))
+    };
+    let nmse = &find("figures/nmse_NARMA2").svg;
+    assert!(nmse.contains("mean NMSE_paper (log scale)"), "no bar label");
+    assert!(nmse.contains(AMPLITUDE_AXIS) && nmse.contains(TAU_AXIS));
+    let caps = &find("figures/capacity_maps").svg;
+    assert_eq!(caps.matches("mean C_n (linear, shared)").count(), 2);
+    // One scale for both degrees: both bars end at the largest C_n of all.
+    // One scale for both degrees: C_1 reaches 1.50 and C_2 only 0.25, yet
+    // both bars run from the smallest C_n of all (0.15) to the largest.
+    let text = |t: &str| format!("\n{t}\n</text>");
+    assert_eq!(
+        caps.matches(&text("1.50")).count(),
+        2 + 2,
+        "C_1 cells + both bar tops"
+    );
+    assert_eq!(caps.matches(&text("1.16")).count(), 2, "a tick of each bar");
+}
