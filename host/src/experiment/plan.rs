@@ -346,14 +346,12 @@ pub fn plan(
         ));
     }
 
-    let lambda = match &spec.readout.lambda {
-        toml::Value::String(_) => LambdaChoice::Auto {
+    let lambda = match spec.readout.lambda {
+        crate::scenario::Lambda::Auto => LambdaChoice::Auto {
             grid: crate::readout::default_grid(),
             folds: spec.readout.folds,
         },
-        toml::Value::Float(x) => LambdaChoice::Fixed(*x),
-        toml::Value::Integer(x) => LambdaChoice::Fixed(*x as f64),
-        _ => unreachable!("validated when the scenario was parsed"),
+        crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
     };
 
     Ok(Plan {

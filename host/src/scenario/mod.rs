@@ -437,15 +437,12 @@ impl Scenario {
                 "name at least one model output to read".into(),
             );
         }
-        match &spec.readout.lambda {
-            toml::Value::String(s) if s == "auto" => {}
-            toml::Value::Float(x) if x.is_finite() && *x >= 0.0 => {}
-            toml::Value::Integer(x) if *x >= 0 => {}
-            other => {
+        if let Lambda::Fixed(x) = spec.readout.lambda {
+            if !(x.is_finite() && x >= 0.0) {
                 return err(
                     "readout.lambda",
-                    format!("must be a number >= 0 or \"auto\", got {other}"),
-                )
+                    format!("must be a number >= 0 or \"auto\", got {x}"),
+                );
             }
         }
         let p = &spec.phases;
@@ -462,7 +459,7 @@ impl Scenario {
                 ),
             );
         }
-        let auto = matches!(&spec.readout.lambda, toml::Value::String(_));
+        let auto = spec.readout.lambda == Lambda::Auto;
         if auto && (spec.readout.folds < 2 || spec.readout.folds > p.train) {
             return err(
                 "readout.folds",

@@ -88,8 +88,8 @@ pub struct Readout {
     /// Model outputs read as nodes: `name`, `name[i]` or `name[a..b]` (half-open).
     pub nodes: Vec<String>,
     /// Ridge λ: a number >= 0, or "auto" for per-target cross-validation.
-    #[serde(default = "auto")]
-    pub lambda: toml::Value,
+    #[serde(default)]
+    pub lambda: Lambda,
     /// Folds of the contiguous-block cross-validation when λ is "auto".
     #[serde(default = "five")]
     pub folds: usize,
@@ -212,6 +212,51 @@ fn ten() -> u32 {
 fn five() -> usize {
     5
 }
-fn auto() -> toml::Value {
-    toml::Value::String("auto".into())
+/// The ridge penalty as written: `"auto"` or a number (range-checked by
+/// the scenario's validation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Lambda {
+    #[default]
+    Auto,
+    Fixed(f64),
+}
+
+impl Serialize for Lambda {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Lambda::Auto => s.serialize_str("auto"),
+            Lambda::Fixed(x) => s.serialize_f64(*x),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Lambda {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Lambda, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Lambda;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number >= 0 or \"auto\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Lambda, E> {
+                if v == "auto" {
+                    Ok(Lambda::Auto)
+                } else {
+                    Err(E::custom(format!(
+                        "must be a number >= 0 or \"auto\", got \"{v}\""
+                    )))
+                }
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Lambda, E> {
+                Ok(Lambda::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Lambda, E> {
+                Ok(Lambda::Fixed(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Lambda, E> {
+                Ok(Lambda::Fixed(v as f64))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
