@@ -1,0 +1,167 @@
+//! Range checks serde cannot express, each a located one-line error; for a
+//! grid point the error points at the sweep entry that set the value.
+
+use super::{Lambda, Scenario, ScenarioError, ScenarioSpec, MAX_STEPS};
+
+impl Scenario {
+    /// The name becomes the default folder `runs/<name>`: it must stay there.
+    pub(super) fn validate_name(&self) -> Result<(), ScenarioError> {
+        let Some(name) = &self.base.name else {
+            return Ok(());
+        };
+        let bad = name.is_empty()
+            || name == "."
+            || name.contains("..")
+            || name.contains(['/', '\\', '\0'])
+            || name.trim() != name;
+        if bad {
+            return Err(self.error(
+                "name",
+                format!(
+                    "'{name}' cannot name a folder under runs/: use letters, digits, '-', '_' or \
+                     '.' without path separators or '..' (or set `output` for another folder)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Range checks that serde cannot express. `overrides` are the grid
+    /// values in force; errors in them point at the sweep entry.
+    pub(super) fn validate(
+        &self,
+        spec: &ScenarioSpec,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<(), ScenarioError> {
+        let at = |key: &str| self.override_key(key, overrides);
+        let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
+        if let Some(profile) = &spec.report.findings {
+            if !crate::report::findings::PROFILES.contains(&profile.as_str()) {
+                return err(
+                    "report.findings",
+                    format!(
+                        "no findings profile '{profile}'; known: {}",
+                        crate::report::findings::PROFILES.join(", ")
+                    ),
+                );
+            }
+        }
+        if !(spec.timing.tau.is_finite() && spec.timing.tau > 0.0) {
+            return err(
+                "timing.tau",
+                format!("the hold time must be > 0 s, got {}", spec.timing.tau),
+            );
+        }
+        if spec.timing.samples_per_step == 0 {
+            return err("timing.samples_per_step", "must be at least 1".into());
+        }
+        if !(spec.drive.amplitude.is_finite() && spec.drive.amplitude >= 0.0) {
+            return err(
+                "drive.amplitude",
+                format!("must be >= 0, got {}", spec.drive.amplitude),
+            );
+        }
+        if !spec.drive.offset.is_finite() {
+            return err("drive.offset", "must be finite".into());
+        }
+        if !(spec.drive.unit.is_finite() && spec.drive.unit != 0.0) {
+            return err(
+                "drive.unit",
+                format!("must be finite and nonzero, got {}", spec.drive.unit),
+            );
+        }
+        let peak = spec.drive.offset + spec.drive.amplitude * spec.drive.unit;
+        if !peak.is_finite() {
+            return err(
+                "drive.amplitude",
+                format!(
+                    "offset + amplitude × unit = {} + {} × {} overflows",
+                    spec.drive.offset, spec.drive.amplitude, spec.drive.unit
+                ),
+            );
+        }
+        if spec.drive.inputs.is_empty() {
+            return err(
+                "drive.inputs",
+                "name at least one model input to drive".into(),
+            );
+        }
+        if spec.readout.nodes.is_empty() {
+            return err(
+                "readout.nodes",
+                "name at least one model output to read".into(),
+            );
+        }
+        if let Lambda::Fixed(x) = spec.readout.lambda {
+            if !(x.is_finite() && x >= 0.0) {
+                return err(
+                    "readout.lambda",
+                    format!("must be a number >= 0 or \"auto\", got {x}"),
+                );
+            }
+        }
+        let p = &spec.phases;
+        if p.train == 0 || p.eval == 0 {
+            return err(
+                if p.train == 0 {
+                    "phases.train"
+                } else {
+                    "phases.eval"
+                },
+                format!(
+                    "train and eval must be at least 1 step (train = {}, eval = {})",
+                    p.train, p.eval
+                ),
+            );
+        }
+        let auto = spec.readout.lambda == Lambda::Auto;
+        if auto && (spec.readout.folds < 2 || spec.readout.folds > p.train) {
+            return err(
+                "readout.folds",
+                format!(
+                    "must be between 2 and the training length {}, got {}",
+                    p.train, spec.readout.folds
+                ),
+            );
+        }
+        if p.total() > MAX_STEPS {
+            return err(
+                "phases",
+                format!(
+                    "washout + train + eval = {} exceeds {MAX_STEPS} steps",
+                    p.total()
+                ),
+            );
+        }
+        if spec.tasks.is_empty() {
+            return err("task", "define at least one [[task]]".into());
+        }
+        for (i, task) in spec.tasks.iter().enumerate() {
+            if let Some(grid) = task.capacity {
+                if grid.degrees == 0 || grid.delays == 0 {
+                    return err(
+                        &format!("task.{i}.capacity"),
+                        "degrees and delays must be at least 1".into(),
+                    );
+                }
+            }
+        }
+        if let Some(limit) = spec.run.trial_timeout {
+            if !(limit.is_finite() && limit > 0.0) {
+                return err(
+                    "run.trial_timeout",
+                    format!("must be a number of seconds > 0, got {limit}"),
+                );
+            }
+        }
+        if let Some(which) = &spec.dump.which {
+            if which != "first" && which != "all" {
+                return err(
+                    "dump.which",
+                    format!("must be \"first\" or \"all\", got \"{which}\""),
+                );
+            }
+        }
+        Ok(())
+    }
+}
