@@ -2,6 +2,7 @@
 //! `interfaces/`, drives them through a trial's phases, fits the linear
 //! readout and scores it. It knows nothing of arm physics.
 
+pub mod capacity;
 pub mod check;
 pub mod cli;
 pub mod experiment;

@@ -1,0 +1,64 @@
+//! What the analysis reports for one trial (the `ipc` field of the trial
+//! record; README "Trial records" documents it).
+
+use super::basis::Factor;
+use serde::{Deserialize, Serialize};
+
+/// The information processing capacity of one trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ipc {
+    /// The significance rule: "robust", "chi2" or "surrogate".
+    pub threshold: String,
+    pub p_value: f64,
+    /// Rows the capacities are computed on (train + eval).
+    pub rows: usize,
+    /// Node columns read.
+    pub nodes: usize,
+    /// Numerical rank r of the centred node matrix: the bound on C_tot.
+    pub rank: usize,
+    /// C_tot: Σ over significant terms of the bias-adjusted capacity.
+    pub total: f64,
+    /// C_tot / r.
+    pub ratio: f64,
+    /// The stated estimation noise of C_tot (two standard deviations plus
+    /// the expected false positives); C_tot ≤ r + noise must hold.
+    pub noise: f64,
+    /// Σ of the plain in-sample Ĉ over every evaluated term.
+    pub total_raw: f64,
+    /// C_tot split by total degree (index n − 1).
+    pub by_degree: Vec<f64>,
+    /// Σ of the plain Ĉ per degree, every evaluated term.
+    pub by_degree_raw: Vec<f64>,
+    /// C_tot split by memory depth, the largest delay of a term (index d).
+    pub by_depth: Vec<f64>,
+    /// The part of C_tot in single-delay terms P̃_n(s_{k−d}), the kind the
+    /// `legendre` task measures.
+    pub single_delay: f64,
+    /// Bias-adjusted capacity of every evaluated single-delay term,
+    /// `[degree − 1][delay]`, significant or not.
+    pub single: Vec<Vec<f64>>,
+    /// Basis functions evaluated by the search.
+    pub functions_evaluated: usize,
+    /// Of them, significant.
+    pub significant: usize,
+    /// Largest delay the search reached, per degree.
+    pub depth_reached: Vec<usize>,
+    /// The per-degree threshold on Ĉ ("surrogate" only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub surrogate_thresholds: Vec<f64>,
+    /// The strongest significant terms, strongest first.
+    pub strongest: Vec<StrongTerm>,
+}
+
+/// One basis function and its capacity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrongTerm {
+    /// e.g. `P1(k-0)·P1(k-1)`.
+    pub label: String,
+    pub factors: Vec<Factor>,
+    pub degree: usize,
+    /// Bias-adjusted capacity (what C_tot sums).
+    pub capacity: f64,
+    /// Plain in-sample Ĉ.
+    pub raw: f64,
+}
