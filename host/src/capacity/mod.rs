@@ -11,6 +11,7 @@
 pub mod basis;
 pub mod bench;
 pub mod chi2;
+pub mod console;
 pub mod legendre;
 pub mod nodes;
 pub mod result;

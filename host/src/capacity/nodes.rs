@@ -16,6 +16,8 @@ pub const RANK_TOLERANCE: f64 = 1e-9;
 pub struct Basis {
     /// T × r, orthonormal columns, each orthogonal to the constant.
     pub q: DMatrix<f64>,
+    /// Qᵀ, kept so projections are plain (fast) matrix products.
+    pub qt: DMatrix<f64>,
     /// Leverage of each row, h_t = |q_t|² (Σ h_t = r).
     pub leverage: Vec<f64>,
     /// Norm of each pivot column outside the span of the earlier ones, in
@@ -77,6 +79,7 @@ impl Basis {
         let q = DMatrix::from_fn(t, chosen.len(), |i, j| chosen[j][i]);
         let leverage = q.row_iter().map(|row| row.norm_squared()).collect();
         Basis {
+            qt: q.transpose(),
             q,
             leverage,
             pivots,

@@ -49,7 +49,7 @@ fn raw_capacities(basis: &Basis, table: &Table, terms: &[Term], first: usize) ->
             .enumerate()
             .map(|(c, t)| build(table, t, first, &mut z, c))
             .collect();
-        let beta = basis.q.tr_mul(&z);
+        let beta = &basis.qt * &z;
         for (c, zz) in norms.iter().enumerate() {
             out.push(ratio(beta.column(c).norm_squared(), *zz));
         }
@@ -97,7 +97,7 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
     let basis = Basis::new(&x);
     let (rows, rank) = (basis.rows(), basis.rank());
     let table = Table::new(u, spec.max_degree);
-    let mut tester = Tester::new(spec.threshold, rank, spec.p_value);
+    let mut tester = Tester::new(spec.threshold, &basis, spec.p_value);
     if spec.threshold == Threshold::Surrogate {
         tester.surrogate = surrogate_thresholds(spec, &basis, u, first);
     }
@@ -122,19 +122,18 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
                     .enumerate()
                     .map(|(c, t)| build(&table, t, first, &mut z, c))
                     .collect();
-                let beta = basis.q.tr_mul(&z);
-                for (c, term) in chunk.iter().enumerate() {
+                let beta = &basis.qt * &z;
+                let estimates: Vec<Estimate> = (0..chunk.len())
+                    .map(|c| Estimate::new(ratio(beta.column(c).norm_squared(), norms[c]), rows, rank))
+                    .collect();
+                let significant = tester.significant(&basis, &z, &beta, &estimates, n);
+                for ((term, estimate), significant) in chunk.iter().zip(estimates).zip(significant) {
                     evaluated += 1;
-                    let b = beta.column(c);
-                    let estimate = Estimate::new(ratio(b.norm_squared(), norms[c]), rows, rank);
                     by_degree_raw[n - 1] += estimate.raw;
                     if term.is_single_delay() {
                         single[n - 1].push(estimate.adjusted);
                     }
-                    let zc = z.column(c);
-                    if rank > 0
-                        && tester.significant(&basis, zc.as_slice(), b.as_slice(), estimate, n)
-                    {
+                    if significant {
                         found = true;
                         hits.push(Hit {
                             term: term.clone(),

@@ -4,27 +4,43 @@
 //! β̂ = Qᵀz and z̃ = z − z̄. If z is *independent* of the nodes, T·Ĉ ~ χ²_r
 //! (Dambre et al.). Many products are only *uncorrelated* with the nodes:
 //! P1(s_k)·P1(s_{k−1})·P1(s_{k−9}) on a body that encodes s_k and s_{k−1}
-//! has zero capacity, but its square moves with the nodes, so the spread of
-//! β̂ is V = Σ_t z_t² q_t q_tᵀ rather than |z̃|²/T · I, T·Ĉ spreads far wider
-//! than χ²_r, and thousands of such terms pass the plain rule. The robust
-//! rule therefore also asks β̂ to be significant against V: first through
-//! its trace (O(T), a screen), then through the heteroscedasticity-robust
-//! (HC0) Wald statistic β̂ᵀV⁻¹β̂ ~ χ²_r (O(T·r²), only for the few terms
-//! that pass the screens). V uses the residuals of the fit, as HC0 does.
+//! has zero capacity, but its square moves with the nodes, so β̂ spreads as
+//! V = Σ_t e_t² q_t q_tᵀ (e the residual; the heteroscedasticity-robust,
+//! HC0, covariance) rather than as |z̃|²/T · I, T·Ĉ spreads far wider than
+//! χ²_r, and thousands of such terms pass the plain rule.
+//!
+//! The robust rule asks |β̂|² to be significant against that spread too.
+//! Under the null |β̂|² is a weighted sum of χ²₁ with the eigenvalues of V
+//! as weights; it is matched by a scaled a·χ²_ν with the same mean tr V and
+//! variance 2‖V‖²_F (Satterthwaite): a = ‖V‖²_F / tr V, ν = (tr V)² / ‖V‖²_F.
+//! tr V = Σ_t e_t² h_t costs O(T); ‖V‖²_F = E|Vg|² is estimated with
+//! [`PROBES`] fixed Rademacher probes g (Hutchinson), Vg = Qᵀ(e² ⊙ Qg),
+//! computed for a block of terms as one matrix product. A term counts when
+//! the plain χ²_r test, the test with the mean corrected (tr V) and the
+//! Satterthwaite test all reject.
 
+use super::chi2::upper_quantile;
 use super::nodes::Basis;
 use super::spec::Threshold;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
+use physrc_prng::Xoshiro256StarStar;
+
+/// Random probes of ‖V‖²_F per term. The relative error of the estimate is
+/// about √(2/(ν·PROBES)), a few % at the effective ν of real nodes.
+pub const PROBES: usize = 6;
 
 /// Decides significance for one trial's node basis.
 pub struct Tester {
     rule: Threshold,
+    p_value: f64,
     /// χ²_r upper quantile at the per-term false-positive rate.
     pub quantile: f64,
     /// Per degree (index n − 1): the surrogate threshold on Ĉ.
     pub surrogate: Vec<f64>,
-    /// HC0 Wald tests computed (the expensive step), for the cost report.
-    pub wald_tests: usize,
+    /// Q·G for the fixed probes G (T × PROBES).
+    probes: DMatrix<f64>,
+    /// Terms that needed the probe step (the expensive one), for the cost report.
+    pub probed: usize,
 }
 
 /// One evaluated target.
@@ -53,79 +69,109 @@ impl Estimate {
 }
 
 impl Tester {
-    pub fn new(rule: Threshold, rank: usize, p_value: f64) -> Tester {
+    pub fn new(rule: Threshold, basis: &Basis, p_value: f64) -> Tester {
+        let mut rng = Xoshiro256StarStar::seed_from_u64(0x5a77_e27);
+        let g = DMatrix::from_fn(basis.rank(), PROBES, |_, _| {
+            if rng.next_u64() >> 63 == 0 {
+                -1.0
+            } else {
+                1.0
+            }
+        });
         Tester {
             rule,
-            quantile: super::chi2::upper_quantile(rank.max(1) as f64, p_value),
+            p_value,
+            quantile: upper_quantile(basis.rank().max(1) as f64, p_value),
             surrogate: Vec::new(),
-            wald_tests: 0,
+            probes: &basis.q * g,
+            probed: 0,
         }
     }
 
-    /// Is the target `z` (centred), with β̂ = Qᵀz and estimate `e`, of
-    /// degree `degree`, significant?
+    /// Which targets of a block are significant: `z` holds the centred
+    /// targets (T × B), `beta` = Qᵀz (r × B), `estimates` their Ĉ, all of
+    /// degree `degree`.
     pub fn significant(
         &mut self,
         basis: &Basis,
-        z: &[f64],
-        beta: &[f64],
-        e: Estimate,
+        z: &DMatrix<f64>,
+        beta: &DMatrix<f64>,
+        estimates: &[Estimate],
         degree: usize,
-    ) -> bool {
+    ) -> Vec<bool> {
         let t = basis.rows() as f64;
+        if basis.rank() == 0 {
+            return vec![false; estimates.len()];
+        }
         match self.rule {
-            Threshold::Surrogate => e.raw >= self.surrogate[degree - 1],
-            Threshold::Chi2 => t * e.raw >= self.quantile,
-            Threshold::Robust => {
-                if t * e.raw < self.quantile {
-                    return false;
-                }
-                let residual = residual(basis, z, beta);
-                let beta_sq: f64 = beta.iter().map(|b| b * b).sum();
-                let trace: f64 = residual
-                    .iter()
-                    .zip(&basis.leverage)
-                    .map(|(e, h)| e * e * h)
-                    .sum();
-                let rank = basis.rank() as f64;
-                if trace > 0.0 && beta_sq * rank / trace < self.quantile {
-                    return false;
-                }
-                self.wald_tests += 1;
-                wald(basis, &residual, beta) >= self.quantile
+            Threshold::Surrogate => {
+                let limit = self.surrogate[degree - 1];
+                estimates.iter().map(|e| e.raw >= limit).collect()
+            }
+            Threshold::Chi2 => estimates.iter().map(|e| t * e.raw >= self.quantile).collect(),
+            Threshold::Robust => self.robust(basis, z, beta, estimates),
+        }
+    }
+
+    fn robust(
+        &mut self,
+        basis: &Basis,
+        z: &DMatrix<f64>,
+        beta: &DMatrix<f64>,
+        estimates: &[Estimate],
+    ) -> Vec<bool> {
+        let (rows, r) = (basis.rows(), basis.rank());
+        let mut out = vec![false; estimates.len()];
+        let plain: Vec<usize> = (0..estimates.len())
+            .filter(|&c| rows as f64 * estimates[c].raw >= self.quantile)
+            .collect();
+        if plain.is_empty() {
+            return out;
+        }
+        // Residuals of the candidates, one product.
+        let zc = z.select_columns(&plain);
+        let bc = beta.select_columns(&plain);
+        let mut e2 = zc - &basis.q * &bc;
+        e2.apply(|v| *v = *v * *v);
+        let mut probe_cols = Vec::new();
+        let mut stats = Vec::new();
+        for (i, &c) in plain.iter().enumerate() {
+            let beta_sq = bc.column(i).norm_squared();
+            let trace = e2.column(i).dot(&DMatrix::from_column_slice(rows, 1, &basis.leverage).column(0));
+            // A residual of zero: the nodes hold the target exactly.
+            if trace <= 0.0 {
+                out[c] = true;
+                continue;
+            }
+            if beta_sq * r as f64 / trace >= self.quantile {
+                probe_cols.push(i);
+                stats.push((c, beta_sq, trace));
             }
         }
-    }
-}
-
-/// z − Qβ̂.
-fn residual(basis: &Basis, z: &[f64], beta: &[f64]) -> Vec<f64> {
-    let fit = &basis.q * DVector::from_column_slice(beta);
-    z.iter().zip(fit.iter()).map(|(z, f)| z - f).collect()
-}
-
-/// β̂ᵀ V⁻¹ β̂ with V = Σ_t e_t² q_t q_tᵀ (HC0). A residual of exactly zero
-/// (a target the nodes hold exactly) gives +∞.
-fn wald(basis: &Basis, residual: &[f64], beta: &[f64]) -> f64 {
-    let (rows, r) = basis.q.shape();
-    let mut scaled = DMatrix::zeros(rows, r);
-    for j in 0..r {
-        for (i, e) in residual.iter().enumerate() {
-            scaled[(i, j)] = basis.q[(i, j)] * e;
+        if probe_cols.is_empty() {
+            return out;
         }
-    }
-    let mut v = scaled.tr_mul(&scaled);
-    let scale = v.trace() / r as f64;
-    if !(scale > 0.0 && scale.is_finite()) {
-        return f64::INFINITY;
-    }
-    // A tiny ridge keeps the factorization defined when few residuals are nonzero.
-    for j in 0..r {
-        v[(j, j)] += 1e-12 * scale;
-    }
-    let b = DVector::from_column_slice(beta);
-    match v.cholesky() {
-        Some(c) => b.dot(&c.solve(&b)),
-        None => f64::INFINITY,
+        self.probed += probe_cols.len();
+        // For each candidate and probe j: e² ⊙ (Q g_j); then Qᵀ of all at once.
+        let mut weighted = DMatrix::zeros(rows, probe_cols.len() * PROBES);
+        for (k, &i) in probe_cols.iter().enumerate() {
+            let e = e2.column(i);
+            for j in 0..PROBES {
+                let mut col = weighted.column_mut(k * PROBES + j);
+                col.copy_from(&self.probes.column(j));
+                col.component_mul_assign(&e);
+            }
+        }
+        let vg = basis.q.transpose() * weighted;
+        for (k, &(c, beta_sq, trace)) in stats.iter().enumerate() {
+            let frob = (0..PROBES)
+                .map(|j| vg.column(k * PROBES + j).norm_squared())
+                .sum::<f64>()
+                / PROBES as f64;
+            let scale = frob / trace;
+            let dof = (trace * trace / frob).clamp(1.0, r as f64);
+            out[c] = beta_sq >= scale * upper_quantile(dof, self.p_value);
+        }
+        out
     }
 }

@@ -183,5 +183,9 @@ pub fn print_point_table(records: &[TrialRecord]) {
         let total = mean(ok.iter().map(|r| r.capacities[i].capacity.iter().sum()));
         println!("{:<6} {:>10.4}", "total", total);
     }
+    let ipcs: Vec<_> = ok.iter().filter_map(|r| r.ipc.as_ref()).collect();
+    for line in crate::capacity::console::lines(&ipcs) {
+        println!("{line}");
+    }
     println!();
 }

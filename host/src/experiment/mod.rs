@@ -50,6 +50,12 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
             record.status = TrialStatus::Ok;
             record.targets = scores.targets.clone();
             record.capacities = scores.capacities.clone();
+            if let Some(spec) = &plan.spec.capacity {
+                let started = Instant::now();
+                let first = plan.spec.phases.washout;
+                record.ipc = Some(crate::capacity::analyse(spec, &data.u, &data.nodes, first));
+                record.timings.capacity_s = Some(started.elapsed().as_secs_f64());
+            }
             TrialOutcome {
                 record,
                 data: Some(data),
@@ -86,6 +92,7 @@ pub fn failed_record(scenario: &Scenario, point: &Point, trial: u32, error: Stri
         weights: Vec::new(),
         targets: Vec::new(),
         capacities: Vec::new(),
+        ipc: None,
         timings: Default::default(),
         physrc_version: env!("CARGO_PKG_VERSION").to_string(),
     }

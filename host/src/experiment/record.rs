@@ -69,6 +69,9 @@ pub struct Timings {
     pub simulate_s: f64,
     #[serde(deserialize_with = "lenient::number")]
     pub fit_s: f64,
+    /// The capacity analysis (absent when it is off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capacity_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -97,6 +100,9 @@ pub struct TrialRecord {
     pub targets: Vec<TargetResult>,
     #[serde(default)]
     pub capacities: Vec<CapacityResult>,
+    /// Information processing capacity (`[capacity]`); absent when off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ipc: Option<crate::capacity::Ipc>,
     #[serde(default)]
     pub timings: Timings,
     pub physrc_version: String,

@@ -398,6 +398,7 @@ pub(crate) mod tests {
             } else {
                 vec![]
             },
+            ipc: None,
             timings: Timings::default(),
             physrc_version: "test".into(),
         }

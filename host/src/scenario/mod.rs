@@ -459,6 +459,11 @@ impl Scenario {
                 }
             }
         }
+        if let Some(capacity) = &spec.capacity {
+            if let Err((key, reason)) = capacity.validate(p.washout) {
+                return err(&format!("capacity.{key}"), reason);
+            }
+        }
         if let Some(limit) = spec.run.trial_timeout {
             if !(limit.is_finite() && limit > 0.0) {
                 return err(

@@ -32,6 +32,9 @@ pub struct ScenarioSpec {
     /// Tasks whose outputs are the readout's targets.
     #[serde(rename = "task", default)]
     pub tasks: Vec<TaskSpec>,
+    /// Information processing capacity of every trial, from the input stream.
+    #[serde(default)]
+    pub capacity: Option<crate::capacity::CapacitySpec>,
     #[serde(default)]
     pub sweep: Sweep,
     #[serde(default)]

@@ -1,0 +1,46 @@
+//! The lines `physrc run` prints about the capacity analysis of one point
+//! (means over its successful trials).
+
+use super::Ipc;
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = values.collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Empty when no trial has an analysis.
+pub fn lines(ipcs: &[&Ipc]) -> Vec<String> {
+    let Some(first) = ipcs.first() else {
+        return Vec::new();
+    };
+    let total = mean(ipcs.iter().map(|i| i.total));
+    let nodes = first.nodes as f64;
+    let degrees = first.by_degree.len();
+    let split: Vec<String> = (0..degrees)
+        .map(|n| format!("{}: {:.2}", n + 1, mean(ipcs.iter().map(|i| i.by_degree[n]))))
+        .collect();
+    vec![
+        format!(
+            "information processing capacity ({} threshold, degree ≤ {degrees}, {} trial(s)):",
+            first.threshold,
+            ipcs.len()
+        ),
+        format!(
+            "  C_tot = {total:.2} ± {:.2}   C_tot/N = {:.3} (N = {} nodes)   rank r = {:.1}   C_tot/r = {:.3}",
+            mean(ipcs.iter().map(|i| i.noise)),
+            total / nodes,
+            first.nodes,
+            mean(ipcs.iter().map(|i| i.rank as f64)),
+            mean(ipcs.iter().map(|i| i.ratio)),
+        ),
+        format!("  by degree   {}", split.join("   ")),
+        format!(
+            "  single-delay terms (the legendre task's kind): {:.2} ({:.0} % of C_tot); {:.0} functions evaluated, {:.0} significant; raw sum {:.2}",
+            mean(ipcs.iter().map(|i| i.single_delay)),
+            100.0 * mean(ipcs.iter().map(|i| i.single_delay)) / total.max(f64::MIN_POSITIVE),
+            mean(ipcs.iter().map(|i| i.functions_evaluated as f64)),
+            mean(ipcs.iter().map(|i| i.significant as f64)),
+            mean(ipcs.iter().map(|i| i.total_raw)),
+        ),
+    ]
+}
