@@ -23,7 +23,7 @@ pub fn paper_sized_trial(seed: u64) -> (Vec<f64>, DMatrix<f64>) {
     let steps = 5000;
     let mut rng = Xoshiro256StarStar::seed_from_u64(seed);
     let u: Vec<f64> = (0..steps).map(|_| rng.next_f64()).collect();
-    let decays: Vec<f64> = (0..90).map(|i| 0.3 + 0.6 * (i % 10) as f64 / 10.0).collect();
+    let decays: Vec<f64> = (0..90).map(|i| -0.5 + 1.4 * i as f64 / 90.0).collect();
     let gains: Vec<f64> = (0..90).map(|_| rng.uniform(0.5, 3.0)).collect();
     let mut state = vec![0.0; 90];
     let mut x = DMatrix::zeros(steps, 91);
@@ -53,4 +53,33 @@ pub fn measure(spec: &CapacitySpec, repeats: usize) -> Vec<Measurement> {
             }
         })
         .collect()
+}
+
+/// The `physrc bench --capacity` report: one line per threshold rule.
+pub fn report(repeats: usize) -> Vec<String> {
+    let mut lines = vec![format!(
+        "capacity analysis, paper-sized trial (91 node columns, T = 4500 rows, degree ≤ 5), one core, best of {repeats}:"
+    )];
+    for rule in [super::Threshold::Robust, super::Threshold::Chi2, super::Threshold::Surrogate] {
+        let spec = CapacitySpec {
+            threshold: rule,
+            ..CapacitySpec::default()
+        };
+        let runs = measure(&spec, repeats.max(1));
+        let best = runs
+            .iter()
+            .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+            .expect("at least one run");
+        lines.push(format!(
+            "  {:<9}  {:>6} functions in {:.3} s: {:>8.0} functions/s   (rank {}, {} significant, C_tot {:.2})",
+            rule.name(),
+            best.functions,
+            best.seconds,
+            best.functions as f64 / best.seconds,
+            best.rank,
+            best.significant,
+            best.total
+        ));
+    }
+    lines
 }

@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 use physrc_prng::Xoshiro256StarStar;
 
 /// Targets built and projected together.
-const BLOCK: usize = 64;
+const BLOCK: usize = 256;
 
 /// One evaluated term that counted.
 struct Hit {
@@ -26,17 +26,23 @@ struct Hit {
 /// `first..first + z.nrows()`; returns |z̃|².
 fn build(table: &Table, term: &Term, first: usize, z: &mut DMatrix<f64>, c: usize) -> f64 {
     let rows = z.nrows();
-    let mut col = z.column_mut(c);
-    col.fill(1.0);
-    for f in &term.factors {
-        let p = &table.degree(f.degree)[first - f.delay..first - f.delay + rows];
-        for (v, x) in col.iter_mut().zip(p) {
+    // Columns are contiguous: work on the plain slice so the loops vectorize.
+    let col = &mut z.as_mut_slice()[c * rows..(c + 1) * rows];
+    let window = |f: &super::basis::Factor| &table.degree(f.degree)[first - f.delay..first - f.delay + rows];
+    let (head, rest) = term.factors.split_first().expect("a term has a factor");
+    col.copy_from_slice(window(head));
+    for f in rest {
+        for (v, x) in col.iter_mut().zip(window(f)) {
             *v *= x;
         }
     }
-    let mean = col.sum() / rows as f64;
-    col.add_scalar_mut(-mean);
-    col.norm_squared()
+    let mean = col.iter().sum::<f64>() / rows as f64;
+    let mut norm = 0.0;
+    for v in col.iter_mut() {
+        *v -= mean;
+        norm += *v * *v;
+    }
+    norm
 }
 
 /// Plain Ĉ of `terms` built on `table` (no significance): for surrogates.

@@ -32,11 +32,13 @@ pub const PROBES: usize = 6;
 /// Decides significance for one trial's node basis.
 pub struct Tester {
     rule: Threshold,
-    p_value: f64,
     /// χ²_r upper quantile at the per-term false-positive rate.
     pub quantile: f64,
     /// Per degree (index n − 1): the surrogate threshold on Ĉ.
     pub surrogate: Vec<f64>,
+    /// χ²_ν upper quantiles at ν = 1..=r (index ν − 1), interpolated for
+    /// the Satterthwaite ν (a bisection per term would cost more than the test).
+    quantiles: Vec<f64>,
     /// Q·G for the fixed probes G (T × PROBES).
     probes: DMatrix<f64>,
     /// Terms that needed the probe step (the expensive one), for the cost report.
@@ -80,9 +82,13 @@ impl Tester {
         });
         Tester {
             rule,
-            p_value,
             quantile: upper_quantile(basis.rank().max(1) as f64, p_value),
             surrogate: Vec::new(),
+            quantiles: if rule == Threshold::Robust {
+                (1..=basis.rank()).map(|k| upper_quantile(k as f64, p_value)).collect()
+            } else {
+                Vec::new()
+            },
             probes: &basis.q * g,
             probed: 0,
         }
@@ -113,6 +119,14 @@ impl Tester {
         }
     }
 
+    /// The χ²_ν quantile for 1 ≤ ν ≤ r, linear between integer ν.
+    fn quantile_at(&self, dof: f64) -> f64 {
+        let i = (dof.floor() as usize).clamp(1, self.quantiles.len());
+        let lo = self.quantiles[i - 1];
+        let hi = self.quantiles.get(i).copied().unwrap_or(lo);
+        lo + (dof - i as f64).clamp(0.0, 1.0) * (hi - lo)
+    }
+
     fn robust(
         &mut self,
         basis: &Basis,
@@ -133,11 +147,12 @@ impl Tester {
         let bc = beta.select_columns(&plain);
         let mut e2 = zc - &basis.q * &bc;
         e2.apply(|v| *v = *v * *v);
+        let leverage = nalgebra::DVector::from_column_slice(&basis.leverage);
         let mut probe_cols = Vec::new();
         let mut stats = Vec::new();
         for (i, &c) in plain.iter().enumerate() {
             let beta_sq = bc.column(i).norm_squared();
-            let trace = e2.column(i).dot(&DMatrix::from_column_slice(rows, 1, &basis.leverage).column(0));
+            let trace = e2.column(i).dot(&leverage);
             // A residual of zero: the nodes hold the target exactly.
             if trace <= 0.0 {
                 out[c] = true;
@@ -170,7 +185,7 @@ impl Tester {
                 / PROBES as f64;
             let scale = frob / trace;
             let dof = (trace * trace / frob).clamp(1.0, r as f64);
-            out[c] = beta_sq >= scale * upper_quantile(dof, self.p_value);
+            out[c] = beta_sq >= scale * self.quantile_at(dof);
         }
         out
     }

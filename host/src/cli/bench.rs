@@ -21,6 +21,10 @@ pub struct Args {
     /// Cores the sweep projection assumes (default: this machine's).
     #[arg(long)]
     cores: Option<usize>,
+    /// Benchmark the information processing capacity analysis instead
+    /// (basis functions per second on a paper-sized trial).
+    #[arg(long)]
+    capacity: bool,
 }
 
 /// The paper's hold times and the sweep's trials per τ (6 amplitudes × 20).
@@ -58,6 +62,10 @@ plugin = "narma"
 }
 
 pub fn run(args: Args) -> CliResult {
+    if args.capacity {
+        crate::capacity::bench::report(3).iter().for_each(|l| println!("{l}"));
+        return Ok(ExitCode::SUCCESS);
+    }
     let cores = args
         .cores
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
