@@ -10,6 +10,10 @@
 //!   outputs, a step error, a failed initialisation, a panic, an abort or a
 //!   segfault), optionally only on trials whose first input exceeds a
 //!   threshold, so a sweep has some failing trials deterministically.
+//! * `cross-term`: one node, exactly (2u_{k−1} − 1)(2u_{k−2} − 1): its only
+//!   information processing capacity is 1 for that cross term.
+//! * `linear`: diagonal linear filters x_i,k = a_i x_i,k−1 + u_k with
+//!   distinct poles: a linear reservoir, all capacity at degree 1.
 
 use physrc_abi::{Causality, Component, ComponentInfo, Role, Values, Variable};
 
@@ -255,4 +259,92 @@ impl Component for Flaky {
     }
 }
 
-physrc_abi::export_components!(Narma2Regressors, Noise, Flaky);
+const CROSS_U: u32 = 0;
+const CROSS_X: u32 = 1;
+
+pub struct CrossTerm {
+    /// u_{k−1}, u_{k−2} seen so far.
+    history: [f64; 2],
+    node: f64,
+}
+
+impl Component for CrossTerm {
+    fn info() -> ComponentInfo {
+        ComponentInfo {
+            id: "cross-term".into(),
+            name: "One cross-term node (test oracle)".into(),
+            version: "0.1.0".into(),
+            description: "After the step consuming u_k: x = (2u_{k-1} - 1)(2u_{k-2} - 1).".into(),
+            role: Role::Model,
+            deterministic: true,
+            variables: vec![
+                Variable::f64("u", CROSS_U, Causality::Input, 0.0),
+                Variable::f64s("x", CROSS_X, Causality::Output, &[0.0]),
+            ],
+        }
+    }
+
+    fn build(_: &Values, _: f64) -> Result<Self, String> {
+        Ok(CrossTerm {
+            history: [0.5; 2],
+            node: 0.0,
+        })
+    }
+
+    fn step(&mut self, vars: &Values, _: f64, _: f64) -> Result<(), String> {
+        let [u1, u2] = self.history;
+        self.node = (2.0 * u1 - 1.0) * (2.0 * u2 - 1.0);
+        self.history = [vars.f64(CROSS_U), u1];
+        Ok(())
+    }
+
+    fn write_outputs(&self, vars: &mut Values) {
+        vars.f64s_mut(CROSS_X)[0] = self.node;
+    }
+}
+
+const LINEAR_U: u32 = 0;
+const LINEAR_X: u32 = 1;
+/// Distinct poles: the filters' impulse responses are independent, so the
+/// node matrix has full rank 8 and fading memory.
+const POLES: [f64; 8] = [-0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.7];
+
+pub struct Linear {
+    x: [f64; 8],
+}
+
+impl Component for Linear {
+    fn info() -> ComponentInfo {
+        ComponentInfo {
+            id: "linear".into(),
+            name: "Diagonal linear reservoir (test oracle)".into(),
+            version: "0.1.0".into(),
+            description: "x_i,k = a_i x_i,k-1 + u_k, a = -0.6, -0.4, -0.2, 0, 0.2, 0.4, 0.6, 0.7."
+                .into(),
+            role: Role::Model,
+            deterministic: true,
+            variables: vec![
+                Variable::f64("u", LINEAR_U, Causality::Input, 0.0),
+                Variable::f64s("x", LINEAR_X, Causality::Output, &[0.0; 8]),
+            ],
+        }
+    }
+
+    fn build(_: &Values, _: f64) -> Result<Self, String> {
+        Ok(Linear { x: [0.0; 8] })
+    }
+
+    fn step(&mut self, vars: &Values, _: f64, _: f64) -> Result<(), String> {
+        let u = vars.f64(LINEAR_U);
+        for (x, a) in self.x.iter_mut().zip(POLES) {
+            *x = a * *x + u;
+        }
+        Ok(())
+    }
+
+    fn write_outputs(&self, vars: &mut Values) {
+        vars.f64s_mut(LINEAR_X).copy_from_slice(&self.x);
+    }
+}
+
+physrc_abi::export_components!(Narma2Regressors, Noise, Flaky, CrossTerm, Linear);
