@@ -12,9 +12,10 @@ pub struct CapacitySpec {
     #[serde(default = "default_degree")]
     pub max_degree: usize,
     /// Largest delay searched, per degree (degree 1 first); the last value
-    /// holds for the degrees beyond the list.
-    #[serde(default = "default_windows")]
-    pub windows: Vec<usize>,
+    /// holds for the degrees beyond the list. Default [100, 40, 20, 12, 10],
+    /// cut to the washout (delays cannot reach before the run).
+    #[serde(default)]
+    pub windows: Option<Vec<usize>>,
     /// The window of a degree stops growing after this many consecutive
     /// largest delays without a significant term.
     #[serde(default = "default_patience")]
@@ -64,9 +65,8 @@ impl Threshold {
 fn default_degree() -> usize {
     5
 }
-fn default_windows() -> Vec<usize> {
-    vec![100, 40, 20, 12, 10]
-}
+/// The default delay windows per degree.
+pub const DEFAULT_WINDOWS: [usize; 5] = [100, 40, 20, 12, 10];
 fn default_patience() -> usize {
     5
 }
@@ -92,7 +92,8 @@ pub const MAX_FUNCTIONS: f64 = 2.0e6;
 impl CapacitySpec {
     /// The delay window of degree `n` (1-based).
     pub fn window(&self, n: usize) -> usize {
-        self.windows[(n - 1).min(self.windows.len() - 1)]
+        let windows = self.windows.as_deref().unwrap_or(&DEFAULT_WINDOWS);
+        windows[(n - 1).min(windows.len() - 1)]
     }
 
     /// Range checks; `Err((key below "capacity", reason))`. `washout` is the
@@ -105,10 +106,11 @@ impl CapacitySpec {
                 format!("must be in 1..={MAX_DEGREE}, got {}", self.max_degree),
             );
         }
-        if self.windows.is_empty() {
+        let given = self.windows.as_deref().unwrap_or(&[]);
+        if self.windows.is_some() && given.is_empty() {
             return bad("windows", "list at least one delay window".into());
         }
-        if let Some((i, w)) = self.windows.iter().enumerate().find(|(_, &w)| w > washout) {
+        if let Some((i, w)) = given.iter().enumerate().find(|(_, &w)| w > washout) {
             return bad(
                 &format!("windows.{i}"),
                 format!(
@@ -117,7 +119,7 @@ impl CapacitySpec {
             );
         }
         let total: f64 = (1..=self.max_degree)
-            .map(|n| super::basis::count_up_to(n, self.window(n)))
+            .map(|n| super::basis::count_up_to(n, self.window(n).min(washout)))
             .sum();
         if total > MAX_FUNCTIONS {
             return bad(
@@ -157,7 +159,7 @@ impl Default for CapacitySpec {
     fn default() -> CapacitySpec {
         CapacitySpec {
             max_degree: default_degree(),
-            windows: default_windows(),
+            windows: None,
             patience: default_patience(),
             threshold: Threshold::default(),
             p_value: default_p(),
