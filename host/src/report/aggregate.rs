@@ -74,6 +74,8 @@ pub struct PointAgg {
     pub targets: Vec<TargetAgg>,
     /// Aligned with [`Table::capacities`].
     pub capacities: Vec<CapacityAgg>,
+    /// The information processing capacity, when the trials have one.
+    pub ipc: Option<super::ipc::IpcAgg>,
 }
 
 impl PointAgg {
@@ -252,6 +254,7 @@ fn aggregate_point(
         errors,
         targets,
         capacities,
+        ipc: super::ipc::aggregate(&ok),
     }
 }
 

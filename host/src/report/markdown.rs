@@ -92,6 +92,7 @@ pub fn render(i: &Inputs) -> String {
     trials_section(&mut s, t, i.expected);
     nmse_section(&mut s, t);
     capacity_section(&mut s, t);
+    super::ipc::section(&mut s, t);
     let _ = writeln!(s, "\n## Figures\n");
     if i.figures.is_empty() {
         let _ = writeln!(s, "(none: no successful trial to draw)");

@@ -7,6 +7,7 @@ pub mod aggregate;
 pub mod figures;
 pub mod findings;
 pub mod grid;
+pub mod ipc;
 pub mod markdown;
 pub mod merge;
 pub mod series;

@@ -7,6 +7,7 @@ mod axis;
 mod capacity;
 mod colour;
 mod heatmap;
+mod ipc;
 mod layout;
 pub mod lines;
 mod nmse;
@@ -43,6 +44,7 @@ pub fn build(table: &Table, series: &[Series]) -> anyhow::Result<Vec<Figure>> {
     for layout in layouts(table) {
         out.extend(nmse::figures(table, &layout)?);
         out.extend(capacity::figures(table, &layout)?);
+        out.extend(ipc::figures(table, &layout)?);
     }
     if let Some(s) = series::pick(series) {
         out.push(Figure {

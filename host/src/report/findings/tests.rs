@@ -73,6 +73,7 @@ fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f64) -> Poin
                 .map(|&c| vec![stat(mf0 * c), stat((1.0 - mf0) * c), stat(0.0)])
                 .collect(),
         }],
+        ipc: None,
     }
 }
 

@@ -1,0 +1,125 @@
+//! Information processing capacity figures: the stacked bars of capacity
+//! by degree over the grid points (the IPC papers' figure), with each
+//! point's rank r marked as the bound, and a C_tot / r map over (A, τ).
+
+use super::colour::palette;
+use super::heatmap::{self, HeatMap};
+use super::layout::{Layout, Shape};
+use super::{render, Area, Figure, FOLDER};
+use crate::report::aggregate::{PointAgg, Table};
+use crate::report::grid::num;
+use crate::report::ipc::IpcAgg;
+use crate::report::markdown::short_label;
+use plotters::prelude::*;
+
+pub fn figures(_table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
+    let points: Vec<(&PointAgg, &IpcAgg)> = layout
+        .points
+        .iter()
+        .filter_map(|p| p.ipc.as_ref().map(|i| (*p, i)))
+        .collect();
+    if points.is_empty() {
+        return Ok(vec![]);
+    }
+    let sfx = layout.title_suffix();
+    let mut out = Vec::new();
+    let title = format!("Information processing capacity by degree{sfx}");
+    let width = (160 + 46 * points.len() as u32).clamp(520, 2400);
+    let svg = render(width, 480, &title, |root| bars(root, &points))?;
+    out.push(Figure {
+        file: format!("{FOLDER}/ipc_by_degree{}.svg", layout.suffix),
+        title,
+        description: "stacked bars of the mean capacity per degree at each point (C_tot is the bar's height); a black tick marks the node rank r, the bound".into(),
+        svg,
+    });
+    if let Shape::Map(grid) = &layout.shape {
+        let title = format!("C_tot / r over (A, τ){sfx}");
+        let h = (110 + 40 * grid.taus.len() as u32).clamp(300, 600);
+        let svg = render(560, h + 40, &title, |root| {
+            heatmap::draw(
+                root,
+                &HeatMap {
+                    title: "C_tot / r (mean)".into(),
+                    x_label: "A".into(),
+                    y_label: "τ (s)".into(),
+                    x_ticks: grid.amps.iter().map(|a| num(*a)).collect(),
+                    y_ticks: grid.taus.iter().map(|t| num(*t)).collect(),
+                    values: grid.matrix(|p| p.ipc.as_ref().map_or(f64::NAN, |i| i.ratio.mean)),
+                    notes: heatmap::notes(grid),
+                    log: false,
+                    format: |v| format!("{v:.2}"),
+                },
+            )
+        })?;
+        out.push(Figure {
+            file: format!("{FOLDER}/ipc_ratio_map{}.svg", layout.suffix),
+            title,
+            description: "heat map of the mean share of the node rank that the capacity uses, C_tot / r".into(),
+            svg,
+        });
+    }
+    Ok(out)
+}
+
+fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
+    let degrees = points.iter().map(|(_, i)| i.by_degree.len()).max().unwrap_or(0);
+    let top = points
+        .iter()
+        .map(|(_, i)| i.total.mean.max(i.rank.mean))
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+        * 1.08;
+    let labels: Vec<String> = points.iter().map(|(p, _)| short_label(p)).collect();
+    let mut chart = ChartBuilder::on(root)
+        .margin(10)
+        .x_label_area_size(70)
+        .y_label_area_size(56)
+        .build_cartesian_2d(-0.5f64..points.len() as f64 - 0.5, 0f64..top)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(points.len().max(1))
+        .x_label_formatter(&|v| {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 {
+                labels.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .x_label_style(("sans-serif", 11).into_font().transform(FontTransform::Rotate90))
+        .y_desc("capacity")
+        .label_style(("sans-serif", 12))
+        .draw()?;
+    for n in 0..degrees {
+        let colour = palette(n);
+        let series = points.iter().enumerate().filter_map(|(x, (_, i))| {
+            let below: f64 = i.by_degree[..n].iter().map(|s| s.mean).sum();
+            let c = i.by_degree.get(n)?.mean;
+            (c.is_finite() && c > 0.0).then(|| {
+                let x = x as f64;
+                Rectangle::new([(x - 0.38, below), (x + 0.38, below + c)], colour.filled())
+            })
+        });
+        chart
+            .draw_series(series)?
+            .label(format!("degree {}", n + 1))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+    }
+    let ticks = points.iter().enumerate().filter(|(_, (_, i))| i.rank.mean.is_finite()).map(|(x, (_, i))| {
+        let x = x as f64;
+        PathElement::new(vec![(x - 0.45, i.rank.mean), (x + 0.45, i.rank.mean)], BLACK.stroke_width(2))
+    });
+    chart
+        .draw_series(ticks)?
+        .label("rank r")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
