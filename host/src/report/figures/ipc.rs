@@ -24,7 +24,7 @@ pub fn figures(_table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
     let sfx = layout.title_suffix();
     let mut out = Vec::new();
     let title = format!("Information processing capacity by degree{sfx}");
-    let width = (160 + 46 * points.len() as u32).clamp(520, 2400);
+    let width = (200 + 70 * points.len() as u32).clamp(560, 3000);
     let svg = render(width, 480, &title, |root| bars(root, &points))?;
     out.push(Figure {
         file: format!("{FOLDER}/ipc_by_degree{}.svg", layout.suffix),
@@ -68,11 +68,22 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
         .map(|(_, i)| i.total.mean.max(i.rank.mean))
         .filter(|v| v.is_finite())
         .fold(1.0, f64::max)
-        * 1.08;
-    let labels: Vec<String> = points.iter().map(|(p, _)| short_label(p)).collect();
+        * 1.45; // room for the legend above the bars
+    // Short tick labels: "A/τ" on an (A, τ) grid, the point's values otherwise.
+    let paper_axes = points.iter().all(|(p, _)| p.point.len() == 2 && p.slice_label().is_empty());
+    let labels: Vec<String> = points
+        .iter()
+        .map(|(p, _)| {
+            if paper_axes {
+                format!("{}/{}", num(p.amplitude), num(p.tau))
+            } else {
+                short_label(p)
+            }
+        })
+        .collect();
     let mut chart = ChartBuilder::on(root)
         .margin(10)
-        .x_label_area_size(70)
+        .x_label_area_size(48)
         .y_label_area_size(56)
         .build_cartesian_2d(-0.5f64..points.len() as f64 - 0.5, 0f64..top)?;
     chart
@@ -87,7 +98,8 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
                 String::new()
             }
         })
-        .x_label_style(("sans-serif", 11).into_font().transform(FontTransform::Rotate90))
+        .x_label_style(("sans-serif", 11))
+        .x_desc(if paper_axes { "A / τ (s)" } else { "grid point" })
         .y_desc("capacity")
         .label_style(("sans-serif", 12))
         .draw()?;
