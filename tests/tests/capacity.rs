@@ -57,7 +57,10 @@ fn run(name: &str, text: &str) -> (Value, Value) {
         String::from_utf8_lossy(&result.stderr)
     );
     let stdout = String::from_utf8_lossy(&result.stdout);
-    assert!(stdout.contains("C_tot = "), "console line missing: {stdout}");
+    assert!(
+        stdout.contains("C_tot = "),
+        "console line missing: {stdout}"
+    );
     let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
     let record: Value = serde_json::from_str(log.lines().next().unwrap()).unwrap();
     assert_eq!(record["status"], "ok", "{record}");
@@ -88,7 +91,10 @@ fn delay_line_capacity_is_its_taps_all_degree_one_one_per_delay() {
     let by_degree = list(&ipc["by_degree"]);
     assert!((by_degree[0] - 64.0).abs() < 1e-6 && by_degree[1..].iter().all(|&c| c == 0.0));
     let depth = list(&ipc["by_depth"]);
-    assert!(depth[..64].iter().all(|c| (c - 1.0).abs() < 1e-6), "{depth:?}");
+    assert!(
+        depth[..64].iter().all(|c| (c - 1.0).abs() < 1e-6),
+        "{depth:?}"
+    );
     assert!(depth[64..].iter().all(|&c| c == 0.0));
     assert!(within_rank(&ipc));
 }
@@ -99,7 +105,10 @@ fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
     let (ipc, _) = run("linear", &text);
     let (total, r) = (f(&ipc["total"]), f(&ipc["rank"]));
     assert_eq!(r, 8.0);
-    assert!(total >= 0.97 * r && within_rank(&ipc), "C_tot = {total}, r = {r}");
+    assert!(
+        total >= 0.97 * r && within_rank(&ipc),
+        "C_tot = {total}, r = {r}"
+    );
     let higher: f64 = list(&ipc["by_degree"])[1..].iter().sum();
     assert!(higher < 0.02, "degree ≥ 2: {higher}");
 }
@@ -151,10 +160,20 @@ fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task()
         let d_max = single.len().min(51);
         for d in 0..d_max {
             let diff = single[d] - mf_n[d];
-            assert!(diff.abs() <= 0.08, "degree {}, delay {d}: IPC {} vs MF {}", n + 1, single[d], mf_n[d]);
+            assert!(
+                diff.abs() <= 0.08,
+                "degree {}, delay {d}: IPC {} vs MF {}",
+                n + 1,
+                single[d],
+                mf_n[d]
+            );
         }
         let (a, b): (f64, f64) = (single[..d_max].iter().sum(), mf_n[..d_max].iter().sum());
-        assert!((a - b).abs() <= 0.05 * b + 0.1, "degree {}: Σ IPC {a} vs Σ MF {b}", n + 1);
+        assert!(
+            (a - b).abs() <= 0.05 * b + 0.1,
+            "degree {}: Σ IPC {a} vs Σ MF {b}",
+            n + 1
+        );
     }
 }
 
@@ -162,15 +181,25 @@ fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task()
 fn plain_chi2_rule_breaks_the_rank_bound_where_the_robust_rule_holds() {
     // The check above would catch the plain rule: on the same ESN it reports
     // C_tot above N = r beyond its noise.
-    let text = scenario("esn", ESN, ESN_DRIVE, "\"x[0..100]\"", "threshold = \"chi2\"");
+    let text = scenario(
+        "esn",
+        ESN,
+        ESN_DRIVE,
+        "\"x[0..100]\"",
+        "threshold = \"chi2\"",
+    );
     let (ipc, _) = run("esn-chi2", &text);
-    assert!(!within_rank(&ipc), "plain χ²: C_tot = {} (r = {})", ipc["total"], ipc["rank"]);
+    assert!(
+        !within_rank(&ipc),
+        "plain χ²: C_tot = {} (r = {})",
+        ipc["total"],
+        ipc["rank"]
+    );
 }
 
 #[test]
 fn cc_arm_capacity_stays_within_its_rank() {
-    let text = format!(
-        r#"seed = 2018
+    let text = r#"seed = 2018
 [model]
 plugin = "cc-arm"
 [input]
@@ -189,11 +218,17 @@ nodes = ["tip[0..9]"]
 plugin = "narma"
 [capacity]
 max_degree = 5
-"#
-    );
-    let (ipc, _) = run("cc-arm", &text);
+"#;
+    let (ipc, _) = run("cc-arm", text);
     let (total, r) = (f(&ipc["total"]), f(&ipc["rank"]));
-    eprintln!("cc-arm (6, 1): C_tot = {total:.2}, r = {r}, by degree {:.2?}", list(&ipc["by_degree"]));
-    assert!(within_rank(&ipc), "C_tot = {total} > r = {r} + {}", ipc["noise"]);
+    eprintln!(
+        "cc-arm (6, 1): C_tot = {total:.2}, r = {r}, by degree {:.2?}",
+        list(&ipc["by_degree"])
+    );
+    assert!(
+        within_rank(&ipc),
+        "C_tot = {total} > r = {r} + {}",
+        ipc["noise"]
+    );
     assert!(total > 0.2 * r, "the arm computes: C_tot = {total}");
 }

@@ -64,7 +64,12 @@ pub fn terms(degree: usize, depth: usize) -> Vec<Term> {
 /// Call `emit` with every way to place `remaining` degrees on distinct
 /// delays below `limit`, each factor at a larger delay than those in
 /// `chosen`.
-fn spread(remaining: usize, limit: usize, chosen: &mut Vec<Factor>, emit: &mut dyn FnMut(&[Factor])) {
+fn spread(
+    remaining: usize,
+    limit: usize,
+    chosen: &mut Vec<Factor>,
+    emit: &mut dyn FnMut(&[Factor]),
+) {
     if remaining == 0 {
         emit(chosen);
         return;
@@ -111,6 +116,9 @@ mod tests {
             labels.dedup();
             assert_eq!(labels.len(), all.len());
         }
-        assert_eq!(terms(2, 1).iter().map(Term::label).collect::<Vec<_>>(), ["P2(k-1)", "P1(k-0)·P1(k-1)"]);
+        assert_eq!(
+            terms(2, 1).iter().map(Term::label).collect::<Vec<_>>(),
+            ["P2(k-1)", "P1(k-0)·P1(k-1)"]
+        );
     }
 }

@@ -60,7 +60,11 @@ pub fn report(repeats: usize) -> Vec<String> {
     let mut lines = vec![format!(
         "capacity analysis, paper-sized trial (91 node columns, T = 4500 rows, degree ≤ 5), one core, best of {repeats}:"
     )];
-    for rule in [super::Threshold::Robust, super::Threshold::Chi2, super::Threshold::Surrogate] {
+    for rule in [
+        super::Threshold::Robust,
+        super::Threshold::Chi2,
+        super::Threshold::Surrogate,
+    ] {
         let spec = CapacitySpec {
             threshold: rule,
             ..CapacitySpec::default()

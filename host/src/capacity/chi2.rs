@@ -111,7 +111,11 @@ mod tests {
         assert!((upper_quantile(100.0, 0.05) - 124.342).abs() < 1e-2);
         assert!((upper_quantile(10.0, 0.01) - 23.209).abs() < 1e-2);
         // Wilson–Hilferty is accurate to ~0.1 at k = 90.
-        assert!((upper_quantile(90.0, 1e-4) - 148.75).abs() < 0.3, "{}", upper_quantile(90.0, 1e-4));
+        assert!(
+            (upper_quantile(90.0, 1e-4) - 148.75).abs() < 0.3,
+            "{}",
+            upper_quantile(90.0, 1e-4)
+        );
         for (k, p) in [(1.0, 0.3), (7.0, 1e-3), (90.0, 1e-4), (400.0, 1e-6)] {
             assert!((survival(k, upper_quantile(k, p)) / p - 1.0).abs() < 1e-6);
         }

@@ -17,7 +17,13 @@ pub fn lines(ipcs: &[&Ipc]) -> Vec<String> {
     let nodes = first.nodes as f64;
     let degrees = first.by_degree.len();
     let split: Vec<String> = (0..degrees)
-        .map(|n| format!("{}: {:.2}", n + 1, mean(ipcs.iter().map(|i| i.by_degree[n]))))
+        .map(|n| {
+            format!(
+                "{}: {:.2}",
+                n + 1,
+                mean(ipcs.iter().map(|i| i.by_degree[n]))
+            )
+        })
         .collect();
     vec![
         format!(

@@ -41,7 +41,9 @@ mod tests {
         let t = Table::new(&u, 3);
         let s = 2.0 * u[15000] - 1.0;
         assert!((t.degree(2)[15000] - 5f64.sqrt() * 0.5 * (3.0 * s * s - 1.0)).abs() < 1e-12);
-        assert!((t.degree(3)[15000] - 7f64.sqrt() * 0.5 * (5.0 * s.powi(3) - 3.0 * s)).abs() < 1e-12);
+        assert!(
+            (t.degree(3)[15000] - 7f64.sqrt() * 0.5 * (5.0 * s.powi(3) - 3.0 * s)).abs() < 1e-12
+        );
         // Trapezoid means over the uniform grid: E[P̃_n P̃_m] = δ_nm.
         let mean = |f: &dyn Fn(usize) -> f64| {
             let n = u.len();

@@ -28,7 +28,8 @@ fn build(table: &Table, term: &Term, first: usize, z: &mut DMatrix<f64>, c: usiz
     let rows = z.nrows();
     // Columns are contiguous: work on the plain slice so the loops vectorize.
     let col = &mut z.as_mut_slice()[c * rows..(c + 1) * rows];
-    let window = |f: &super::basis::Factor| &table.degree(f.degree)[first - f.delay..first - f.delay + rows];
+    let window =
+        |f: &super::basis::Factor| &table.degree(f.degree)[first - f.delay..first - f.delay + rows];
     let (head, rest) = term.factors.split_first().expect("a term has a factor");
     col.copy_from_slice(window(head));
     for f in rest {
@@ -130,10 +131,13 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
                     .collect();
                 let beta = &basis.qt * &z;
                 let estimates: Vec<Estimate> = (0..chunk.len())
-                    .map(|c| Estimate::new(ratio(beta.column(c).norm_squared(), norms[c]), rows, rank))
+                    .map(|c| {
+                        Estimate::new(ratio(beta.column(c).norm_squared(), norms[c]), rows, rank)
+                    })
                     .collect();
                 let significant = tester.significant(&basis, &z, &beta, &estimates, n);
-                for ((term, estimate), significant) in chunk.iter().zip(estimates).zip(significant) {
+                for ((term, estimate), significant) in chunk.iter().zip(estimates).zip(significant)
+                {
                     evaluated += 1;
                     by_degree_raw[n - 1] += estimate.raw;
                     if term.is_single_delay() {
@@ -154,7 +158,18 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
             }
         }
     }
-    summarize(spec, &tester, rows, x.ncols(), rank, hits, by_degree_raw, single, depth_reached, evaluated)
+    summarize(
+        spec,
+        &tester,
+        rows,
+        x.ncols(),
+        rank,
+        hits,
+        by_degree_raw,
+        single,
+        depth_reached,
+        evaluated,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]

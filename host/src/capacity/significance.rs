@@ -72,7 +72,7 @@ impl Estimate {
 
 impl Tester {
     pub fn new(rule: Threshold, basis: &Basis, p_value: f64) -> Tester {
-        let mut rng = Xoshiro256StarStar::seed_from_u64(0x5a77_e27);
+        let mut rng = Xoshiro256StarStar::seed_from_u64(0x05a7_7e27);
         let g = DMatrix::from_fn(basis.rank(), PROBES, |_, _| {
             if rng.next_u64() >> 63 == 0 {
                 -1.0
@@ -85,7 +85,9 @@ impl Tester {
             quantile: upper_quantile(basis.rank().max(1) as f64, p_value),
             surrogate: Vec::new(),
             quantiles: if rule == Threshold::Robust {
-                (1..=basis.rank()).map(|k| upper_quantile(k as f64, p_value)).collect()
+                (1..=basis.rank())
+                    .map(|k| upper_quantile(k as f64, p_value))
+                    .collect()
             } else {
                 Vec::new()
             },
@@ -114,7 +116,10 @@ impl Tester {
                 let limit = self.surrogate[degree - 1];
                 estimates.iter().map(|e| e.raw >= limit).collect()
             }
-            Threshold::Chi2 => estimates.iter().map(|e| t * e.raw >= self.quantile).collect(),
+            Threshold::Chi2 => estimates
+                .iter()
+                .map(|e| t * e.raw >= self.quantile)
+                .collect(),
             Threshold::Robust => self.robust(basis, z, beta, estimates),
         }
     }

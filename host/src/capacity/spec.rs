@@ -134,7 +134,10 @@ impl CapacitySpec {
             return bad("patience", "must be at least 1".into());
         }
         if !(self.p_value > 0.0 && self.p_value < 1.0) {
-            return bad("p_value", format!("must be in (0, 1), got {}", self.p_value));
+            return bad(
+                "p_value",
+                format!("must be in (0, 1), got {}", self.p_value),
+            );
         }
         if self.threshold == Threshold::Surrogate && !(1..=100_000).contains(&self.surrogates) {
             return bad(
@@ -149,7 +152,10 @@ impl CapacitySpec {
             );
         }
         if self.strongest > 10_000 {
-            return bad("strongest", format!("at most 10000, got {}", self.strongest));
+            return bad(
+                "strongest",
+                format!("at most 10000, got {}", self.strongest),
+            );
         }
         Ok(())
     }

@@ -42,7 +42,11 @@ fn run(spec: &CapacitySpec, u: &[f64], x: &DMatrix<f64>) -> Ipc {
 /// list every significant term).
 fn sum_where(ipc: &Ipc, keep: impl Fn(&StrongTerm) -> bool) -> f64 {
     assert!(ipc.strongest.len() == ipc.significant, "list every term");
-    ipc.strongest.iter().filter(|t| keep(t)).map(|t| t.capacity).sum()
+    ipc.strongest
+        .iter()
+        .filter(|t| keep(t))
+        .map(|t| t.capacity)
+        .sum()
 }
 
 fn all_terms(threshold: Threshold) -> CapacitySpec {
@@ -59,10 +63,18 @@ fn delay_line_has_capacity_one_at_each_tap_and_nothing_else() {
     let x = nodes(taps, |k, i| u[k.saturating_sub(i)]);
     let ipc = run(&spec(Threshold::Robust), &u, &x);
     assert_eq!(ipc.rank, taps);
-    assert!((ipc.total - taps as f64).abs() < 1e-6, "C_tot = {}", ipc.total);
+    assert!(
+        (ipc.total - taps as f64).abs() < 1e-6,
+        "C_tot = {}",
+        ipc.total
+    );
     assert!((ipc.by_degree[0] - taps as f64).abs() < 1e-6);
     for d in 0..taps {
-        assert!((ipc.by_depth[d] - 1.0).abs() < 1e-6, "depth {d}: {}", ipc.by_depth[d]);
+        assert!(
+            (ipc.by_depth[d] - 1.0).abs() < 1e-6,
+            "depth {d}: {}",
+            ipc.by_depth[d]
+        );
     }
     assert!(ipc.by_depth[taps..].iter().all(|&c| c == 0.0));
     assert!(ipc.total <= ipc.rank as f64 + ipc.noise);
@@ -84,8 +96,17 @@ fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
     let ipc = run(&spec(Threshold::Robust), &u, &x);
     let r = ipc.rank as f64;
     assert_eq!(ipc.rank, poles.len());
-    assert!(ipc.total >= 0.97 * r && ipc.total <= r + ipc.noise, "C_tot = {} (r = {r}, noise {})", ipc.total, ipc.noise);
-    assert!(ipc.by_degree[1..].iter().sum::<f64>() < 0.02, "{:?}", ipc.by_degree);
+    assert!(
+        ipc.total >= 0.97 * r && ipc.total <= r + ipc.noise,
+        "C_tot = {} (r = {r}, noise {})",
+        ipc.total,
+        ipc.noise
+    );
+    assert!(
+        ipc.by_degree[1..].iter().sum::<f64>() < 0.02,
+        "{:?}",
+        ipc.by_degree
+    );
 }
 
 #[test]
@@ -100,7 +121,10 @@ fn a_cross_term_node_has_capacity_one_for_that_term_only() {
     let mut found: Vec<String> = ipc.strongest.iter().map(|t| t.label.clone()).collect();
     found.sort();
     assert_eq!(found, ["P1(k-1)·P1(k-2)", "P2(k-0)"], "{:?}", ipc.strongest);
-    assert!(ipc.strongest.iter().all(|t| (t.capacity - 1.0).abs() < 1e-9));
+    assert!(ipc
+        .strongest
+        .iter()
+        .all(|t| (t.capacity - 1.0).abs() < 1e-9));
     assert!((ipc.total - 2.0).abs() < 1e-9);
     assert!((ipc.by_degree[1] - 2.0).abs() < 1e-9);
 }
@@ -115,8 +139,16 @@ fn pure_noise_stays_below_the_false_positive_budget() {
         assert_eq!(ipc.rank, 50);
         // Expected false positives: p × functions × a capacity at the threshold.
         let budget = (spec(rule).p_value * ipc.functions_evaluated as f64).max(1.0) * 0.05;
-        assert!(ipc.total <= budget, "{rule:?}: C_tot = {} > {budget}", ipc.total);
-        assert!(ipc.total_raw > 1.0, "the raw sum holds the noise: {}", ipc.total_raw);
+        assert!(
+            ipc.total <= budget,
+            "{rule:?}: C_tot = {} > {budget}",
+            ipc.total
+        );
+        assert!(
+            ipc.total_raw > 1.0,
+            "the raw sum holds the noise: {}",
+            ipc.total_raw
+        );
     }
 }
 
@@ -126,9 +158,17 @@ fn pure_noise_stays_below_the_false_positive_budget() {
 fn two_delay_features(u: &[f64], n: usize) -> DMatrix<f64> {
     let mut rng = Xoshiro256StarStar::seed_from_u64(5);
     let w: Vec<[f64; 3]> = (0..n)
-        .map(|_| [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0), rng.uniform(-1.0, 1.0)])
+        .map(|_| {
+            [
+                rng.uniform(-2.0, 2.0),
+                rng.uniform(-2.0, 2.0),
+                rng.uniform(-1.0, 1.0),
+            ]
+        })
         .collect();
-    nodes(n, |k, i| (w[i][0] * s(u, k, 0) + w[i][1] * s(u, k, 1) + w[i][2]).tanh())
+    nodes(n, |k, i| {
+        (w[i][0] * s(u, k, 0) + w[i][1] * s(u, k, 1) + w[i][2]).tanh()
+    })
 }
 
 #[test]
@@ -141,15 +181,29 @@ fn uncorrelated_but_dependent_terms_fool_the_plain_chi2_rule_but_not_the_robust_
     let spurious_robust = sum_where(&robust, older);
     let spurious_chi2 = sum_where(&chi2, older);
     // The true capacity of every term with a delay ≥ 2 is 0.
-    assert!(spurious_robust < 0.3, "robust: {spurious_robust} on zero-capacity terms");
-    assert!(spurious_chi2 > 3.0, "plain χ² should fail here: {spurious_chi2}");
+    assert!(
+        spurious_robust < 0.3,
+        "robust: {spurious_robust} on zero-capacity terms"
+    );
+    assert!(
+        spurious_chi2 > 3.0,
+        "plain χ² should fail here: {spurious_chi2}"
+    );
     let r = robust.rank as f64;
-    assert!(robust.total <= r + robust.noise, "C_tot = {} > r = {r} + {}", robust.total, robust.noise);
+    assert!(
+        robust.total <= r + robust.noise,
+        "C_tot = {} > r = {r} + {}",
+        robust.total,
+        robust.noise
+    );
     // The real part: the 2 + 3 + 4 + 5 + 6 = 20 polynomials of
     // (s_k, s_{k−1}) up to degree 5, each held almost exactly by 60 smooth
     // features, are all found.
     let kept = robust.total - spurious_robust;
-    assert!((19.5..=20.0 + robust.noise).contains(&kept), "robust keeps {kept} of the 20 real terms");
+    assert!(
+        (19.5..=20.0 + robust.noise).contains(&kept),
+        "robust keeps {kept} of the 20 real terms"
+    );
 }
 
 /// A scenario around the delay line with `section` as its `[capacity]`.
@@ -159,7 +213,8 @@ fn parse(section: &str) -> Result<crate::scenario::Scenario, String> {
          [drive]\ninputs = [\"u\"]\namplitude = 1.0\n[timing]\ntau = 1.0\n[readout]\nnodes = [\"y\"]\n\
          [phases]\nwashout = 50\ntrain = 100\neval = 100\n[[task]]\nplugin = \"narma\"\n[capacity]\n{section}\n"
     );
-    crate::scenario::Scenario::parse(std::path::Path::new("s.toml"), &text).map_err(|e| e.to_string())
+    crate::scenario::Scenario::parse(std::path::Path::new("s.toml"), &text)
+        .map_err(|e| e.to_string())
 }
 
 #[test]

@@ -63,7 +63,9 @@ plugin = "narma"
 
 pub fn run(args: Args) -> CliResult {
     if args.capacity {
-        crate::capacity::bench::report(3).iter().for_each(|l| println!("{l}"));
+        crate::capacity::bench::report(3)
+            .iter()
+            .for_each(|l| println!("{l}"));
         return Ok(ExitCode::SUCCESS);
     }
     let cores = args

@@ -45,7 +45,10 @@ pub fn aggregate(ok: &[&TrialRecord]) -> Option<IpcAgg> {
 
 /// The points that have an analysis.
 pub fn points(t: &Table) -> Vec<(&PointAgg, &IpcAgg)> {
-    t.points.iter().filter_map(|p| p.ipc.as_ref().map(|i| (p, i))).collect()
+    t.points
+        .iter()
+        .filter_map(|p| p.ipc.as_ref().map(|i| (p, i)))
+        .collect()
 }
 
 /// `## Information processing capacity`: a table per point (nothing when
@@ -70,7 +73,11 @@ pub fn section(s: &mut String, t: &Table) {
     );
     let _ = writeln!(s, "|---|---|---|---|{}---|---|", "---|".repeat(degrees));
     for (p, i) in rows {
-        let split: Vec<String> = i.by_degree.iter().map(|c| format!("{:.2}", c.mean)).collect();
+        let split: Vec<String> = i
+            .by_degree
+            .iter()
+            .map(|c| format!("{:.2}", c.mean))
+            .collect();
         let _ = writeln!(
             s,
             "| {} | {:.2} ± {:.2} | {:.1} | {:.3} | {} | {:.0} % | {:.0} |",

@@ -54,7 +54,9 @@ pub fn figures(_table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
         out.push(Figure {
             file: format!("{FOLDER}/ipc_ratio_map{}.svg", layout.suffix),
             title,
-            description: "heat map of the mean share of the node rank that the capacity uses, C_tot / r".into(),
+            description:
+                "heat map of the mean share of the node rank that the capacity uses, C_tot / r"
+                    .into(),
             svg,
         });
     }
@@ -62,15 +64,21 @@ pub fn figures(_table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
 }
 
 fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
-    let degrees = points.iter().map(|(_, i)| i.by_degree.len()).max().unwrap_or(0);
+    let degrees = points
+        .iter()
+        .map(|(_, i)| i.by_degree.len())
+        .max()
+        .unwrap_or(0);
     let top = points
         .iter()
         .map(|(_, i)| i.total.mean.max(i.rank.mean))
         .filter(|v| v.is_finite())
         .fold(1.0, f64::max)
         * 1.45; // room for the legend above the bars
-    // Short tick labels: "A/τ" on an (A, τ) grid, the point's values otherwise.
-    let paper_axes = points.iter().all(|(p, _)| p.point.len() == 2 && p.slice_label().is_empty());
+                // Short tick labels: "A/τ" on an (A, τ) grid, the point's values otherwise.
+    let paper_axes = points
+        .iter()
+        .all(|(p, _)| p.point.len() == 2 && p.slice_label().is_empty());
     let labels: Vec<String> = points
         .iter()
         .map(|(p, _)| {
@@ -99,7 +107,11 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
             }
         })
         .x_label_style(("sans-serif", 11))
-        .x_desc(if paper_axes { "A / τ (s)" } else { "grid point" })
+        .x_desc(if paper_axes {
+            "A / τ (s)"
+        } else {
+            "grid point"
+        })
         .y_desc("capacity")
         .label_style(("sans-serif", 12))
         .draw()?;
@@ -118,10 +130,17 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
             .label(format!("degree {}", n + 1))
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
     }
-    let ticks = points.iter().enumerate().filter(|(_, (_, i))| i.rank.mean.is_finite()).map(|(x, (_, i))| {
-        let x = x as f64;
-        PathElement::new(vec![(x - 0.45, i.rank.mean), (x + 0.45, i.rank.mean)], BLACK.stroke_width(2))
-    });
+    let ticks = points
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, i))| i.rank.mean.is_finite())
+        .map(|(x, (_, i))| {
+            let x = x as f64;
+            PathElement::new(
+                vec![(x - 0.45, i.rank.mean), (x + 0.45, i.rank.mean)],
+                BLACK.stroke_width(2),
+            )
+        });
     chart
         .draw_series(ticks)?
         .label("rank r")
