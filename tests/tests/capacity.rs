@@ -7,63 +7,21 @@
 
 mod common;
 
-use common::{build, tempdir};
 use serde_json::Value;
-use std::process::Command;
 
 /// A one-trial scenario at the paper's phases with a `[capacity]` section.
 fn scenario(model: &str, params: &str, drive: &str, nodes: &str, capacity: &str) -> String {
-    format!(
-        r#"seed = 11
-[model]
-plugin = "{model}"
-parameters = {{ {params} }}
-[input]
-plugin = "random-input"
-[drive]
-{drive}
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = [{nodes}]
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-[capacity]
-{capacity}
-"#
-    )
+    let tail = format!("[capacity]\n{capacity}\n");
+    common::reservoir_scenario(model, params, drive, nodes, "\"auto\"", &tail)
 }
 
 /// Run and return the one record's `ipc` and the whole record.
 fn run(name: &str, text: &str) -> (Value, Value) {
-    let (physrc, oracles) = build();
-    let dir = tempdir(&format!("capacity-{name}"));
-    let file = dir.join("scenario.toml");
-    std::fs::write(&file, text).unwrap();
-    let out = dir.join("out");
-    let result = Command::new(physrc)
-        .arg("run")
-        .arg(&file)
-        .arg("--output")
-        .arg(&out)
-        .env("PHYSRC_PLUGIN_PATH", oracles)
-        .output()
-        .expect("physrc runs");
-    assert!(
-        result.status.success(),
-        "physrc run failed: {}",
-        String::from_utf8_lossy(&result.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&result.stdout);
+    let (record, stdout) = common::run_one(&format!("capacity-{name}"), text);
     assert!(
         stdout.contains("C_tot = "),
         "console line missing: {stdout}"
     );
-    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
-    let record: Value = serde_json::from_str(log.lines().next().unwrap()).unwrap();
-    assert_eq!(record["status"], "ok", "{record}");
     (record["ipc"].clone(), record)
 }
 
@@ -199,27 +157,10 @@ fn plain_chi2_rule_breaks_the_rank_bound_where_the_robust_rule_holds() {
 
 #[test]
 fn cc_arm_capacity_stays_within_its_rank() {
-    let text = r#"seed = 2018
-[model]
-plugin = "cc-arm"
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["pressure[0]", "pressure[1]", "pressure[2]"]
-amplitude = 6.0
-offset = 100e3
-unit = 100e3
-[timing]
-tau = 1.0
-samples_per_step = 10
-[readout]
-nodes = ["tip[0..9]"]
-[[task]]
-plugin = "narma"
-[capacity]
-max_degree = 5
-"#;
-    let (ipc, _) = run("cc-arm", text);
+    // The shipped one-point scenario of the paper's Fig. 3 case, plus the analysis.
+    let file = common::workspace_root().join("scenarios/cc-arm-a6-tau1.toml");
+    let text = std::fs::read_to_string(file).unwrap() + "\n[capacity]\nmax_degree = 5\n";
+    let (ipc, _) = run("cc-arm", &text);
     let (total, r) = (f(&ipc["total"]), f(&ipc["rank"]));
     eprintln!(
         "cc-arm (6, 1): C_tot = {total:.2}, r = {r}, by degree {:.2?}",

@@ -5,64 +5,16 @@
 
 mod common;
 
-use common::{build, tempdir};
 use serde_json::Value;
-use std::process::Command;
-
-const NARMA_NAMES: &str = r#"names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]"#;
 
 /// A scenario around a model, with NARMA and Legendre tasks.
 fn scenario(model: &str, model_params: &str, drive: &str, nodes: &str, lambda: &str) -> String {
-    format!(
-        r#"seed = 11
-[model]
-plugin = "{model}"
-parameters = {{ {model_params} }}
-[input]
-plugin = "random-input"
-[drive]
-{drive}
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = [{nodes}]
-lambda = {lambda}
-[[task]]
-plugin = "narma"
-{NARMA_NAMES}
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-"#
-    )
+    common::reservoir_scenario(model, model_params, drive, nodes, lambda, "")
 }
 
 /// Run a scenario and return its one trial record.
 fn run(name: &str, text: &str) -> Value {
-    let (physrc, oracles) = build();
-    let dir = tempdir(&format!("ground-truth-{name}"));
-    let file = dir.join("scenario.toml");
-    std::fs::write(&file, text).unwrap();
-    let out = dir.join("out");
-    let result = Command::new(physrc)
-        .arg("run")
-        .arg(&file)
-        .arg("--output")
-        .arg(&out)
-        .arg("--quiet")
-        .env("PHYSRC_PLUGIN_PATH", oracles)
-        .output()
-        .expect("physrc runs");
-    assert!(
-        result.status.success(),
-        "physrc run failed: {}",
-        String::from_utf8_lossy(&result.stderr)
-    );
-    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
-    let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
-    assert_eq!(record["status"], "ok", "{record}");
-    record
+    common::run_one(&format!("ground-truth-{name}"), text).0
 }
 
 fn capacity(record: &Value, field: &str) -> Vec<f64> {

@@ -86,6 +86,67 @@ pub fn physrc(args: &[&std::ffi::OsStr]) -> Output {
         .expect("physrc runs")
 }
 
+/// A one-trial scenario at the paper's phases around a model read with
+/// `nodes`, with NARMA2..10 and Legendre (degrees 10 × delays 51) tasks;
+/// `tail` is appended (e.g. a `[capacity]` section).
+pub fn reservoir_scenario(
+    model: &str,
+    model_params: &str,
+    drive: &str,
+    nodes: &str,
+    lambda: &str,
+    tail: &str,
+) -> String {
+    format!(
+        r#"seed = 11
+[model]
+plugin = "{model}"
+parameters = {{ {model_params} }}
+[input]
+plugin = "random-input"
+[drive]
+{drive}
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = [{nodes}]
+lambda = {lambda}
+[[task]]
+plugin = "narma"
+names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+{tail}"#
+    )
+}
+
+/// Run one single-trial scenario `text` (written to a fresh folder named
+/// after `name`) with the oracle reservoirs on the plugin path; return its
+/// record, which must be `ok`, and what `physrc run` printed.
+pub fn run_one(name: &str, text: &str) -> (Value, String) {
+    let dir = tempdir(name);
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let result = physrc(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--output".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(
+        result.status.success(),
+        "physrc run failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
+    let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
+    assert_eq!(record["status"], "ok", "{record}");
+    (record, String::from_utf8_lossy(&result.stdout).into_owned())
+}
+
 /// Every record of a trial log, sorted by (point, trial), with the fields
 /// that legitimately differ between runs (wall-clock timings) removed.
 pub fn records(dir: &Path) -> Vec<Value> {
