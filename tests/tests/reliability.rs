@@ -266,7 +266,7 @@ fn every_broken_scenario_gets_one_clear_line() {
         report.push_str(&stderr);
     }
     // The unknown plugin's message lists what was found and the likely id.
-    assert!(report.contains("found: cc-arm, cog-arm, delay-line, esn, flaky, legendre, narma, narma2-regressors, noise, random-input"), "{report}");
+    assert!(report.contains("found: cc-arm, cog-arm, cross-term, delay-line, esn, flaky, legendre, linear, narma, narma2-regressors, noise, random-input"), "{report}");
     assert!(report.contains("did you mean 'delay-line'?"), "{report}");
     assert!(
         !dir.join("out").exists(),
