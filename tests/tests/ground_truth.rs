@@ -83,15 +83,20 @@ fn target<'a>(record: &'a Value, name: &str) -> &'a Value {
         .expect("target present")
 }
 
-#[test]
-fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
-    let text = scenario(
+/// The 64-tap delay line read whole, λ by cross-validation.
+fn delay_line() -> String {
+    scenario(
         "delay-line",
         "taps = 64",
         "inputs = [\"u\"]\namplitude = 1.0",
         "\"y\"",
         "\"auto\"",
-    );
+    )
+}
+
+#[test]
+fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
+    let text = delay_line();
     let record = run("delay-line", &text);
     let c = capacity(&record, "capacity");
     assert!((c[0] - 51.0).abs() < 0.01, "C_1 = {}", c[0]);
@@ -103,13 +108,7 @@ fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
 fn delay_line_without_washout_still_recalls_51_delays() {
     // Every reservoir and target starts from the same zero history, so the
     // first 50 steps need no washout to be recalled exactly.
-    let text = scenario(
-        "delay-line",
-        "taps = 64",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"y\"",
-        "\"auto\"",
-    ) + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n";
+    let text = delay_line() + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n";
     let record = run("delay-line-washout-0", &text);
     let c = capacity(&record, "capacity");
     assert_eq!(format!("{:.3}", c[0]), "51.000", "C_1 = {}", c[0]);

@@ -155,15 +155,27 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
         }
     }
     if p.lines.len() > 1 {
-        chart
-            .configure_series_labels()
-            .border_style(RGBColor(160, 160, 160))
-            .background_style(WHITE.mix(0.85))
-            .label_font(("sans-serif", 11))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        legend_box(&mut chart, 11)?;
     }
     Ok(())
+}
+
+/// The legend of the labelled series of `chart`, framed, at the upper right.
+pub fn legend_box<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font: u32,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .border_style(RGBColor(160, 160, 160))
+        .background_style(WHITE.mix(0.85))
+        .label_font(("sans-serif", font))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// About `count` round tick values covering [lo, hi].

@@ -193,13 +193,7 @@ fn panel(
         }
     }
     if legend {
-        chart
-            .configure_series_labels()
-            .border_style(RGBColor(160, 160, 160))
-            .background_style(WHITE.mix(0.85))
-            .label_font(("sans-serif", 10))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        super::lines::legend_box(&mut chart, 10)?;
     }
     Ok(())
 }
