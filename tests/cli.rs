@@ -263,6 +263,25 @@ fn stop_times_are_whole_steps_within_the_budget_and_may_be_negative_values() {
         (&["--stop-time=-1", "--step", "1"], "error: --stop-time: must be a finite number >= 0, got -1"),
         (&["--stop-time", "1", "--step", "-0.5"], "error: --step: must be a finite number > 0, got -0.5"),
     ];
+    let others: [(&[&str], &str); 3] = [
+        (
+            &["check", "delay-line", "--timeout", "-2"],
+            "error: --timeout must be a number of seconds > 0, got -2",
+        ),
+        (
+            &["check", "delay-line", "--timeout", "1e300"],
+            "error: --timeout must be at most 2592000 s (30 days), got 1e300",
+        ),
+        (
+            &["check", "delay-line", "--jobs", "0"],
+            "error: --jobs must be at least 1, got 0",
+        ),
+    ];
+    for (args, want) in others {
+        let out = run_physrc(args.iter().copied());
+        assert_eq!(out.code, Some(2), "{args:?}: {out:?}");
+        assert_eq!(out.stderr.trim_end(), want, "{args:?}");
+    }
     for (args, want) in cases {
         let mut all = vec!["simulate", "delay-line"];
         all.extend_from_slice(args);

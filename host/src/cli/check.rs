@@ -14,7 +14,12 @@ pub struct Args {
     #[arg(required_unless_present = "list")]
     plugin: Option<String>,
     /// Wall-clock limit of one check (s); a check that takes longer fails.
-    #[arg(long, value_name = "SECS", default_value_t = 20.0)]
+    #[arg(
+        long,
+        value_name = "SECS",
+        default_value_t = 20.0,
+        allow_negative_numbers = true
+    )]
     timeout: f64,
     /// Checks run at once (default: the number of CPUs).
     #[arg(long, value_name = "N")]
@@ -43,6 +48,9 @@ pub fn run(args: Args) -> CliResult {
         return Ok(check::run_child(name, args.component.as_deref(), &plugin));
     }
     let timeout = super::args::seconds("--timeout", args.timeout)?;
+    if args.jobs == Some(0) {
+        anyhow::bail!("--jobs must be at least 1, got 0");
+    }
     let options = Options {
         exe: std::env::current_exe().context("cannot find the physrc executable to re-run")?,
         timeout,

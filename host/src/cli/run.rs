@@ -31,7 +31,7 @@ pub struct Args {
     isolate: bool,
     /// Kill a trial that runs longer than this many seconds and record it as
     /// failed (also `[run] trial_timeout`); implies --isolate.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     trial_timeout: Option<f64>,
     /// No progress output.
     #[arg(long, short = 'q')]
@@ -39,6 +39,9 @@ pub struct Args {
 }
 
 pub fn run_cmd(args: Args) -> CliResult {
+    if args.jobs == Some(0) {
+        anyhow::bail!("--jobs must be at least 1, got 0");
+    }
     let scenario = Scenario::load(&args.scenario)?;
     let jobs = args
         .jobs
