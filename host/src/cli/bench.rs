@@ -1,11 +1,17 @@
-//! `physrc bench`: real-time factor (simulated s per wall s, one core) of
-//! model plugins on the paper's random input, through the same host loop a
-//! trial uses, and the projected wall time of the paper's 840-trial sweep.
+//! `physrc bench`: speed and accuracy of model plugins read together. Per
+//! model and hold time τ, on the paper's random input through the same host
+//! loop a trial uses (one core): the real-time factor (simulated s per wall
+//! s), the integrator's steps and right-hand-side evaluations per simulated
+//! second (when the model reports them as outputs `steps` and `rhs_evals`),
+//! and the worst readout node's error against a reference run at 10⁴×
+//! tighter `tolerance` on the same input (when the model has that
+//! parameter). Then the projected wall time of the paper's 840-trial sweep.
 
 use super::CliResult;
-use crate::experiment::{plan, simulate};
-use crate::plugin::SearchPath;
-use crate::scenario::Scenario;
+use crate::experiment::{plan, simulate, TrialData};
+use crate::plugin::{SearchPath, Start};
+use crate::scenario::{Scenario, MAX_STEPS};
+use anyhow::bail;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -21,18 +27,26 @@ pub struct Args {
     /// Cores the sweep projection assumes (default: this machine's).
     #[arg(long)]
     cores: Option<usize>,
+    /// Skip the reference runs (no accuracy column; ~20× less time).
+    #[arg(long)]
+    no_accuracy: bool,
 }
 
 /// The paper's hold times and the sweep's trials per τ (6 amplitudes × 20).
 const TAUS: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0];
 const TRIALS_PER_TAU: f64 = 120.0;
 const STEPS_PER_TRIAL: f64 = 5000.0;
+/// Readout samples per τ, as in the paper.
+const SAMPLES: usize = 10;
+/// The reference run's tolerance relative to the model's default.
+const REFERENCE_FACTOR: f64 = 1e-4;
 
-fn scenario_text(model: &str, tau: f64, steps: usize) -> String {
+fn scenario_text(model: &str, tau: f64, steps: usize, extra_nodes: &str, params: &str) -> String {
     format!(
         r#"seed = 1
 [model]
 plugin = "{model}"
+parameters = {{ {params} }}
 [input]
 plugin = "random-input"
 [drive]
@@ -42,9 +56,9 @@ offset = 100e3
 unit = 100e3
 [timing]
 tau = {tau}
-samples_per_step = 10
+samples_per_step = {SAMPLES}
 [readout]
-nodes = ["tip[0..9]"]
+nodes = ["tip[0..9]"{extra_nodes}]
 [phases]
 washout = 0
 train = {train}
@@ -57,38 +71,133 @@ plugin = "narma"
     )
 }
 
+/// Worst over the tip nodes of rms(x − x_ref) / std(x_ref) (the metric of
+/// plugins/arm-core/tests/accuracy.rs). `per_sample` nodes per sample, the
+/// first `tips` of them tip coordinates.
+fn worst_node_error(x: &TrialData, r: &TrialData, per_sample: usize, tips: usize) -> f64 {
+    let (a, b) = (&x.nodes, &r.nodes);
+    let mut worst: f64 = 0.0;
+    for j in 0..SAMPLES {
+        for node in 0..tips {
+            let c = j * per_sample + node;
+            let mean = b.column(c).mean();
+            let num: f64 = a
+                .column(c)
+                .iter()
+                .zip(b.column(c).iter())
+                .map(|(x, r)| (x - r).powi(2))
+                .sum();
+            let den: f64 = b.column(c).iter().map(|r| (r - mean).powi(2)).sum();
+            worst = worst.max((num / den).sqrt());
+        }
+    }
+    worst
+}
+
+/// The largest `--seconds` whose shortest-τ run fits a scenario's step limit.
+fn max_seconds() -> f64 {
+    MAX_STEPS as f64 * TAUS[0]
+}
+
 pub fn run(args: Args) -> CliResult {
+    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= max_seconds()) {
+        bail!(
+            "--seconds: simulated seconds per measurement must be a number in (0, {}], got {:?}",
+            max_seconds(),
+            args.seconds
+        );
+    }
     let cores = args
         .cores
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if cores == 0 {
+        bail!("--cores: must be at least 1, got 0");
+    }
     let search = SearchPath::standard(None);
     println!(
-        "real-time factor on the paper's random input (A = 6), one core; {} simulated s each",
+        "paper random input (A = 6, {SAMPLES} samples per τ), one core, {} simulated s per τ; \
+         error: worst of the 90 tip nodes, rms(x − x_ref)/std(x_ref), reference at {REFERENCE_FACTOR:e}× the tolerance",
         args.seconds
     );
     for model in &args.models {
+        let component = search
+            .resolve(model)
+            .map_err(|e| anyhow::anyhow!("{model}: {e}"))?;
+        let desc = component.desc();
+        let counters = desc.variable("steps").is_some() && desc.variable("rhs_evals").is_some();
+        let tolerance = match desc.variable("tolerance").map(|v| &v.start) {
+            Some(Start::F64(v)) if v.len() == 1 => Some(v[0]),
+            _ => None,
+        };
+        let extra = if counters {
+            r#", "steps", "rhs_evals""#
+        } else {
+            ""
+        };
+        let per_sample = 9 + if counters { 2 } else { 0 };
+        println!(
+            "{model:<10} {:>6} {:>12} {:>9} {:>12} {:>12}",
+            "τ (s)", "× real time", "steps/s", "rhs evals/s", "worst error"
+        );
         let mut projected = 0.0;
-        let mut line = format!("{model:<10}");
         for tau in TAUS {
             let steps = ((args.seconds / tau).round() as usize).max(20);
-            let text = scenario_text(model, tau, steps);
-            let scenario = Scenario::parse(Path::new("<bench>"), &text)?;
-            let point = &scenario.points()?[0];
-            let plan = plan(&scenario, point, &search)?;
-            let started = Instant::now();
-            simulate(&plan, 1).map_err(|e| anyhow::anyhow!("{model} at τ = {tau}: {e}"))?;
-            let wall = started.elapsed().as_secs_f64();
-            let rtf = steps as f64 * tau / wall;
-            line.push_str(&format!("  τ={tau}: {rtf:>6.0}×"));
+            let simulated = steps as f64 * tau;
+            let run_with = |params: &str| -> anyhow::Result<(TrialData, f64)> {
+                let text = scenario_text(model, tau, steps, extra, params);
+                let scenario = Scenario::parse(Path::new("<bench>"), &text)?;
+                let point = &scenario.points()?[0];
+                let plan = plan(&scenario, point, &search)?;
+                let started = Instant::now();
+                let data =
+                    simulate(&plan, 1).map_err(|e| anyhow::anyhow!("{model} at τ = {tau}: {e}"))?;
+                Ok((data, started.elapsed().as_secs_f64()))
+            };
+            let (data, wall) = run_with("")?;
+            let rtf = simulated / wall;
             projected += TRIALS_PER_TAU * STEPS_PER_TRIAL * tau / rtf;
+            let last = data.nodes.ncols() - 1;
+            let rows = data.nodes.nrows() - 1;
+            let (steps_s, evals_s) = if counters {
+                (
+                    format!("{:.0}", data.nodes[(rows, last - 1)] / simulated),
+                    format!("{:.0}", data.nodes[(rows, last)] / simulated),
+                )
+            } else {
+                ("n/a".into(), "n/a".into())
+            };
+            let error = match tolerance {
+                Some(tol) if !args.no_accuracy => {
+                    let (reference, _) =
+                        run_with(&format!("tolerance = {:e}", tol * REFERENCE_FACTOR))?;
+                    format!("{:.2e}", worst_node_error(&data, &reference, per_sample, 9))
+                }
+                _ => "n/a".into(),
+            };
+            println!(
+                "{:<10} {tau:>6} {rtf:>12.0} {steps_s:>9} {evals_s:>12} {error:>12}",
+                ""
+            );
         }
-        println!("{line}");
         println!(
-            "{:<10}  paper sweep (840 trials, 6.5e6 simulated s): {:.1} min on 1 core, {:.1} min on {cores} cores",
+            "{:<10} paper sweep (840 trials, 6.5e6 simulated s): {:.1} min on 1 core, {:.1} min on {cores} cores",
             "",
             projected / 60.0,
             projected / 60.0 / cores as f64
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_longest_accepted_run_fits_the_step_limit() {
+        let steps = (max_seconds() / TAUS[0]).round() as usize;
+        assert_eq!(steps, MAX_STEPS);
+        let text = scenario_text("m", TAUS[0], steps, "", "");
+        assert!(text.contains(&format!("eval = {}", steps - steps / 2)));
+    }
 }

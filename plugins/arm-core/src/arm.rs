@@ -172,19 +172,28 @@ impl Arm {
 
     /// Kinetic energy ½ q̇ᵀ M q̇ (J).
     pub fn kinetic_energy(&self) -> f64 {
-        self.dynamics.kinetic_energy(self.q(), self.qdot())
+        self.energies().0
     }
 
     /// Potential energy V_g + V_e + wall energy (J); V_g = −Σ m g·p̄ is 0 at
     /// the base.
     pub fn potential_energy(&self) -> f64 {
-        let t = self.dynamics.terms(self.q(), self.qdot());
-        t.v_gravity
-            + self
-                .q()
-                .iter()
-                .map(|&l| self.springs.energy(l))
-                .sum::<f64>()
+        self.energies().1
+    }
+
+    /// Kinetic and potential energy from one evaluation of the dynamics
+    /// (what the plugin writes after every communication step).
+    pub fn energies(&self) -> (f64, f64) {
+        let (q, qd) = (self.q(), self.qdot());
+        let t = self.dynamics.terms(q, qd);
+        let mut kinetic = 0.0;
+        for i in 0..q.len() {
+            for j in 0..q.len() {
+                kinetic += qd[i] * t.mass[i][j] * qd[j];
+            }
+        }
+        let elastic: f64 = q.iter().map(|&l| self.springs.energy(l)).sum();
+        (0.5 * kinetic, t.v_gravity + elastic)
     }
 
     /// Wall part of the potential energy (J): nonzero only outside [l_min, l_max].

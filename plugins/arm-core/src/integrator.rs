@@ -189,6 +189,10 @@ pub struct Workspace {
     pub err_q: Vect,
     /// Local error estimate of the last step, velocity part.
     pub err_v: Vect,
+    /// Evaluations of the system so far.
+    pub evals: u64,
+    /// Cholesky factorizations so far.
+    pub factorizations: u64,
 }
 
 impl Default for Workspace {
@@ -204,6 +208,8 @@ impl Default for Workspace {
             ddiag: [0.0; MAX_DOF],
             err_q: [0.0; MAX_DOF],
             err_v: [0.0; MAX_DOF],
+            evals: 0,
+            factorizations: 0,
         }
     }
 }
@@ -247,15 +253,19 @@ impl RosenbrockW {
             let mut mz = [0.0; MAX_DOF];
             if i == 0 {
                 sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
+                ws.evals += 1;
                 for k in 0..n {
                     ws.mass_s[k][..n].copy_from_slice(&ws.mass_n[k][..n]);
                     ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
                 }
+                ws.factorizations += 1;
                 cholesky(&ws.mass_s, n, &mut ws.chol_w)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
             } else {
                 sys.eval(&yq, &yv, &mut ws.mass_s, &mut g);
+                ws.evals += 1;
+                ws.factorizations += 1;
                 cholesky(&ws.mass_s, n, &mut ws.chol_s)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 chol_solve(&ws.chol_s, n, &mut g);
@@ -325,6 +335,10 @@ pub struct Stats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
+    /// Evaluations of M, C q̇ and G (one per stage, accepted or not).
+    pub evals: u64,
+    /// Cholesky factorizations (of M at a stage or of the iteration matrix).
+    pub factorizations: u64,
 }
 
 /// Adaptive step-size driver around [`RosenbrockW`].
@@ -366,6 +380,8 @@ impl Integrator {
     pub fn reset(&mut self) {
         self.h = JUMP_STEP;
         self.stats = Stats::default();
+        self.ws.evals = 0;
+        self.ws.factorizations = 0;
     }
 
     /// Advances (q, v) by `duration`. `input_changed` says the forcing changed
@@ -391,10 +407,12 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            match self
+            let result = self
                 .method
-                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1)
-            {
+                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
+            self.stats.evals = self.ws.evals;
+            self.stats.factorizations = self.ws.factorizations;
+            match result {
                 Ok(()) => {}
                 Err(StepFailure::NonFinite) | Err(StepFailure::NotPositiveDefinite)
                     if h > 1e3 * MIN_STEP =>

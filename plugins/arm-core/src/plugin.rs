@@ -82,6 +82,8 @@ const Q: u32 = 201;
 const QDOT: u32 = 202;
 const KINETIC: u32 = 203;
 const POTENTIAL: u32 = 204;
+const STEPS: u32 = 205;
+const RHS_EVALS: u32 = 206;
 
 fn field(p: &mut ArmParams, vr: u32) -> &mut f64 {
     match vr {
@@ -135,6 +137,11 @@ pub fn info(model: Model, id: &str, name: &str, description: &str) -> ComponentI
         Variable::f64("potential_energy", POTENTIAL, Causality::Output, 0.0)
             .unit("J")
             .describe("gravity + elastic + wall energy"),
+        // Cost counters for `physrc bench` (diagnostic; exact in f64 up to 2^53).
+        Variable::f64("steps", STEPS, Causality::Output, 0.0)
+            .describe("accepted internal integrator steps since initialization"),
+        Variable::f64("rhs_evals", RHS_EVALS, Causality::Output, 0.0)
+            .describe("integrator evaluations of M, C q̇ and G since initialization (accepted and rejected steps)"),
     ]);
     ComponentInfo {
         id: id.into(),
@@ -188,8 +195,12 @@ impl ArmInstance {
         vars.f64s_mut(TIP)[..n].copy_from_slice(self.arm.tips());
         vars.f64s_mut(Q)[..n].copy_from_slice(self.arm.q());
         vars.f64s_mut(QDOT)[..n].copy_from_slice(self.arm.qdot());
-        vars.f64s_mut(KINETIC)[0] = self.arm.kinetic_energy();
-        vars.f64s_mut(POTENTIAL)[0] = self.arm.potential_energy();
+        let (kinetic, potential) = self.arm.energies();
+        vars.f64s_mut(KINETIC)[0] = kinetic;
+        vars.f64s_mut(POTENTIAL)[0] = potential;
+        let stats = self.arm.stats();
+        vars.f64s_mut(STEPS)[0] = stats.accepted as f64;
+        vars.f64s_mut(RHS_EVALS)[0] = stats.evals as f64;
     }
 
     pub fn save_state(&self, out: &mut Vec<f64>) {

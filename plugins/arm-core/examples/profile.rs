@@ -1,0 +1,67 @@
+//! Where a simulated second goes: per hold time τ, the integrator's accepted
+//! and rejected steps, evaluations of M/C/G and factorizations per simulated
+//! second, steps per input interval, and the worst-node error against a
+//! reference at 10⁴× tighter tolerance (the metric of `tests/accuracy.rs`).
+//! Counts do not depend on the machine's load; the real-time factor does.
+//!
+//! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`
+
+use physrc_arm::drive::run_paper_input;
+use physrc_arm::{Arm, ArmParams, Model};
+use std::time::Instant;
+
+/// Worst over the readout nodes of rms(x − x_ref) / std(x_ref).
+fn worst_node(x: &[f64], r: &[f64], nodes: usize) -> f64 {
+    let k = x.len() / nodes;
+    let mut worst = 0.0f64;
+    for j in 0..nodes {
+        let mean: f64 = (0..k).map(|t| r[t * nodes + j]).sum::<f64>() / k as f64;
+        let num: f64 = (0..k)
+            .map(|t| (x[t * nodes + j] - r[t * nodes + j]).powi(2))
+            .sum();
+        let den: f64 = (0..k).map(|t| (r[t * nodes + j] - mean).powi(2)).sum();
+        worst = worst.max((num / den).sqrt());
+    }
+    worst
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let sim: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100.0);
+    let model = match args.get(2).map(String::as_str) {
+        Some("cog") => Model::Cog,
+        _ => Model::Integral,
+    };
+    let mut taus: Vec<f64> = args.iter().skip(3).filter_map(|s| s.parse().ok()).collect();
+    if taus.is_empty() {
+        taus = vec![0.125, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0];
+    }
+    println!("{model:?}, paper input A = 6, 10 samples per tau, {sim} s simulated per tau");
+    println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  worst-node err  x real time");
+    for tau in taus {
+        let params = ArmParams::for_model(model);
+        let fine = ArmParams {
+            tolerance: params.tolerance * 1e-4,
+            ..params.clone()
+        };
+        let steps = (sim / tau).round() as usize;
+        let mut arm = Arm::new(params, model).expect("valid");
+        let t0 = Instant::now();
+        let x = run_paper_input(&mut arm, 6.0, tau, steps, 10, 7).expect("no divergence");
+        let wall = t0.elapsed().as_secs_f64();
+        let mut reference = Arm::new(fine, model).expect("valid");
+        let r = run_paper_input(&mut reference, 6.0, tau, steps, 10, 7).expect("no divergence");
+        let s = arm.stats();
+        let per = |c: u64| c as f64 / sim;
+        println!(
+            "{tau:<6} {:>9.0} {:>11.1} {:>8.0} {:>10.0} {:>15.1} {:>15.3e} {:>12.0}",
+            per(s.accepted),
+            per(s.rejected),
+            per(s.evals),
+            per(s.factorizations),
+            s.accepted as f64 / steps as f64,
+            worst_node(&x, &r, 90),
+            sim / wall
+        );
+    }
+}
