@@ -7,6 +7,20 @@ use serde_json::json;
 
 /// Steps of the eval phase kept.
 pub const SERIES_STEPS: usize = 200;
+/// Significant digits kept per value: the figure normalizes each line to its
+/// own range on ~1000 px, and 7 digits resolve 10⁻⁵ of a node's std even for
+/// the tip z (mean 0.4 m, motion of mm). Halves `series.jsonl` against the
+/// 17 digits of a full f64.
+const DIGITS: usize = 7;
+
+/// `v` rounded to [`DIGITS`] significant digits (what JSON then prints).
+fn short(v: f64) -> f64 {
+    if v.is_finite() && v != 0.0 {
+        format!("{v:.prec$e}", prec = DIGITS - 1).parse().unwrap_or(v)
+    } else {
+        v
+    }
+}
 
 pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value> {
     let (data, scores) = (outcome.data.as_ref()?, outcome.scores.as_ref()?);
@@ -21,7 +35,7 @@ pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value>
         .map(|node| {
             (eval0..eval0 + n)
                 .flat_map(|k| (0..samples).map(move |j| (k, j * per_sample + node)))
-                .map(|(k, c)| data.nodes[(k, c)])
+                .map(|(k, c)| short(data.nodes[(k, c)]))
                 .collect()
         })
         .collect();
@@ -30,8 +44,8 @@ pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value>
     for task in &plan.tasks {
         if task.capacity.is_none() {
             for name in &task.names {
-                let target: Vec<f64> = (eval0..eval0 + n).map(|k| data.targets[(k, col)]).collect();
-                let output: Vec<f64> = (0..n).map(|k| scores.eval_outputs[(k, col)]).collect();
+                let target: Vec<f64> = (eval0..eval0 + n).map(|k| short(data.targets[(k, col)])).collect();
+                let output: Vec<f64> = (0..n).map(|k| short(scores.eval_outputs[(k, col)])).collect();
                 targets.insert(name.clone(), json!({"target": target, "output": output}));
                 col += 1;
             }
@@ -47,9 +61,27 @@ pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value>
         "tau": plan.spec.timing.tau,
         "samples_per_step": samples,
         "first_step": eval0,
-        "u": data.u[eval0..eval0 + n].to_vec(),
+        "u": data.u[eval0..eval0 + n].iter().map(|&u| short(u)).collect::<Vec<_>>(),
         "node_names": plan.node_names,
         "nodes": nodes,
         "targets": targets,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn values_keep_seven_significant_digits() {
+        assert_eq!(short(-0.017_050_109_309_100_87), -0.017_050_11);
+        assert_eq!(short(0.412_345_678_9), 0.412_345_7);
+        assert_eq!(short(123_456_789.0), 123_456_800.0);
+        assert_eq!(short(0.0), 0.0);
+        assert!(short(f64::NAN).is_nan());
+        let v = 0.398_765_432_1_f64;
+        // Half a unit of the 7th significant digit (v lies in [0.1, 1)).
+        assert!((short(v) - v).abs() <= 5e-8);
+        assert!(serde_json::to_string(&short(v)).unwrap().len() <= 9);
+    }
 }

@@ -6,7 +6,7 @@
 //!
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`
 
-use physrc_arm::drive::run_paper_input;
+use physrc_arm::drive::{run_paper_input, PaperInput};
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
 
@@ -25,6 +25,26 @@ fn worst_node(x: &[f64], r: &[f64], nodes: usize) -> f64 {
     worst
 }
 
+/// Accepted steps spent in the first readout interval after each input jump,
+/// per jump (the boundary layer and the fast transient).
+fn first_interval_steps(model: Model, tau: f64, steps: usize) -> f64 {
+    let mut arm = Arm::new(ArmParams::for_model(model), model).expect("valid");
+    let mut input = PaperInput::new(6.0, 7, arm.params().p_deadzone);
+    let mut p = vec![0.0; arm.dof()];
+    let mut first = 0;
+    for _ in 0..steps {
+        input.next(&mut p);
+        for j in 0..10 {
+            let before = arm.stats().accepted;
+            arm.step(&p, tau / 10.0).expect("no divergence");
+            if j == 0 {
+                first += arm.stats().accepted - before;
+            }
+        }
+    }
+    first as f64 / steps as f64
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let sim: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100.0);
@@ -37,7 +57,7 @@ fn main() {
         taus = vec![0.125, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0];
     }
     println!("{model:?}, paper input A = 6, 10 samples per tau, {sim} s simulated per tau");
-    println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  worst-node err  x real time");
+    println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  (in 1st tenth)  worst-node err  x real time");
     for tau in taus {
         let params = ArmParams::for_model(model);
         let fine = ArmParams {
@@ -54,12 +74,13 @@ fn main() {
         let s = arm.stats();
         let per = |c: u64| c as f64 / sim;
         println!(
-            "{tau:<6} {:>9.0} {:>11.1} {:>8.0} {:>10.0} {:>15.1} {:>15.3e} {:>12.0}",
+            "{tau:<6} {:>9.0} {:>11.1} {:>8.0} {:>10.0} {:>15.1} {:>15.1} {:>15.3e} {:>12.0}",
             per(s.accepted),
             per(s.rejected),
             per(s.evals),
             per(s.factorizations),
             s.accepted as f64 / steps as f64,
+            first_interval_steps(model, tau, steps),
             worst_node(&x, &r, 90),
             sim / wall
         );
