@@ -16,7 +16,9 @@ const DIGITS: usize = 7;
 /// `v` rounded to [`DIGITS`] significant digits (what JSON then prints).
 fn short(v: f64) -> f64 {
     if v.is_finite() && v != 0.0 {
-        format!("{v:.prec$e}", prec = DIGITS - 1).parse().unwrap_or(v)
+        format!("{v:.prec$e}", prec = DIGITS - 1)
+            .parse()
+            .unwrap_or(v)
     } else {
         v
     }
@@ -44,8 +46,12 @@ pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value>
     for task in &plan.tasks {
         if task.capacity.is_none() {
             for name in &task.names {
-                let target: Vec<f64> = (eval0..eval0 + n).map(|k| short(data.targets[(k, col)])).collect();
-                let output: Vec<f64> = (0..n).map(|k| short(scores.eval_outputs[(k, col)])).collect();
+                let target: Vec<f64> = (eval0..eval0 + n)
+                    .map(|k| short(data.targets[(k, col)]))
+                    .collect();
+                let output: Vec<f64> = (0..n)
+                    .map(|k| short(scores.eval_outputs[(k, col)]))
+                    .collect();
                 targets.insert(name.clone(), json!({"target": target, "output": output}));
                 col += 1;
             }

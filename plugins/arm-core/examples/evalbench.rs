@@ -11,8 +11,17 @@ fn main() {
     } else {
         Model::Integral
     };
-    let qo: usize = std::env::var("QO").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
-    let d = Dynamics::new(&ArmParams { quad_order: qo, ..ArmParams::default() }, model);
+    let qo: usize = std::env::var("QO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
+    let d = Dynamics::new(
+        &ArmParams {
+            quad_order: qo,
+            ..ArmParams::default()
+        },
+        model,
+    );
     let mut t = Terms::default();
     let mut q = [
         0.01, 0.03, -0.005, 0.002, 0.004, -0.001, 0.0, 0.003, 0.001, 0., 0., 0.,

@@ -59,7 +59,13 @@ fn main() {
     println!("{model:?}, paper input A = 6, 10 samples per tau, {sim} s simulated per tau");
     println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  (in 1st tenth)  worst-node err  x real time");
     for tau in taus {
-        let params = ArmParams::for_model(model);
+        let mut params = ArmParams::for_model(model);
+        if let Some(t) = std::env::var("TOL").ok().and_then(|s| s.parse().ok()) {
+            params.tolerance = t;
+        }
+        if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
+            params.max_step = t;
+        }
         let fine = ArmParams {
             tolerance: params.tolerance * 1e-4,
             ..params.clone()

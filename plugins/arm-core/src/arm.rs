@@ -36,6 +36,8 @@ struct ArmSystem<'a> {
     damping: f64,
     force: &'a Vect,
     terms: &'a mut Terms,
+    /// Total mass of the arm (normalizes the integrator's error norm).
+    mass_total: f64,
 }
 
 impl SecondOrderSystem for ArmSystem<'_> {
@@ -71,6 +73,10 @@ impl SecondOrderSystem for ArmSystem<'_> {
         for i in 0..self.n {
             out[i] = self.springs.force(q[i]).1;
         }
+    }
+
+    fn reference_mass(&self) -> f64 {
+        self.mass_total
     }
 }
 
@@ -322,6 +328,7 @@ impl Arm {
             damping: self.params.damping,
             force: &self.force,
             terms: &mut self.terms,
+            mass_total: self.params.mass * n as f64 / 3.0,
         };
         let t0 = self.t;
         let (mut q, mut qd) = (self.q, self.qd);

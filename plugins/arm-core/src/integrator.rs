@@ -54,6 +54,12 @@ pub trait SecondOrderSystem {
     fn damping(&self, out: &mut Vect);
     /// Diagonal stiffness of the stiff linear part at q (K_n).
     fn stiffness(&self, q: &Vect, out: &mut Vect);
+    /// The mass that normalizes the error norm: with M = Σ μ JᵀJ, eᵀ M e / m
+    /// is the mean squared displacement (or velocity) of the system's mass
+    /// an error e of the coordinates causes, when m is the total mass.
+    fn reference_mass(&self) -> f64 {
+        1.0
+    }
 }
 
 /// Why a step failed.
@@ -384,6 +390,29 @@ impl Integrator {
         self.ws.factorizations = 0;
     }
 
+    /// The scaled norm of the last step's error estimate (≤ 1: accept):
+    /// e_qᵀ M_n e_q and e_vᵀ M_n e_v over the reference mass, i.e. the mean
+    /// squared displacement and velocity error of the arm's material, against
+    /// `tolerance · Q_SCALE` and `tolerance · V_SCALE`. Weighting by M makes
+    /// an error count by how much it moves the body: bending errors (heavy
+    /// directions, ~30× lever to the tip) are held tight, while the light
+    /// directions' fast, overdamped velocity transients after a jump (which
+    /// barely move the tips) no longer force tiny steps.
+    fn error_norm(&self, mass: f64, n: usize) -> f64 {
+        let ws = &self.ws;
+        let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        mat_vec(&ws.mass_n, n, &ws.err_q, &mut mq);
+        mat_vec(&ws.mass_n, n, &ws.err_v, &mut mv);
+        let (mut dq, mut dv) = (0.0, 0.0);
+        for k in 0..n {
+            dq += ws.err_q[k] * mq[k];
+            dv += ws.err_v[k] * mv[k];
+        }
+        let tq = self.tolerance * Q_SCALE;
+        let tv = self.tolerance * V_SCALE;
+        (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
+    }
+
     /// Advances (q, v) by `duration`. `input_changed` says the forcing changed
     /// at the start of this interval (so the step restarts small). On error
     /// (q, v) hold the last accepted state and the time reached is returned.
@@ -424,13 +453,7 @@ impl Integrator {
                 }
                 Err(e) => return Err((e, done)),
             }
-            let mut sum = 0.0;
-            for k in 0..n {
-                let eq = self.ws.err_q[k] / (self.tolerance * Q_SCALE);
-                let ev = self.ws.err_v[k] / (self.tolerance * V_SCALE);
-                sum += eq * eq + ev * ev;
-            }
-            let err = (sum / (2 * n) as f64).sqrt();
+            let err = self.error_norm(sys.reference_mass(), n);
             let fac = if err > 0.0 {
                 (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 4.0)
             } else {

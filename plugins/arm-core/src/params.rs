@@ -106,9 +106,9 @@ impl Default for ArmParams {
 pub const DEFAULT_MAX_STEP: f64 = 0.025;
 /// Default local error tolerance (integral model): see the `accuracy` test
 /// for what it buys.
-pub const DEFAULT_TOLERANCE: f64 = 3e-4;
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 /// Default local error tolerance of the CoG model (see [`ArmParams::for_model`]).
-pub const DEFAULT_TOLERANCE_COG: f64 = 3e-5;
+pub const DEFAULT_TOLERANCE_COG: f64 = 1.2e-4;
 
 impl ArmParams {
     /// Defaults for a model. Same physics; the lumped-mass model gets a 10×

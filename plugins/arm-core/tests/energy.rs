@@ -67,7 +67,7 @@ fn energy_is_conserved_without_damping_integral() {
 
 #[test]
 fn energy_is_conserved_without_damping_cog() {
-    let (rel, e) = drift(Model::Cog, 2e-7, 10.0);
+    let (rel, e) = drift(Model::Cog, 5e-8, 10.0);
     println!("cog model: relative energy drift {rel:.2e} of {e:.3e} J over 10 s");
     assert!(rel < 1e-6, "{rel}");
 }
