@@ -6,24 +6,10 @@
 //!
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`
 
+use physrc_arm::accuracy::worst_node_error;
 use physrc_arm::drive::{run_paper_input, PaperInput};
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
-
-/// Worst over the readout nodes of rms(x − x_ref) / std(x_ref).
-fn worst_node(x: &[f64], r: &[f64], nodes: usize) -> f64 {
-    let k = x.len() / nodes;
-    let mut worst = 0.0f64;
-    for j in 0..nodes {
-        let mean: f64 = (0..k).map(|t| r[t * nodes + j]).sum::<f64>() / k as f64;
-        let num: f64 = (0..k)
-            .map(|t| (x[t * nodes + j] - r[t * nodes + j]).powi(2))
-            .sum();
-        let den: f64 = (0..k).map(|t| (r[t * nodes + j] - mean).powi(2)).sum();
-        worst = worst.max((num / den).sqrt());
-    }
-    worst
-}
 
 /// Accepted steps spent in the first readout interval after each input jump,
 /// per jump (the boundary layer and the fast transient).
@@ -87,7 +73,7 @@ fn main() {
             per(s.factorizations),
             s.accepted as f64 / steps as f64,
             first_interval_steps(model, tau, steps),
-            worst_node(&x, &r, 90),
+            worst_node_error(&x, &r, 90),
             sim / wall
         );
     }

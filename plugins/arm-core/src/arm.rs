@@ -156,6 +156,12 @@ impl Arm {
         self.integrator.stats
     }
 
+    /// Restores the step counters (they are not part of [`Self::state`]: a
+    /// plugin keeps them beside it so its diagnostic outputs survive a restore).
+    pub fn set_stats(&mut self, stats: Stats) {
+        self.integrator.stats = stats;
+    }
+
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.t

@@ -28,15 +28,21 @@
 //! one fixed 12.5 ms step per readout interval is 25 % off; grading the first
 //! interval after each jump brings that to ~1e-3; at d = 10 a fixed 12.5 ms
 //! step diverges. Hence the step is adapted: the embedded solution gives a
-//! local error estimate, scaled per component by `tolerance · 0.01 m` for q
-//! and `tolerance · 0.1 m/s` for q̇ (RMS norm), and the step follows the
+//! local error estimate (e_q, e_v), measured in the mass matrix's metric,
+//! ½(e_qᵀM e_q / (m·(tol·0.01 m)²) + e_vᵀM e_v / (m·(tol·0.1 m/s)²)) with m
+//! the arm's total mass: the mean squared displacement and velocity error of
+//! the arm's material (see [`Integrator::error_norm`]); the step follows the
 //! standard controller h ← h · clamp(0.9 · err^(−1/3), 0.2, 4), capped by
 //! `max_step`. Steps end exactly on communication points (the remaining
 //! interval is split into equal steps), and after an input change the next
 //! step starts at `JUMP_STEP`, which resolves the boundary layer without
-//! rejected steps. With the default tolerance 3·10⁻⁴ this takes ~310 steps per
-//! simulated second at τ = 0.125 s (~75 at τ = 1 s) for a worst-node error of
-//! ~5·10⁻⁴ (see `tests/accuracy.rs` and `examples/accuracy.rs`).
+//! rejected steps. With the default tolerance 10⁻³ this takes ~260 steps per
+//! simulated second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
+//! ~5·10⁻⁴ (see `tests/accuracy.rs`, `examples/profile.rs` and
+//! docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
+//! was measured before: it spent most steps on the light directions' velocity
+//! transient after each jump, which hardly moves the tips, and held the
+//! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
 //! Restoring (q, q̇, the next step size and the held input) restores the run
 //! exactly; results do not depend on wall-clock or thread count.
@@ -195,9 +201,9 @@ pub struct Workspace {
     pub err_q: Vect,
     /// Local error estimate of the last step, velocity part.
     pub err_v: Vect,
-    /// Evaluations of the system so far.
+    /// Evaluations of the system since the driver last collected them.
     pub evals: u64,
-    /// Cholesky factorizations so far.
+    /// Cholesky factorizations since the driver last collected them.
     pub factorizations: u64,
 }
 
@@ -439,8 +445,8 @@ impl Integrator {
             let result = self
                 .method
                 .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
-            self.stats.evals = self.ws.evals;
-            self.stats.factorizations = self.ws.factorizations;
+            self.stats.evals += std::mem::take(&mut self.ws.evals);
+            self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
             match result {
                 Ok(()) => {}
                 Err(StepFailure::NonFinite) | Err(StepFailure::NotPositiveDefinite)

@@ -14,6 +14,7 @@
 // Dense small-matrix code reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+pub mod accuracy;
 pub mod arm;
 pub mod drive;
 pub mod dynamics;

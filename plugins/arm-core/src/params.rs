@@ -70,7 +70,8 @@ pub struct ArmParams {
     /// (1 = plain lumped mass). Ignored by the integral model.
     pub cog_beta: f64,
     /// Local error tolerance of the adaptive integrator, relative to 1 cm of
-    /// PMA length and 0.1 m/s of PMA rate (see `integrator`).
+    /// mean displacement and 0.1 m/s of mean velocity of the arm's material
+    /// (see `integrator`).
     pub tolerance: f64,
     /// Largest internal step of the integrator (s).
     pub max_step: f64,
@@ -111,10 +112,10 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 pub const DEFAULT_TOLERANCE_COG: f64 = 1.2e-4;
 
 impl ArmParams {
-    /// Defaults for a model. Same physics; the lumped-mass model gets a 10×
+    /// Defaults for a model. Same physics; the lumped-mass model gets an ~8×
     /// tighter integrator tolerance because its modes are stiffer (M
     /// eigenvalues down to 5e-4 kg, undamped modes up to ~270 Hz vs 95 Hz):
-    /// at 3e-4 its worst readout node on the paper input was 3e-3 off.
+    /// at 3e-4 its worst readout node on the paper input was 1.3e-3 off.
     pub fn for_model(model: Model) -> Self {
         match model {
             Model::Integral => Self::default(),

@@ -73,7 +73,7 @@ const F64_PARAMS: [(u32, &str, &str, &str); 17] = [
         18,
         "tolerance",
         "1",
-        "local error tolerance of the adaptive integrator (per 1 cm of PMA length, 0.1 m/s of rate)",
+        "local error tolerance of the adaptive integrator (per 1 cm of mean displacement, 0.1 m/s of mean velocity of the arm's material)",
     ),
 ];
 const PRESSURE: u32 = 100;
@@ -203,12 +203,37 @@ impl ArmInstance {
         vars.f64s_mut(RHS_EVALS)[0] = stats.evals as f64;
     }
 
+    /// The arm's state, then the `steps` and `rhs_evals` counters.
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend(self.arm.state_vec());
+        let stats = self.arm.stats();
+        out.extend([stats.accepted as f64, stats.evals as f64]);
     }
 
     pub fn load_state(&mut self, state: &[f64]) -> Result<(), String> {
-        self.arm.set_state(state).map_err(|e| e.to_string())
+        let n = self.arm.state_len();
+        if state.len() != n + 2 {
+            return Err(format!("state needs {} values, got {}", n + 2, state.len()));
+        }
+        let count = |i: usize, name: &str| {
+            let v = state[n + i];
+            if v.is_finite() && v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as u64)
+            } else {
+                Err(format!(
+                    "state value {}: counter '{name}' must be a whole number >= 0, got {v}",
+                    n + i
+                ))
+            }
+        };
+        let (accepted, evals) = (count(0, "steps")?, count(1, "rhs_evals")?);
+        self.arm.set_state(&state[..n]).map_err(|e| e.to_string())?;
+        self.arm.set_stats(crate::integrator::Stats {
+            accepted,
+            evals,
+            ..Default::default()
+        });
+        Ok(())
     }
 }
 

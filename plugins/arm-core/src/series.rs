@@ -56,14 +56,25 @@ const E_D1: [f64; NT] = [-0.008333333333333333, 0.0003968253968253968, -8.267195
 #[rustfmt::skip]
 const E_D2: [f64; NT] = [0.0003968253968253968, -1.6534391534391536e-05, 3.0062530062530064e-07, -3.211808767364323e-09, 2.294149119545945e-11, -1.1808120468251188e-13, 4.603555738109624e-16, -1.4092517565641709e-18, 3.4813531535676155e-21, -7.09164531282292e-24, 1.212247062021012e-26, -1.7643542102858437e-29];
 
+/// The polynomial Σ c_n bⁿ by Estrin's scheme: four levels of independent
+/// multiply-adds instead of Horner's chain of eleven, so the six series of a
+/// Gauss point overlap in the pipeline (the evaluation is latency-bound).
 #[inline(always)]
 fn horner(c: &[f64; NT], b: f64) -> f64 {
-    let mut acc = c[NT - 1];
-    for &ci in c[..NT - 1].iter().rev() {
-        // Plain mul + add: `mul_add` is a slow libm call without FMA target features.
-        acc = acc * b + ci;
-    }
-    acc
+    let b2 = b * b;
+    let b4 = b2 * b2;
+    let b8 = b4 * b4;
+    // Plain mul + add: `mul_add` is a slow libm call without FMA target features.
+    let p0 = c[0] + c[1] * b;
+    let p1 = c[2] + c[3] * b;
+    let p2 = c[4] + c[5] * b;
+    let p3 = c[6] + c[7] * b;
+    let p4 = c[8] + c[9] * b;
+    let p5 = c[10] + c[11] * b;
+    let q0 = p0 + p1 * b2;
+    let q1 = p2 + p3 * b2;
+    let q2 = p4 + p5 * b2;
+    (q0 + q1 * b4) + q2 * b8
 }
 
 /// S and Cf only (what material points need), at b = a² ≥ 0.

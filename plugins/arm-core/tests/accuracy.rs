@@ -6,25 +6,9 @@
 //! (its RMS deviation from its own mean, so the large mean of z does not hide
 //! errors). The worst of the 90 nodes is asserted.
 
-// Numeric checks read best with explicit indices.
-#![allow(clippy::needless_range_loop)]
-
+use physrc_arm::accuracy::worst_node_error;
 use physrc_arm::drive::run_paper_input;
 use physrc_arm::{Arm, ArmParams, Model};
-
-fn worst_node_error(x: &[f64], r: &[f64], nodes: usize) -> f64 {
-    let k = x.len() / nodes;
-    let mut worst: f64 = 0.0;
-    for j in 0..nodes {
-        let mean: f64 = (0..k).map(|t| r[t * nodes + j]).sum::<f64>() / k as f64;
-        let num: f64 = (0..k)
-            .map(|t| (x[t * nodes + j] - r[t * nodes + j]).powi(2))
-            .sum();
-        let den: f64 = (0..k).map(|t| (r[t * nodes + j] - mean).powi(2)).sum();
-        worst = worst.max((num / den).sqrt());
-    }
-    worst
-}
 
 fn compare(model: Model, params: ArmParams, tau: f64, seconds: f64, seed: u64) -> (f64, u64, u64) {
     let steps = (seconds / tau).round() as usize;
