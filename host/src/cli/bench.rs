@@ -94,6 +94,29 @@ fn worst_node_error(x: &TrialData, r: &TrialData, per_sample: usize, tips: usize
     worst
 }
 
+/// CPU time of the calling thread (s): on a shared machine the real-time
+/// factor over it is what the model costs, whatever else runs (wall time
+/// also counts the time the thread waited for a core).
+#[cfg(unix)]
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a pointer to a live timespec.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    if rc == 0 {
+        t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+    } else {
+        f64::NAN
+    }
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_seconds() -> f64 {
+    f64::NAN
+}
+
 /// The largest `--seconds` whose shortest-τ run fits a scenario's step limit.
 fn max_seconds() -> f64 {
     MAX_STEPS as f64 * TAUS[0]
@@ -116,6 +139,7 @@ pub fn run(args: Args) -> CliResult {
     let search = SearchPath::standard(None);
     println!(
         "paper random input (A = 6, {SAMPLES} samples per τ), one core, {} simulated s per τ; \
+         × real time over wall time, and over this thread's CPU time (what counts on a shared machine); \
          error: worst of the 90 tip nodes, rms(x − x_ref)/std(x_ref), reference at {REFERENCE_FACTOR:e}× the tolerance",
         args.seconds
     );
@@ -136,26 +160,33 @@ pub fn run(args: Args) -> CliResult {
         };
         let per_sample = 9 + if counters { 2 } else { 0 };
         println!(
-            "{model:<10} {:>6} {:>12} {:>9} {:>12} {:>12}",
-            "τ (s)", "× real time", "steps/s", "rhs evals/s", "worst error"
+            "{model:<10} {:>6} {:>12} {:>11} {:>9} {:>12} {:>12}",
+            "τ (s)", "× real time", "(CPU time)", "steps/s", "rhs evals/s", "worst error"
         );
         let mut projected = 0.0;
         for tau in TAUS {
             let steps = ((args.seconds / tau).round() as usize).max(20);
             let simulated = steps as f64 * tau;
-            let run_with = |params: &str| -> anyhow::Result<(TrialData, f64)> {
+            let run_with = |params: &str| -> anyhow::Result<(TrialData, f64, f64)> {
                 let text = scenario_text(model, tau, steps, extra, params);
                 let scenario = Scenario::parse(Path::new("<bench>"), &text)?;
                 let point = &scenario.points()?[0];
                 let plan = plan(&scenario, point, &search)?;
-                let started = Instant::now();
+                let (started, cpu) = (Instant::now(), thread_cpu_seconds());
                 let data =
                     simulate(&plan, 1).map_err(|e| anyhow::anyhow!("{model} at τ = {tau}: {e}"))?;
-                Ok((data, started.elapsed().as_secs_f64()))
+                Ok((
+                    data,
+                    started.elapsed().as_secs_f64(),
+                    thread_cpu_seconds() - cpu,
+                ))
             };
-            let (data, wall) = run_with("")?;
+            let (data, wall, cpu) = run_with("")?;
             let rtf = simulated / wall;
-            projected += TRIALS_PER_TAU * STEPS_PER_TRIAL * tau / rtf;
+            let rtf_cpu = simulated / cpu;
+            // Projected from CPU time (wall time where the platform has no thread clock).
+            let rate = if rtf_cpu.is_finite() { rtf_cpu } else { rtf };
+            projected += TRIALS_PER_TAU * STEPS_PER_TRIAL * tau / rate;
             let last = data.nodes.ncols() - 1;
             let rows = data.nodes.nrows() - 1;
             let (steps_s, evals_s) = if counters {
@@ -168,19 +199,19 @@ pub fn run(args: Args) -> CliResult {
             };
             let error = match tolerance {
                 Some(tol) if !args.no_accuracy => {
-                    let (reference, _) =
+                    let (reference, _, _) =
                         run_with(&format!("tolerance = {:e}", tol * REFERENCE_FACTOR))?;
                     format!("{:.2e}", worst_node_error(&data, &reference, per_sample, 9))
                 }
                 _ => "n/a".into(),
             };
             println!(
-                "{:<10} {tau:>6} {rtf:>12.0} {steps_s:>9} {evals_s:>12} {error:>12}",
+                "{:<10} {tau:>6} {rtf:>12.0} {rtf_cpu:>11.0} {steps_s:>9} {evals_s:>12} {error:>12}",
                 ""
             );
         }
         println!(
-            "{:<10} paper sweep (840 trials, 6.5e6 simulated s): {:.1} min on 1 core, {:.1} min on {cores} cores",
+            "{:<10} paper sweep (840 trials, 6.5e6 simulated s; simulation only, from CPU time): {:.1} min on 1 core, {:.1} min on {cores} cores",
             "",
             projected / 60.0,
             projected / 60.0 / cores as f64

@@ -1,6 +1,10 @@
 //! Micro-benchmark of one dynamics evaluation (M, C q̇, G).
 //!
-//! `cargo run --release -p physrc-arm --example evalbench [cog]`
+//! `cargo run --release -p physrc-arm --example evalbench [cog]`; the
+//! environment variable `QO` sets the Gauss points per section (default 5),
+//! which splits the cost into its per-point and per-section parts. On a
+//! shared machine read the process's user time (`/usr/bin/time -f %U`),
+//! not the printed wall time.
 
 use physrc_arm::dynamics::{Dynamics, Terms};
 use physrc_arm::{ArmParams, Model};

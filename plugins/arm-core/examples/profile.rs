@@ -4,7 +4,10 @@
 //! reference at 10⁴× tighter tolerance (the metric of `tests/accuracy.rs`).
 //! Counts do not depend on the machine's load; the real-time factor does.
 //!
-//! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`
+//! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
+//! `TOL` and `MAXSTEP` in the environment override the default tolerance and
+//! step cap (for trying settings; the first-tenth column uses the defaults).
+//! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
 use physrc_arm::drive::{run_paper_input, PaperInput};
