@@ -7,8 +7,9 @@
 //! sqrt near 0: the kinematics stays smooth through the straight pose. For small
 //! b they are evaluated from their Taylor series (10 terms: for b < 2 the
 //! dropped terms sum to under 3e-17, below half an ulp of each value); for
-//! larger b from the closed forms, the derivatives via the recurrence f_k' = (f_{k-1} − k f_k) / (2b) (f_0 = cos a), which
-//! loses at most ~2 digits at the switch point b = 2.
+//! larger b from the closed forms, the derivatives via the recurrence
+//! f_k' = (f_{k-1} − k f_k) / (2b) (f_0 = cos a), which loses at most ~2
+//! digits at the switch point b = 2.
 
 /// Value and first two derivatives with respect to b of one function.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
