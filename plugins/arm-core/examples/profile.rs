@@ -6,7 +6,8 @@
 //!
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
-//! step cap (for trying settings; the first-tenth column uses the defaults).
+//! step cap (for trying settings; the first-tenth column uses the defaults),
+//! `SEED` the input stream's seed (default 7).
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
@@ -16,9 +17,9 @@ use std::time::Instant;
 
 /// Accepted steps spent in the first readout interval after each input jump,
 /// per jump (the boundary layer and the fast transient).
-fn first_interval_steps(model: Model, tau: f64, steps: usize) -> f64 {
+fn first_interval_steps(model: Model, tau: f64, steps: usize, seed: u64) -> f64 {
     let mut arm = Arm::new(ArmParams::for_model(model), model).expect("valid");
-    let mut input = PaperInput::new(6.0, 7, arm.params().p_deadzone);
+    let mut input = PaperInput::new(6.0, seed, arm.params().p_deadzone);
     let mut p = vec![0.0; arm.dof()];
     let mut first = 0;
     for _ in 0..steps {
@@ -45,7 +46,13 @@ fn main() {
     if taus.is_empty() {
         taus = vec![0.125, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0];
     }
-    println!("{model:?}, paper input A = 6, 10 samples per tau, {sim} s simulated per tau");
+    let seed: u64 = std::env::var("SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(7);
+    println!(
+        "{model:?}, paper input A = 6 (seed {seed}), 10 samples per tau, {sim} s simulated per tau"
+    );
     println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  (in 1st tenth)  worst-node err  x real time");
     for tau in taus {
         let mut params = ArmParams::for_model(model);
@@ -62,10 +69,10 @@ fn main() {
         let steps = (sim / tau).round() as usize;
         let mut arm = Arm::new(params, model).expect("valid");
         let t0 = Instant::now();
-        let x = run_paper_input(&mut arm, 6.0, tau, steps, 10, 7).expect("no divergence");
+        let x = run_paper_input(&mut arm, 6.0, tau, steps, 10, seed).expect("no divergence");
         let wall = t0.elapsed().as_secs_f64();
         let mut reference = Arm::new(fine, model).expect("valid");
-        let r = run_paper_input(&mut reference, 6.0, tau, steps, 10, 7).expect("no divergence");
+        let r = run_paper_input(&mut reference, 6.0, tau, steps, 10, seed).expect("no divergence");
         let s = arm.stats();
         let per = |c: u64| c as f64 / sim;
         println!(
@@ -75,7 +82,7 @@ fn main() {
             per(s.evals),
             per(s.factorizations),
             s.accepted as f64 / steps as f64,
-            first_interval_steps(model, tau, steps),
+            first_interval_steps(model, tau, steps, seed),
             worst_node_error(&x, &r, 90),
             sim / wall
         );
