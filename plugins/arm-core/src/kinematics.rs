@@ -146,7 +146,7 @@ pub fn tip_frame(sig: &Vector3<f64>, sigd: &Vector3<f64>, fam: &Family) -> TipFr
     let om = Vector3::new(-sig.z, sig.y, 0.0);
     let omd = Vector3::new(-sigd.z, sigd.y, 0.0);
     let k = skew(&om);
-    let k2 = k * k;
+    let k2 = skew_sq_planar(sig.y, sig.z);
     let rot = Matrix3::identity() + k * fam.s.v + k2 * fam.cf.v;
     let jl = Matrix3::identity() + k * fam.cf.v + k2 * fam.e.v;
     // ∂ω/∂σ = [0, e_y, −e_x]
@@ -162,6 +162,25 @@ pub fn tip_frame(sig: &Vector3<f64>, sigd: &Vector3<f64>, fam: &Family) -> TipFr
     let oxo = om.cross(&omd);
     let wd = oxo * cfd + om.cross(&oxo) * ed + omd.cross(&oxo) * fam.e.v;
     TipFrame { rot, jw, w, wd }
+}
+
+/// [ω]×² for ω = (−u_y, u_x, 0), entry by entry: the products a generic 3×3
+/// product would form, without its multiplications by the zeros of [ω]×
+/// (so bit for bit the same).
+#[inline(always)]
+fn skew_sq_planar(ux: f64, uy: f64) -> Matrix3<f64> {
+    let xy = -(ux * uy);
+    Matrix3::new(
+        -(ux * ux),
+        xy,
+        0.0,
+        xy,
+        -(uy * uy),
+        0.0,
+        0.0,
+        0.0,
+        -(ux * ux) - uy * uy,
+    )
 }
 
 /// Position and orientation of the point at ξ in the section base frame.
