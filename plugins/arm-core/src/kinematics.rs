@@ -145,10 +145,9 @@ pub struct TipFrame {
 pub fn tip_frame(sig: &Vector3<f64>, sigd: &Vector3<f64>, fam: &Family) -> TipFrame {
     let om = Vector3::new(-sig.z, sig.y, 0.0);
     let omd = Vector3::new(-sigd.z, sigd.y, 0.0);
-    let k = skew(&om);
     let k2 = skew_sq_planar(sig.y, sig.z);
-    let rot = Matrix3::identity() + k * fam.s.v + k2 * fam.cf.v;
-    let jl = Matrix3::identity() + k * fam.cf.v + k2 * fam.e.v;
+    let rot = id_plus(sig.y, sig.z, &k2, fam.s.v, fam.cf.v);
+    let jl = id_plus(sig.y, sig.z, &k2, fam.cf.v, fam.e.v);
     // ∂ω/∂σ = [0, e_y, −e_x]
     let jw = Matrix3::from_columns(&[
         Vector3::zeros(),
@@ -180,6 +179,23 @@ fn skew_sq_planar(ux: f64, uy: f64) -> Matrix3<f64> {
         0.0,
         0.0,
         -(ux * ux) - uy * uy,
+    )
+}
+
+/// I + a [ω]× + b [ω]×² for ω = (−u_y, u_x, 0), given [ω]×², entry by entry
+/// as the generic matrix sum would round it, without the terms by zeros.
+#[inline(always)]
+fn id_plus(ux: f64, uy: f64, k2: &Matrix3<f64>, a: f64, b: f64) -> Matrix3<f64> {
+    Matrix3::new(
+        1.0 + k2[(0, 0)] * b,
+        k2[(0, 1)] * b,
+        ux * a,
+        k2[(1, 0)] * b,
+        1.0 + k2[(1, 1)] * b,
+        uy * a,
+        -ux * a,
+        -uy * a,
+        1.0 + k2[(2, 2)] * b,
     )
 }
 
