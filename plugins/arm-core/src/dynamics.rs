@@ -194,6 +194,39 @@ impl Dynamics {
         0.5 * e
     }
 
+    /// Lᵀ v for the σ map L, whose row 0 is constant, row 1 has equal last two
+    /// entries and L[2][0] = 0 (see `sigma_map`): the products and sums of the
+    /// generic product in its order, the repeated ones once and none by the zero.
+    #[inline(always)]
+    fn map_t(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let l = &self.map;
+        let shared = l[(0, 1)] * v.x + l[(1, 1)] * v.y;
+        Vector3::new(
+            l[(0, 0)] * v.x + l[(1, 0)] * v.y,
+            shared + l[(2, 1)] * v.z,
+            shared + l[(2, 2)] * v.z,
+        )
+    }
+
+    /// Lᵀ B L with the structure of L used as in [`Self::map_t`].
+    #[inline(always)]
+    fn sandwich(&self, b: &Matrix3<f64>) -> Matrix3<f64> {
+        let l = &self.map;
+        // (Lᵀ B) L, associated like the generic expression `lt * b * map`.
+        let x = Matrix3::from_columns(&[
+            self.map_t(&b.column(0).into_owned()),
+            self.map_t(&b.column(1).into_owned()),
+            self.map_t(&b.column(2).into_owned()),
+        ]);
+        let (x0, x1, x2) = (x.column(0), x.column(1), x.column(2));
+        let shared = x0 * l[(0, 1)] + x1 * l[(1, 1)];
+        Matrix3::from_columns(&[
+            x0 * l[(0, 0)] + x1 * l[(1, 0)],
+            shared + x2 * l[(2, 1)],
+            shared + x2 * l[(2, 2)],
+        ])
+    }
+
     /// The evaluation proper; see the module comment.
     #[inline]
     pub fn eval_into(
@@ -321,7 +354,6 @@ impl Dynamics {
         }
 
         // Map σ → q: M_q = Lᵀ M_σ L block by block, Q_q = Lᵀ Q_σ.
-        let lt = self.map.transpose();
         for bi in 0..n {
             for bj in bi..n {
                 let mut blk = Matrix3::zeros();
@@ -332,7 +364,7 @@ impl Dynamics {
                         blk[(a, b)] = ms[r.min(c)][r.max(c)];
                     }
                 }
-                let mq = lt * blk * self.map;
+                let mq = self.sandwich(&blk);
                 for a in 0..3 {
                     for b in 0..3 {
                         mass[3 * bi + a][3 * bj + b] = mq[(a, b)];
@@ -340,13 +372,31 @@ impl Dynamics {
                     }
                 }
             }
-            let qv = lt * Vector3::new(qs[3 * bi], qs[3 * bi + 1], qs[3 * bi + 2]);
-            let gv = lt * Vector3::new(gs[3 * bi], gs[3 * bi + 1], gs[3 * bi + 2]);
+            let qv = self.map_t(&Vector3::new(qs[3 * bi], qs[3 * bi + 1], qs[3 * bi + 2]));
+            let gv = self.map_t(&Vector3::new(gs[3 * bi], gs[3 * bi + 1], gs[3 * bi + 2]));
             for a in 0..3 {
                 coriolis[3 * bi + a] = qv[a];
                 gravity[3 * bi + a] = gv[a];
             }
         }
         *v_gravity = vg;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn structured_sigma_map_is_the_generic_product_bit_for_bit() {
+        let d = Dynamics::new(&ArmParams::default(), Model::Integral);
+        let lt = d.map.transpose();
+        for k in 0..50 {
+            let f = |i: usize| ((k * 9 + i) as f64 * 0.7311).sin() * 10f64.powi((i % 5) as i32 - 2);
+            let b = Matrix3::from_fn(|r, c| f(3 * r + c));
+            let v = Vector3::new(f(1), f(4), f(7));
+            assert_eq!(d.sandwich(&b), lt * b * d.map, "block {k}");
+            assert_eq!(d.map_t(&v), lt * v, "vector {k}");
+        }
     }
 }
