@@ -194,6 +194,19 @@ impl Dynamics {
         0.5 * e
     }
 
+    /// A Z for the twist Z about z, column by column: the products and sums of
+    /// the generic product in its order, none by Z's zeros.
+    #[inline(always)]
+    fn times_twist(&self, a: &Matrix3<f64>) -> Matrix3<f64> {
+        let z = &self.twist;
+        let (a0, a1) = (a.column(0), a.column(1));
+        Matrix3::from_columns(&[
+            a0 * z[(0, 0)] + a1 * z[(1, 0)],
+            a0 * z[(0, 1)] + a1 * z[(1, 1)],
+            a.column(2).into_owned(),
+        ])
+    }
+
     /// Lᵀ v for the σ map L, whose row 0 is constant, row 1 has equal last two
     /// entries and L[2][0] = 0 (see `sigma_map`): the products and sums of the
     /// generic product in its order, the repeated ones once and none by the zero.
@@ -350,7 +363,7 @@ impl Dynamics {
                 nu[bi + a] = w * tp.jac.column(a) - oa.cross(&o_tip);
             }
             o = o_tip;
-            w = w * tf.rot * self.twist;
+            w = self.times_twist(&(w * tf.rot));
         }
 
         // Map σ → q: M_q = Lᵀ M_σ L block by block, Q_q = Lᵀ Q_σ.
@@ -388,7 +401,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn structured_sigma_map_is_the_generic_product_bit_for_bit() {
+    fn structured_products_are_the_generic_ones_bit_for_bit() {
         let d = Dynamics::new(&ArmParams::default(), Model::Integral);
         let lt = d.map.transpose();
         for k in 0..50 {
@@ -397,6 +410,7 @@ mod tests {
             let v = Vector3::new(f(1), f(4), f(7));
             assert_eq!(d.sandwich(&b), lt * b * d.map, "block {k}");
             assert_eq!(d.map_t(&v), lt * v, "vector {k}");
+            assert_eq!(d.times_twist(&b), b * d.twist, "twist {k}");
         }
     }
 }
