@@ -1,6 +1,10 @@
 //! Micro-benchmark of one dynamics evaluation (M, C q̇, G).
 //!
-//! `cargo run --release -p physrc-arm --example evalbench [cog]`
+//! `cargo run --release -p physrc-arm --example evalbench [cog]`; the
+//! environment variable `QO` sets the Gauss points per section (default 5),
+//! which splits the cost into its per-point and per-section parts. On a
+//! shared machine read the process's user time (`/usr/bin/time -f %U`),
+//! not the printed wall time.
 
 use physrc_arm::dynamics::{Dynamics, Terms};
 use physrc_arm::{ArmParams, Model};
@@ -11,7 +15,17 @@ fn main() {
     } else {
         Model::Integral
     };
-    let d = Dynamics::new(&ArmParams::default(), model);
+    let qo: usize = std::env::var("QO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
+    let d = Dynamics::new(
+        &ArmParams {
+            quad_order: qo,
+            ..ArmParams::default()
+        },
+        model,
+    );
     let mut t = Terms::default();
     let mut q = [
         0.01, 0.03, -0.005, 0.002, 0.004, -0.001, 0.0, 0.003, 0.001, 0., 0., 0.,

@@ -36,6 +36,8 @@ struct ArmSystem<'a> {
     damping: f64,
     force: &'a Vect,
     terms: &'a mut Terms,
+    /// Total mass of the arm (normalizes the integrator's error norm).
+    mass_total: f64,
 }
 
 impl SecondOrderSystem for ArmSystem<'_> {
@@ -71,6 +73,10 @@ impl SecondOrderSystem for ArmSystem<'_> {
         for i in 0..self.n {
             out[i] = self.springs.force(q[i]).1;
         }
+    }
+
+    fn reference_mass(&self) -> f64 {
+        self.mass_total
     }
 }
 
@@ -150,6 +156,12 @@ impl Arm {
         self.integrator.stats
     }
 
+    /// Restores the step counters (they are not part of [`Self::state`]: a
+    /// plugin keeps them beside it so its diagnostic outputs survive a restore).
+    pub fn set_stats(&mut self, stats: Stats) {
+        self.integrator.stats = stats;
+    }
+
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.t
@@ -172,19 +184,28 @@ impl Arm {
 
     /// Kinetic energy ½ q̇ᵀ M q̇ (J).
     pub fn kinetic_energy(&self) -> f64 {
-        self.dynamics.kinetic_energy(self.q(), self.qdot())
+        self.energies().0
     }
 
     /// Potential energy V_g + V_e + wall energy (J); V_g = −Σ m g·p̄ is 0 at
     /// the base.
     pub fn potential_energy(&self) -> f64 {
-        let t = self.dynamics.terms(self.q(), self.qdot());
-        t.v_gravity
-            + self
-                .q()
-                .iter()
-                .map(|&l| self.springs.energy(l))
-                .sum::<f64>()
+        self.energies().1
+    }
+
+    /// Kinetic and potential energy from one evaluation of the dynamics
+    /// (what the plugin writes after every communication step).
+    pub fn energies(&self) -> (f64, f64) {
+        let (q, qd) = (self.q(), self.qdot());
+        let t = self.dynamics.terms(q, qd);
+        let mut kinetic = 0.0;
+        for i in 0..q.len() {
+            for j in 0..q.len() {
+                kinetic += qd[i] * t.mass[i][j] * qd[j];
+            }
+        }
+        let elastic: f64 = q.iter().map(|&l| self.springs.energy(l)).sum();
+        (0.5 * kinetic, t.v_gravity + elastic)
     }
 
     /// Wall part of the potential energy (J): nonzero only outside [l_min, l_max].
@@ -315,6 +336,7 @@ impl Arm {
             damping: self.params.damping,
             force: &self.force,
             terms: &mut self.terms,
+            mass_total: self.params.mass * n as f64 / 3.0,
         };
         let t0 = self.t;
         let (mut q, mut qd) = (self.q, self.qd);

@@ -28,15 +28,21 @@
 //! one fixed 12.5 ms step per readout interval is 25 % off; grading the first
 //! interval after each jump brings that to ~1e-3; at d = 10 a fixed 12.5 ms
 //! step diverges. Hence the step is adapted: the embedded solution gives a
-//! local error estimate, scaled per component by `tolerance · 0.01 m` for q
-//! and `tolerance · 0.1 m/s` for q̇ (RMS norm), and the step follows the
+//! local error estimate (e_q, e_v), measured in the mass matrix's metric,
+//! ½(e_qᵀM e_q / (m·(tol·0.01 m)²) + e_vᵀM e_v / (m·(tol·0.1 m/s)²)) with m
+//! the arm's total mass: the mean squared displacement and velocity error of
+//! the arm's material (see [`Integrator::error_norm`]); the step follows the
 //! standard controller h ← h · clamp(0.9 · err^(−1/3), 0.2, 4), capped by
 //! `max_step`. Steps end exactly on communication points (the remaining
 //! interval is split into equal steps), and after an input change the next
 //! step starts at `JUMP_STEP`, which resolves the boundary layer without
-//! rejected steps. With the default tolerance 3·10⁻⁴ this takes ~310 steps per
-//! simulated second at τ = 0.125 s (~75 at τ = 1 s) for a worst-node error of
-//! ~5·10⁻⁴ (see `tests/accuracy.rs` and `examples/accuracy.rs`).
+//! rejected steps. With the default tolerance 10⁻³ this takes ~260 steps per
+//! simulated second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
+//! ~5·10⁻⁴ (see `tests/accuracy.rs`, `examples/profile.rs` and
+//! docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
+//! was measured before: it spent most steps on the light directions' velocity
+//! transient after each jump, which hardly moves the tips, and held the
+//! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
 //! Restoring (q, q̇, the next step size and the held input) restores the run
 //! exactly; results do not depend on wall-clock or thread count.
@@ -54,6 +60,12 @@ pub trait SecondOrderSystem {
     fn damping(&self, out: &mut Vect);
     /// Diagonal stiffness of the stiff linear part at q (K_n).
     fn stiffness(&self, q: &Vect, out: &mut Vect);
+    /// The mass that normalizes the error norm: with M = Σ μ JᵀJ, eᵀ M e / m
+    /// is the mean squared displacement (or velocity) of the system's mass
+    /// an error e of the coordinates causes, when m is the total mass.
+    fn reference_mass(&self) -> f64 {
+        1.0
+    }
 }
 
 /// Why a step failed.
@@ -189,6 +201,10 @@ pub struct Workspace {
     pub err_q: Vect,
     /// Local error estimate of the last step, velocity part.
     pub err_v: Vect,
+    /// Evaluations of the system since the driver last collected them.
+    pub evals: u64,
+    /// Cholesky factorizations since the driver last collected them.
+    pub factorizations: u64,
 }
 
 impl Default for Workspace {
@@ -204,6 +220,8 @@ impl Default for Workspace {
             ddiag: [0.0; MAX_DOF],
             err_q: [0.0; MAX_DOF],
             err_v: [0.0; MAX_DOF],
+            evals: 0,
+            factorizations: 0,
         }
     }
 }
@@ -247,15 +265,19 @@ impl RosenbrockW {
             let mut mz = [0.0; MAX_DOF];
             if i == 0 {
                 sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
+                ws.evals += 1;
                 for k in 0..n {
                     ws.mass_s[k][..n].copy_from_slice(&ws.mass_n[k][..n]);
                     ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
                 }
+                ws.factorizations += 1;
                 cholesky(&ws.mass_s, n, &mut ws.chol_w)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
             } else {
                 sys.eval(&yq, &yv, &mut ws.mass_s, &mut g);
+                ws.evals += 1;
+                ws.factorizations += 1;
                 cholesky(&ws.mass_s, n, &mut ws.chol_s)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 chol_solve(&ws.chol_s, n, &mut g);
@@ -325,6 +347,10 @@ pub struct Stats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
+    /// Evaluations of M, C q̇ and G (one per stage, accepted or not).
+    pub evals: u64,
+    /// Cholesky factorizations (of M at a stage or of the iteration matrix).
+    pub factorizations: u64,
 }
 
 /// Adaptive step-size driver around [`RosenbrockW`].
@@ -366,6 +392,31 @@ impl Integrator {
     pub fn reset(&mut self) {
         self.h = JUMP_STEP;
         self.stats = Stats::default();
+        self.ws.evals = 0;
+        self.ws.factorizations = 0;
+    }
+
+    /// The scaled norm of the last step's error estimate (≤ 1: accept):
+    /// e_qᵀ M_n e_q and e_vᵀ M_n e_v over the reference mass, i.e. the mean
+    /// squared displacement and velocity error of the arm's material, against
+    /// `tolerance · Q_SCALE` and `tolerance · V_SCALE`. Weighting by M makes
+    /// an error count by how much it moves the body: bending errors (heavy
+    /// directions, ~30× lever to the tip) are held tight, while the light
+    /// directions' fast, overdamped velocity transients after a jump (which
+    /// barely move the tips) no longer force tiny steps.
+    fn error_norm(&self, mass: f64, n: usize) -> f64 {
+        let ws = &self.ws;
+        let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        mat_vec(&ws.mass_n, n, &ws.err_q, &mut mq);
+        mat_vec(&ws.mass_n, n, &ws.err_v, &mut mv);
+        let (mut dq, mut dv) = (0.0, 0.0);
+        for k in 0..n {
+            dq += ws.err_q[k] * mq[k];
+            dv += ws.err_v[k] * mv[k];
+        }
+        let tq = self.tolerance * Q_SCALE;
+        let tv = self.tolerance * V_SCALE;
+        (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
     }
 
     /// Advances (q, v) by `duration`. `input_changed` says the forcing changed
@@ -391,10 +442,12 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            match self
+            let result = self
                 .method
-                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1)
-            {
+                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
+            self.stats.evals += std::mem::take(&mut self.ws.evals);
+            self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
+            match result {
                 Ok(()) => {}
                 Err(StepFailure::NonFinite) | Err(StepFailure::NotPositiveDefinite)
                     if h > 1e3 * MIN_STEP =>
@@ -406,13 +459,7 @@ impl Integrator {
                 }
                 Err(e) => return Err((e, done)),
             }
-            let mut sum = 0.0;
-            for k in 0..n {
-                let eq = self.ws.err_q[k] / (self.tolerance * Q_SCALE);
-                let ev = self.ws.err_v[k] / (self.tolerance * V_SCALE);
-                sum += eq * eq + ev * ev;
-            }
-            let err = (sum / (2 * n) as f64).sqrt();
+            let err = self.error_norm(sys.reference_mass(), n);
             let fac = if err > 0.0 {
                 (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 4.0)
             } else {

@@ -70,7 +70,7 @@ const F64_PARAMS: [(u32, &str, &str, &str); 16] = [
         18,
         "tolerance",
         "1",
-        "local error tolerance of the adaptive integrator (per 1 cm of PMA length, 0.1 m/s of rate)",
+        "local error tolerance of the adaptive integrator (per 1 cm of mean displacement, 0.1 m/s of mean velocity of the arm's material)",
     ),
 ];
 const PRESSURE: u32 = 100;
@@ -79,6 +79,8 @@ const Q: u32 = 201;
 const QDOT: u32 = 202;
 const KINETIC: u32 = 203;
 const POTENTIAL: u32 = 204;
+const STEPS: u32 = 205;
+const RHS_EVALS: u32 = 206;
 
 fn field(p: &mut ArmParams, vr: u32) -> &mut f64 {
     match vr {
@@ -156,6 +158,11 @@ pub fn info(model: Model, id: &str, name: &str, description: &str) -> ComponentI
         Variable::f64("potential_energy", POTENTIAL, Causality::Output, 0.0)
             .unit("J")
             .describe("gravity + elastic + wall energy"),
+        // Cost counters for `physrc bench` (diagnostic; exact in f64 up to 2^53).
+        Variable::f64("steps", STEPS, Causality::Output, 0.0)
+            .describe("accepted internal integrator steps since initialization"),
+        Variable::f64("rhs_evals", RHS_EVALS, Causality::Output, 0.0)
+            .describe("integrator evaluations of M, C q̇ and G since initialization (accepted and rejected steps)"),
     ]);
     ComponentInfo {
         id: id.into(),
@@ -212,16 +219,45 @@ impl ArmInstance {
         vars.f64s_mut(TIP).copy_from_slice(self.arm.tips());
         vars.f64s_mut(Q).copy_from_slice(self.arm.q());
         vars.f64s_mut(QDOT).copy_from_slice(self.arm.qdot());
-        vars.f64s_mut(KINETIC)[0] = self.arm.kinetic_energy();
-        vars.f64s_mut(POTENTIAL)[0] = self.arm.potential_energy();
+        let (kinetic, potential) = self.arm.energies();
+        vars.f64s_mut(KINETIC)[0] = kinetic;
+        vars.f64s_mut(POTENTIAL)[0] = potential;
+        let stats = self.arm.stats();
+        vars.f64s_mut(STEPS)[0] = stats.accepted as f64;
+        vars.f64s_mut(RHS_EVALS)[0] = stats.evals as f64;
     }
 
+    /// The arm's state, then the `steps` and `rhs_evals` counters.
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend(self.arm.state_vec());
+        let stats = self.arm.stats();
+        out.extend([stats.accepted as f64, stats.evals as f64]);
     }
 
     pub fn load_state(&mut self, state: &[f64]) -> Result<(), String> {
-        self.arm.set_state(state).map_err(|e| e.to_string())
+        let n = self.arm.state_len();
+        if state.len() != n + 2 {
+            return Err(format!("state needs {} values, got {}", n + 2, state.len()));
+        }
+        let count = |i: usize, name: &str| {
+            let v = state[n + i];
+            if v.is_finite() && v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as u64)
+            } else {
+                Err(format!(
+                    "state value {}: counter '{name}' must be a whole number >= 0, got {v}",
+                    n + i
+                ))
+            }
+        };
+        let (accepted, evals) = (count(0, "steps")?, count(1, "rhs_evals")?);
+        self.arm.set_state(&state[..n]).map_err(|e| e.to_string())?;
+        self.arm.set_stats(crate::integrator::Stats {
+            accepted,
+            evals,
+            ..Default::default()
+        });
+        Ok(())
     }
 }
 
