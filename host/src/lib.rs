@@ -5,6 +5,7 @@
 pub mod check;
 pub mod cli;
 pub mod experiment;
+pub mod fmi;
 pub mod metrics;
 pub mod plugin;
 pub mod readout;

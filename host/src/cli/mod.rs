@@ -4,6 +4,7 @@
 
 mod bench;
 mod check;
+mod fmu;
 mod inspect;
 mod list;
 mod merge;
@@ -39,6 +40,8 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// FMI: export a component as a co-simulation FMU (FMUs are run wherever a plugin is accepted).
+    Fmu(fmu::Args),
     /// Plot CSV columns (e.g. a `simulate` output) as an SVG line figure.
     Plot(plot::Args),
     /// Measure the real-time factor of model plugins and project the paper sweep's wall time.
@@ -66,6 +69,7 @@ pub fn main() -> ExitCode {
         Command::Trial(args) => trial::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
+        Command::Fmu(args) => fmu::run(args),
     };
     match result {
         Ok(code) => code,

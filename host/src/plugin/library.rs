@@ -15,7 +15,15 @@ pub struct Library {
     abi_version: ffi::physrc_version_t,
     components: Vec<(ComponentDesc, *const ffi::physrc_component_t)>,
     // Dropped last: the pointers above point into it.
-    _lib: libloading::Library,
+    _lib: Keep,
+}
+
+/// What keeps the component tables alive: the loaded library, or the host
+/// memory of an in-process table (the FMU import shim).
+#[allow(dead_code)]
+enum Keep {
+    Loaded(libloading::Library),
+    InProcess(Box<dyn std::any::Any + Send + Sync>),
 }
 
 // SAFETY: the ABI requires entry, factory and descriptors to be immutable
@@ -33,6 +41,9 @@ pub struct Component {
 impl Library {
     /// Load the library at `path` and read its components.
     pub fn open(path: &Path) -> Result<Arc<Library>, PluginError> {
+        if crate::fmi::is_fmu(path) {
+            return crate::fmi::open_library(path);
+        }
         let fail = |reason: String| PluginError::Load {
             path: path.to_path_buf(),
             reason,
@@ -147,8 +158,26 @@ impl Library {
             path: path.to_path_buf(),
             abi_version: version,
             components,
-            _lib: lib,
+            _lib: Keep::Loaded(lib),
         }))
+    }
+
+    /// A library whose component tables live in host memory owned by `keep`.
+    pub(crate) fn in_process(
+        path: &Path,
+        components: Vec<(ComponentDesc, *const ffi::physrc_component_t)>,
+        keep: Box<dyn std::any::Any + Send + Sync>,
+    ) -> Arc<Library> {
+        Arc::new(Library {
+            path: path.to_path_buf(),
+            abi_version: ffi::physrc_version_t {
+                major: ffi::PHYSRC_ABI_MAJOR,
+                minor: ffi::PHYSRC_ABI_MINOR,
+                patch: ffi::PHYSRC_ABI_PATCH,
+            },
+            components,
+            _lib: Keep::InProcess(keep),
+        })
     }
 
     pub fn path(&self) -> &Path {

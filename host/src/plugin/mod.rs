@@ -173,5 +173,8 @@ impl SearchPath {
 }
 
 pub fn looks_like_path(name: &str) -> bool {
-    name.contains(std::path::MAIN_SEPARATOR) || name.contains('/') || name.ends_with(LIBRARY_SUFFIX)
+    name.contains(std::path::MAIN_SEPARATOR)
+        || name.contains('/')
+        || name.ends_with(LIBRARY_SUFFIX)
+        || crate::fmi::is_fmu(Path::new(name))
 }

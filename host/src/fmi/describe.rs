@@ -1,0 +1,268 @@
+//! Writing the `modelDescription.xml` of an exported physrc component.
+//!
+//! FMI 3.0: one variable per physrc variable, value references kept, arrays
+//! with a `<Dimension>`, and the independent variable `time` at the value
+//! reference after the largest one. FMI 2.0 has no arrays: element `i` of
+//! array `name` becomes the scalar `name[i]`, and value references count the
+//! scalars in table order (0, 1, …). The adapter library applies the same
+//! two rules when it maps FMI calls back onto the plugin.
+
+use crate::plugin::{ComponentDesc, Start, VarDesc};
+use physrc_abi::{Causality, VarType};
+use std::fmt::Write;
+
+/// Escape text for an XML attribute.
+fn xml(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\n' => out.push_str("&#10;"),
+            c if (c as u32) < 0x20 && c != '\t' => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The FMI model identifier (a C identifier) of a component id.
+pub fn model_identifier(id: &str) -> String {
+    let mut s: String = id
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
+}
+
+/// Start values as text: exact round trip for every f64 (shortest form).
+fn start_text(start: &Start, range: std::ops::Range<usize>) -> String {
+    let words: Vec<String> = match start {
+        Start::F64(v) => v[range].iter().map(|x| format!("{x:?}")).collect(),
+        Start::I64(v) => v[range].iter().map(|x| x.to_string()).collect(),
+    };
+    words.join(" ")
+}
+
+fn causality_text(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+/// `variability` and whether a start value is written (parameters and inputs only:
+/// outputs and locals are calculated).
+fn variability(v: &VarDesc) -> (&'static str, bool) {
+    match (v.causality, v.var_type) {
+        (Causality::Parameter, _) => ("fixed", true),
+        (Causality::Input, VarType::F64) => ("continuous", true),
+        (Causality::Input, VarType::I64) => ("discrete", true),
+        (_, VarType::F64) => ("continuous", false),
+        (_, VarType::I64) => ("discrete", false),
+    }
+}
+
+/// Common attributes of one variable (name given separately).
+fn attributes(v: &VarDesc) -> String {
+    let (variability, _) = variability(v);
+    let mut a = format!(
+        " causality=\"{}\" variability=\"{variability}\"",
+        causality_text(v.causality)
+    );
+    if !v.description.is_empty() {
+        let _ = write!(a, " description=\"{}\"", xml(&v.description));
+    }
+    a
+}
+
+fn units(desc: &ComponentDesc) -> String {
+    let mut units: Vec<&str> = desc
+        .variables
+        .iter()
+        .filter(|v| v.var_type == VarType::F64 && !v.unit.is_empty())
+        .map(|v| v.unit.as_str())
+        .collect();
+    units.sort();
+    units.dedup();
+    if units.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("  <UnitDefinitions>\n");
+    for u in units {
+        let _ = writeln!(s, "    <Unit name=\"{}\"/>", xml(u));
+    }
+    s + "  </UnitDefinitions>\n"
+}
+
+fn unit_attribute(v: &VarDesc) -> String {
+    if v.var_type == VarType::F64 && !v.unit.is_empty() {
+        format!(" unit=\"{}\"", xml(&v.unit))
+    } else {
+        String::new()
+    }
+}
+
+fn header(desc: &ComponentDesc, version: &str, token_key: &str, token: &str) -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"{version}\" modelName=\"{}\" description=\"{}\" version=\"{}\" {token_key}=\"{token}\" generationTool=\"physrc {}\"{}>\n",
+        xml(&desc.name),
+        xml(&desc.description),
+        xml(&desc.version),
+        env!("CARGO_PKG_VERSION"),
+        if version == "2.0" { " variableNamingConvention=\"structured\"" } else { "" }
+    )
+}
+
+fn physrc_component(desc: &ComponentDesc) -> String {
+    format!(
+        "<Component id=\"{}\" role=\"{}\" capabilities=\"{}\"/>",
+        xml(&desc.id),
+        desc.role,
+        desc.capabilities
+    )
+}
+
+fn state_flags(desc: &ComponentDesc, word: &str) -> String {
+    let s = desc.supports_state();
+    format!(" canGetAndSetFMU{word}=\"{s}\" canSerializeFMU{word}=\"{s}\"")
+}
+
+/// The FMI 3.0 model description of `desc`, whose start values are already
+/// the exported ones.
+pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
+    let mut s = header(desc, "3.0", "instantiationToken", token);
+    let _ = writeln!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\"{}/>",
+        model_identifier(&desc.id),
+        state_flags(desc, "State")
+    );
+    s += &units(desc);
+    s += "  <ModelVariables>\n";
+    let time_vr = desc
+        .variables
+        .iter()
+        .map(|v| v.value_ref)
+        .max()
+        .map_or(0, |m| m + 1);
+    let _ = writeln!(
+        s,
+        "    <Float64 name=\"time\" valueReference=\"{time_vr}\" causality=\"independent\" variability=\"continuous\"/>"
+    );
+    for v in &desc.variables {
+        let tag = if v.var_type == VarType::F64 {
+            "Float64"
+        } else {
+            "Int64"
+        };
+        let _ = write!(
+            s,
+            "    <{tag} name=\"{}\" valueReference=\"{}\"{}{}",
+            xml(&v.name),
+            v.value_ref,
+            attributes(v),
+            unit_attribute(v)
+        );
+        if variability(v).1 {
+            let _ = write!(s, " start=\"{}\"", start_text(&v.start, 0..v.length));
+        }
+        if v.length > 1 {
+            let _ = writeln!(
+                s,
+                ">\n      <Dimension start=\"{}\"/>\n    </{tag}>",
+                v.length
+            );
+        } else {
+            s += "/>\n";
+        }
+    }
+    s += "  </ModelVariables>\n  <ModelStructure>\n";
+    let outputs: Vec<u32> = desc
+        .with_causality(Causality::Output)
+        .map(|v| v.value_ref)
+        .collect();
+    for vr in &outputs {
+        let _ = writeln!(s, "    <Output valueReference=\"{vr}\"/>");
+    }
+    for vr in &outputs {
+        let _ = writeln!(s, "    <InitialUnknown valueReference=\"{vr}\"/>");
+    }
+    let _ = write!(
+        s,
+        "  </ModelStructure>\n  <Annotations>\n    <Annotation type=\"{}\">{}</Annotation>\n  </Annotations>\n</fmiModelDescription>\n",
+        super::ANNOTATION,
+        physrc_component(desc)
+    );
+    s
+}
+
+/// The FMI 2.0 model description of `desc` (arrays scalarized).
+pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
+    let mut s = header(desc, "2.0", "guid", token);
+    let _ = writeln!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\"{}/>",
+        model_identifier(&desc.id),
+        state_flags(desc, "state")
+    );
+    s += &units(desc);
+    let _ = writeln!(
+        s,
+        "  <VendorAnnotations>\n    <Tool name=\"{}\">{}</Tool>\n  </VendorAnnotations>",
+        super::ANNOTATION,
+        physrc_component(desc)
+    );
+    s += "  <ModelVariables>\n";
+    let mut index = 0usize; // 1-based index of the last ScalarVariable
+    let mut outputs = Vec::new();
+    for v in &desc.variables {
+        let tag = if v.var_type == VarType::F64 {
+            "Real"
+        } else {
+            "Integer"
+        };
+        for e in 0..v.length {
+            let name = if v.length > 1 {
+                format!("{}[{e}]", v.name)
+            } else {
+                v.name.clone()
+            };
+            let _ = write!(
+                s,
+                "    <ScalarVariable name=\"{}\" valueReference=\"{index}\"{}>\n      <{tag}",
+                xml(&name),
+                attributes(v)
+            );
+            index += 1;
+            if variability(v).1 {
+                let _ = write!(s, " start=\"{}\"", start_text(&v.start, e..e + 1));
+            }
+            let _ = writeln!(s, "{}/>\n    </ScalarVariable>", unit_attribute(v));
+            if v.causality == Causality::Output {
+                outputs.push(index);
+            }
+        }
+    }
+    s += "  </ModelVariables>\n  <ModelStructure>\n";
+    if !outputs.is_empty() {
+        s += "    <Outputs>\n";
+        for i in &outputs {
+            let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
+        }
+        s += "    </Outputs>\n    <InitialUnknowns>\n";
+        for i in &outputs {
+            let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
+        }
+        s += "    </InitialUnknowns>\n";
+    }
+    s += "  </ModelStructure>\n</fmiModelDescription>\n";
+    s
+}

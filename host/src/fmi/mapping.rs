@@ -1,0 +1,157 @@
+//! The physrc variable table of an imported FMU: which FMI variables physrc
+//! shows, under which names, value references, types and start values.
+
+use super::model::{FmiVersion, FmuVar, Kind, ModelDescription};
+use super::shim::ShimVar;
+use crate::plugin::{ComponentDesc, Start, VarDesc};
+use physrc_abi::{ffi, Causality, Role, VarType};
+
+/// The physrc variable table of an FMU: FMI 3.0 variables one to one (value
+/// references kept); FMI 2.0 `name[0]`…`name[n-1]` runs regrouped into one
+/// array (value references numbered in table order).
+pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDesc), String> {
+    let mut vars: Vec<ShimVar> = Vec::new();
+    let mut used = std::collections::HashSet::new();
+    for v in &md.variables {
+        if !used.insert((v.value_ref, v.kind == Kind::Float64)) {
+            continue; // an FMI 2.0 alias of a variable already mapped
+        }
+        let start = start_values(v)?;
+        if md.version == FmiVersion::V2 {
+            if let Some((base, index)) = element_of(&v.name) {
+                if let Some(last) = vars.last_mut() {
+                    if index > 0
+                        && last.desc.name == base
+                        && last.desc.length == index
+                        && last.kind == v.kind
+                        && last.desc.causality == v.causality
+                    {
+                        last.desc.length += 1;
+                        last.fmi_vrs.push(v.value_ref);
+                        match (&mut last.desc.start, start) {
+                            (Start::F64(a), Start::F64(b)) => a.extend(b),
+                            (Start::I64(a), Start::I64(b)) => a.extend(b),
+                            _ => unreachable!("same kind"),
+                        }
+                        continue;
+                    }
+                }
+                if index == 0 {
+                    vars.push(shim_var(v, base, start, vars.len() as u32));
+                    continue;
+                }
+            }
+            let vr = vars.len() as u32;
+            vars.push(shim_var(v, &v.name, start, vr));
+        } else {
+            vars.push(shim_var(v, &v.name, start, v.value_ref));
+        }
+    }
+    let note = md.physrc.clone();
+    let id = note.as_ref().map(|n| n.id.clone()).unwrap_or_else(|| {
+        md.model_identifier
+            .to_ascii_lowercase()
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect()
+    });
+    // A foreign FMU is a body, unless it looks like an input generator
+    // (no inputs, an output `u`).
+    let role = note.as_ref().map(|n| n.role).unwrap_or_else(|| {
+        let inputs = vars.iter().any(|v| v.desc.causality == Causality::Input);
+        let u = vars
+            .iter()
+            .any(|v| v.desc.causality == Causality::Output && v.desc.name == "u");
+        if !inputs && u {
+            Role::Input
+        } else {
+            Role::Model
+        }
+    });
+    let mut capabilities = note
+        .map(|n| n.capabilities & ffi::PHYSRC_CAP_DETERMINISTIC)
+        .unwrap_or(0);
+    if md.can_get_set_state && md.can_serialize_state {
+        capabilities |= ffi::PHYSRC_CAP_STATE;
+    }
+    let desc = ComponentDesc {
+        id,
+        name: if md.model_name.is_empty() {
+            md.model_identifier.clone()
+        } else {
+            md.model_name.clone()
+        },
+        version: md.component_version.clone(),
+        description: md.description.clone(),
+        role,
+        capabilities,
+        variables: vars.iter().map(|v| v.desc.clone()).collect(),
+    };
+    Ok((vars, desc))
+}
+
+fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32) -> ShimVar {
+    ShimVar {
+        desc: VarDesc {
+            name: name.to_string(),
+            value_ref,
+            var_type: if v.kind == Kind::Float64 {
+                VarType::F64
+            } else {
+                VarType::I64
+            },
+            causality: v.causality,
+            length: match &start {
+                Start::F64(s) => s.len(),
+                Start::I64(s) => s.len(),
+            },
+            start,
+            unit: v.unit.clone(),
+            description: v.description.clone(),
+        },
+        fmi_vrs: vec![v.value_ref],
+        kind: v.kind,
+    }
+}
+
+/// `name[i]` → (`name`, i).
+fn element_of(name: &str) -> Option<(&str, usize)> {
+    let open = name.rfind('[')?;
+    let index = name[open + 1..].strip_suffix(']')?.parse().ok()?;
+    Some((&name[..open], index))
+}
+
+/// Start values of a variable: one per element (one value is repeated),
+/// zero where the model description gives none (outputs, locals).
+fn start_values(v: &FmuVar) -> Result<Start, String> {
+    let n = v.length;
+    let words = if v.start.len() == 1 && n > 1 {
+        vec![v.start[0].clone(); n]
+    } else {
+        v.start.clone()
+    };
+    if !words.is_empty() && words.len() != n {
+        return Err(format!(
+            "variable '{}': {} start values for {n} elements",
+            v.name,
+            words.len()
+        ));
+    }
+    let bad = |w: &str| format!("variable '{}': start value '{w}' is not a number", v.name);
+    Ok(match v.kind {
+        Kind::Float64 if words.is_empty() => Start::F64(vec![0.0; n]),
+        Kind::Float64 => Start::F64(
+            words
+                .iter()
+                .map(|w| w.parse().map_err(|_| bad(w)))
+                .collect::<Result<_, _>>()?,
+        ),
+        _ if words.is_empty() => Start::I64(vec![0; n]),
+        _ => Start::I64(
+            words
+                .iter()
+                .map(|w| w.parse().map_err(|_| bad(w)))
+                .collect::<Result<_, _>>()?,
+        ),
+    })
+}

@@ -1,0 +1,127 @@
+//! FMI both ways. Import: an `.fmu` file is accepted wherever a plugin is;
+//! it is unpacked into a cache ([`archive`]), its model description read
+//! ([`model`]), its variables mapped onto a physrc table ([`mapping`]), and
+//! its binary ([`binary`]) driven through a physrc function table
+//! implemented in the host ([`shim`]), so the rest of the host sees an
+//! ordinary plugin library. Export: [`describe`] writes the model
+//! description of a physrc component and [`package`] zips it with the
+//! generic adapter library of `interfaces/physrc-fmu`.
+
+pub(crate) mod archive;
+mod binary;
+pub mod describe;
+mod mapping;
+mod model;
+pub mod package;
+mod shim;
+
+use crate::plugin::{Library, PluginError};
+use std::ffi::CString;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The annotation name physrc writes into exported model descriptions.
+pub const ANNOTATION: &str = "org.physrc";
+
+/// Whether a plugin name or path denotes an FMU.
+pub fn is_fmu(name: &Path) -> bool {
+    name.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("fmu"))
+}
+
+/// The binaries folder of this platform, as FMI 3.0 (`x86_64-linux`) or
+/// FMI 2.0 (`linux64`) names it.
+pub fn platform_folder(v3: bool) -> String {
+    let os = std::env::consts::OS;
+    if v3 {
+        let os = if os == "macos" { "darwin" } else { os };
+        format!("{}-{os}", std::env::consts::ARCH)
+    } else {
+        let os = match os {
+            "macos" => "darwin",
+            "windows" => "win",
+            other => other,
+        };
+        format!(
+            "{os}{}",
+            if cfg!(target_pointer_width = "64") {
+                64
+            } else {
+                32
+            }
+        )
+    }
+}
+
+/// Load an FMU as a physrc library with one component.
+pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
+    let fail = |reason: String| PluginError::Load {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let unpacked = archive::unpack(path).map_err(fail)?;
+    let md = model::ModelDescription::parse(&unpacked.model_description).map_err(fail)?;
+    let v3 = md.version == model::FmiVersion::V3;
+    let folder = platform_folder(v3);
+    let relative = format!(
+        "binaries/{folder}/{}{}",
+        md.model_identifier,
+        std::env::consts::DLL_SUFFIX
+    );
+    let binary_path = unpacked.dir.join(&relative);
+    if !binary_path.is_file() {
+        let found: Vec<String> = std::fs::read_dir(unpacked.dir.join("binaries"))
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        return Err(fail(format!(
+            "no binary for this platform: {relative} is missing (binaries present: {})",
+            if found.is_empty() {
+                "none".into()
+            } else {
+                found.join(", ")
+            }
+        )));
+    }
+    let state = md.can_get_set_state && md.can_serialize_state;
+    let binary = binary::Binary::open(&binary_path, v3, state)
+        .map_err(|e| fail(format!("{relative}: {e}")))?;
+    let (vars, desc) = mapping::map_variables(&md).map_err(fail)?;
+    let resources = unpacked.dir.join("resources");
+    let location = if v3 {
+        format!("{}/", resources.display())
+    } else {
+        file_uri(&resources)
+    };
+    let shared = Arc::new(shim::Shared::new(
+        path.display().to_string(),
+        md,
+        binary,
+        CString::new(location).map_err(|_| fail("the cache path holds a NUL byte".into()))?,
+        vars,
+    ));
+    let component = shim::ShimComponent::new(shared);
+    let table = component.table();
+    Ok(Library::in_process(
+        path,
+        vec![(desc, table)],
+        Box::new(component),
+    ))
+}
+
+/// A `file://` URI of an absolute path, percent-encoding all but unreserved characters.
+fn file_uri(path: &Path) -> String {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut uri = String::from("file://");
+    for b in absolute.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}

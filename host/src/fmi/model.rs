@@ -1,0 +1,259 @@
+//! Reading an FMU's `modelDescription.xml` (FMI 3.0 and 2.0) into the few
+//! facts the import shim needs: identity, co-simulation capabilities and the
+//! Float64/Real and Int64/Integer variables. Everything else is ignored.
+
+use physrc_abi::{Causality, Role};
+
+/// The FMI major version of an FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    V2,
+    V3,
+}
+
+/// Value type of an imported variable. FMI 2.0 `Integer` is 32 bits wide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Float64,
+    Int64,
+    Int32,
+}
+
+/// One scalar or array variable of the model description.
+#[derive(Debug, Clone)]
+pub struct FmuVar {
+    pub name: String,
+    pub value_ref: u32,
+    pub kind: Kind,
+    pub causality: Causality,
+    /// Array extent (product of the dimensions); 1 for a scalar.
+    pub length: usize,
+    /// The `start` attribute split on whitespace; empty when absent.
+    pub start: Vec<String>,
+    pub unit: String,
+    pub description: String,
+}
+
+/// What physrc wrote about the component it exported (absent for FMUs from other tools).
+#[derive(Debug, Clone)]
+pub struct PhysrcNote {
+    pub id: String,
+    pub role: Role,
+    pub capabilities: u64,
+}
+
+/// The parts of a model description physrc uses.
+#[derive(Debug, Clone)]
+pub struct ModelDescription {
+    pub version: FmiVersion,
+    pub model_name: String,
+    pub description: String,
+    pub component_version: String,
+    pub model_identifier: String,
+    /// `instantiationToken` (FMI 3.0) or `guid` (FMI 2.0).
+    pub token: String,
+    pub can_get_set_state: bool,
+    pub can_serialize_state: bool,
+    pub variable_step: bool,
+    pub variables: Vec<FmuVar>,
+    pub physrc: Option<PhysrcNote>,
+}
+
+fn flag(node: roxmltree::Node, name: &str) -> bool {
+    node.attribute(name) == Some("true")
+}
+
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, name: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children().find(|c| c.has_tag_name(name))
+}
+
+/// The causality codes of both versions; `None` for variables physrc does not show.
+fn causality(text: &str) -> Option<Causality> {
+    match text {
+        "parameter" => Some(Causality::Parameter),
+        "input" => Some(Causality::Input),
+        "output" => Some(Causality::Output),
+        // A structural or calculated parameter cannot be set by physrc (no configuration mode).
+        "local" | "calculatedParameter" | "structuralParameter" => Some(Causality::Local),
+        _ => None,
+    }
+}
+
+impl ModelDescription {
+    /// Parse the XML text. Errors are one phrase, without the file name.
+    pub fn parse(text: &str) -> Result<ModelDescription, String> {
+        let doc = roxmltree::Document::parse(text)
+            .map_err(|e| format!("modelDescription.xml is malformed XML: {e}"))?;
+        let root = doc.root_element();
+        if !root.has_tag_name("fmiModelDescription") {
+            return Err(format!(
+                "modelDescription.xml: the root element is <{}>, expected <fmiModelDescription>",
+                root.tag_name().name()
+            ));
+        }
+        let fmi_version = root.attribute("fmiVersion").unwrap_or("");
+        let version = if fmi_version.starts_with("3.") {
+            FmiVersion::V3
+        } else if fmi_version == "2.0" {
+            FmiVersion::V2
+        } else {
+            return Err(format!(
+                "FMI version '{fmi_version}' is not supported (physrc runs FMI 3.0 and 2.0)"
+            ));
+        };
+        let Some(cs) = child(root, "CoSimulation") else {
+            return Err(if child(root, "ModelExchange").is_some() {
+                "the FMU is Model Exchange only; physrc runs co-simulation FMUs".into()
+            } else {
+                "the FMU has no <CoSimulation> element".into()
+            });
+        };
+        let model_identifier = cs
+            .attribute("modelIdentifier")
+            .ok_or("<CoSimulation> has no modelIdentifier")?
+            .to_string();
+        let token_key = match version {
+            FmiVersion::V3 => "instantiationToken",
+            FmiVersion::V2 => "guid",
+        };
+        let serialize_key = match version {
+            FmiVersion::V3 => "canSerializeFMUState",
+            FmiVersion::V2 => "canSerializeFMUstate",
+        };
+        let state_key = match version {
+            FmiVersion::V3 => "canGetAndSetFMUState",
+            FmiVersion::V2 => "canGetAndSetFMUstate",
+        };
+        let variables = match child(root, "ModelVariables") {
+            Some(list) => match version {
+                FmiVersion::V3 => variables_v3(list)?,
+                FmiVersion::V2 => variables_v2(list)?,
+            },
+            None => Vec::new(),
+        };
+        Ok(ModelDescription {
+            version,
+            model_name: root.attribute("modelName").unwrap_or("").to_string(),
+            description: root.attribute("description").unwrap_or("").to_string(),
+            component_version: root.attribute("version").unwrap_or("").to_string(),
+            token: root.attribute(token_key).unwrap_or("").to_string(),
+            can_get_set_state: flag(cs, state_key),
+            can_serialize_state: flag(cs, serialize_key),
+            variable_step: flag(cs, "canHandleVariableCommunicationStepSize"),
+            physrc: physrc_note(root),
+            model_identifier,
+            variables,
+        })
+    }
+}
+
+fn value_ref(node: roxmltree::Node, name: &str) -> Result<u32, String> {
+    let text = node.attribute("valueReference").unwrap_or("");
+    text.parse()
+        .map_err(|_| format!("variable '{name}': valueReference '{text}' is not a uint32"))
+}
+
+fn variables_v3(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
+    let mut out = Vec::new();
+    let elements: Vec<_> = list.children().filter(|c| c.is_element()).collect();
+    for node in &elements {
+        let kind = match node.tag_name().name() {
+            "Float64" => Kind::Float64,
+            "Int64" => Kind::Int64,
+            _ => continue,
+        };
+        let name = node.attribute("name").unwrap_or("").to_string();
+        let Some(causality) = causality(node.attribute("causality").unwrap_or("local")) else {
+            continue;
+        };
+        let mut length = 1usize;
+        for dim in node.children().filter(|c| c.has_tag_name("Dimension")) {
+            length *= dimension(dim, &elements, &name)?;
+        }
+        out.push(FmuVar {
+            value_ref: value_ref(*node, &name)?,
+            kind,
+            causality,
+            length,
+            start: words(node.attribute("start")),
+            unit: node.attribute("unit").unwrap_or("").to_string(),
+            description: node.attribute("description").unwrap_or("").to_string(),
+            name,
+        });
+    }
+    Ok(out)
+}
+
+/// The extent of one `<Dimension>`: its `start`, or the start value of the
+/// structural parameter it names.
+fn dimension(dim: roxmltree::Node, all: &[roxmltree::Node], name: &str) -> Result<usize, String> {
+    if let Some(start) = dim.attribute("start") {
+        return start
+            .parse()
+            .map_err(|_| format!("variable '{name}': Dimension start '{start}' is not a count"));
+    }
+    let vr = dim.attribute("valueReference").ok_or_else(|| {
+        format!("variable '{name}': <Dimension> has neither start nor valueReference")
+    })?;
+    all.iter()
+        .find(|n| n.attribute("valueReference") == Some(vr))
+        .and_then(|n| n.attribute("start"))
+        .and_then(|s| s.trim().parse().ok())
+        .ok_or_else(|| {
+            format!("variable '{name}': Dimension valueReference {vr} names no structural parameter with a start count")
+        })
+}
+
+fn variables_v2(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
+    let mut out = Vec::new();
+    for node in list.children().filter(|c| c.has_tag_name("ScalarVariable")) {
+        let name = node.attribute("name").unwrap_or("").to_string();
+        let (kind, typed) = if let Some(t) = child(node, "Real") {
+            (Kind::Float64, t)
+        } else if let Some(t) = child(node, "Integer") {
+            (Kind::Int32, t)
+        } else {
+            continue;
+        };
+        let Some(causality) = causality(node.attribute("causality").unwrap_or("local")) else {
+            continue;
+        };
+        out.push(FmuVar {
+            value_ref: value_ref(node, &name)?,
+            kind,
+            causality,
+            length: 1,
+            start: words(typed.attribute("start")),
+            unit: typed.attribute("unit").unwrap_or("").to_string(),
+            description: node.attribute("description").unwrap_or("").to_string(),
+            name,
+        });
+    }
+    Ok(out)
+}
+
+fn words(text: Option<&str>) -> Vec<String> {
+    text.map(|t| t.split_whitespace().map(str::to_string).collect())
+        .unwrap_or_default()
+}
+
+/// The `physrc` annotation an exported FMU carries: `<Annotation type="org.physrc">`
+/// (FMI 3.0) or `<Tool name="org.physrc">` (FMI 2.0), holding `<Component id role capabilities/>`.
+fn physrc_note(root: roxmltree::Node) -> Option<PhysrcNote> {
+    let note = root.descendants().find(|n| {
+        (n.has_tag_name("Annotation") && n.attribute("type") == Some(super::ANNOTATION))
+            || (n.has_tag_name("Tool") && n.attribute("name") == Some(super::ANNOTATION))
+    })?;
+    let c = child(note, "Component")?;
+    let role = match c.attribute("role")? {
+        "model" => Role::Model,
+        "input" => Role::Input,
+        "task" => Role::Task,
+        _ => return None,
+    };
+    Some(PhysrcNote {
+        id: c.attribute("id")?.to_string(),
+        role,
+        capabilities: c.attribute("capabilities")?.parse().ok()?,
+    })
+}

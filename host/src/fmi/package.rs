@@ -1,0 +1,183 @@
+//! Packaging a physrc component as a co-simulation FMU: the model
+//! description, the generic adapter library as the FMU's binary, and the
+//! component's own plugin library with a small configuration file under
+//! `resources/`. Nothing is compiled per model.
+
+use super::describe;
+use crate::plugin::{Component, Start};
+use physrc_abi::{Causality, VarType};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// File name of the adapter library (crate `physrc-fmu`).
+pub fn adapter_file() -> String {
+    format!(
+        "{}physrc_fmu{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+/// The configuration file the adapter reads from `resources/`.
+pub const CONFIG_FILE: &str = "physrc-fmu.txt";
+
+/// Apply `NAME=VALUE` / `NAME[i]=VALUE` assignments to the start values of
+/// parameters and inputs; returns the value references changed.
+fn apply_sets(
+    desc: &mut crate::plugin::ComponentDesc,
+    sets: &[String],
+) -> Result<Vec<u32>, String> {
+    let mut changed = Vec::new();
+    for set in sets {
+        let (name, value) = set
+            .split_once('=')
+            .ok_or_else(|| format!("--set '{set}': expected NAME=VALUE"))?;
+        let (var, element) = desc
+            .address(name.trim())
+            .map_err(|e| format!("--set '{set}': {e}"))?;
+        if !matches!(var.causality, Causality::Parameter | Causality::Input) {
+            return Err(format!(
+                "--set '{set}': '{}' is an {} and has no start value to set",
+                var.name, var.causality
+            ));
+        }
+        let (vr, range) = (var.value_ref, element.map_or(0..var.length, |e| e..e + 1));
+        let var = desc
+            .variables
+            .iter_mut()
+            .find(|v| v.value_ref == vr)
+            .expect("just found");
+        let bad = || {
+            format!(
+                "--set '{set}': '{}' is not a {}",
+                value.trim(),
+                var.var_type
+            )
+        };
+        match &mut var.start {
+            Start::F64(v) => {
+                let x: f64 = value.trim().parse().map_err(|_| bad())?;
+                v[range].fill(x);
+            }
+            Start::I64(v) => {
+                let x: i64 = value.trim().parse().map_err(|_| bad())?;
+                v[range].fill(x);
+            }
+        }
+        if !changed.contains(&vr) {
+            changed.push(vr);
+        }
+    }
+    Ok(changed)
+}
+
+/// A GUID-shaped token from the model description's content and the plugin's bytes.
+fn token(seed_text: &str, plugin: &[u8]) -> String {
+    use super::archive::fnv64;
+    let a = fnv64(plugin, fnv64(seed_text.as_bytes(), 0xcbf2_9ce4_8422_2325));
+    let b = fnv64(seed_text.as_bytes(), fnv64(plugin, 0x6c62_272e_07bb_0142));
+    let h = format!("{a:016x}{b:016x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
+}
+
+/// Where the adapter library is: `PHYSRC_FMU_ADAPTER`, else beside the
+/// plugins on the search path.
+pub fn find_adapter(search: &crate::plugin::SearchPath) -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os("PHYSRC_FMU_ADAPTER") {
+        return Ok(PathBuf::from(p));
+    }
+    search
+        .dirs
+        .iter()
+        .map(|d| d.join(adapter_file()))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            format!(
+                "the FMU adapter library {} is not on the plugin search path; build it with `cargo build --release -p physrc-fmu` or set PHYSRC_FMU_ADAPTER",
+                adapter_file()
+            )
+        })
+}
+
+/// Write `component` (with `sets` applied) as an FMI 3.0 (`v3`) or 2.0 FMU to `out`.
+pub fn export(
+    component: &Component,
+    sets: &[String],
+    v3: bool,
+    adapter: &Path,
+    out: &Path,
+) -> Result<(), String> {
+    let mut desc = component.desc().clone();
+    let changed = apply_sets(&mut desc, sets)?;
+    let plugin_path = component.library().path();
+    let plugin_bytes = std::fs::read(plugin_path)
+        .map_err(|e| format!("cannot read {}: {e}", plugin_path.display()))?;
+    let adapter_bytes = std::fs::read(adapter)
+        .map_err(|e| format!("cannot read the adapter {}: {e}", adapter.display()))?;
+    let plugin_file = plugin_path
+        .file_name()
+        .ok_or_else(|| format!("{} has no file name", plugin_path.display()))?
+        .to_string_lossy()
+        .into_owned();
+
+    let mut config = format!(
+        "# Read by the physrc FMU adapter at instantiation.\nlibrary {plugin_file}\ncomponent {}\n",
+        desc.id
+    );
+    for v in desc
+        .variables
+        .iter()
+        .filter(|v| changed.contains(&v.value_ref))
+    {
+        let (ty, values): (&str, Vec<String>) = match &v.start {
+            Start::F64(x) => ("f64", x.iter().map(|x| format!("{x:?}")).collect()),
+            Start::I64(x) => ("i64", x.iter().map(|x| x.to_string()).collect()),
+        };
+        debug_assert_eq!(ty == "f64", v.var_type == VarType::F64);
+        config += &format!("start {} {ty} {}\n", v.value_ref, values.join(" "));
+    }
+    let token = token(&config, &plugin_bytes);
+    config += &format!("token {token}\n");
+    let model_description = if v3 {
+        describe::fmi3(&desc, &token)
+    } else {
+        describe::fmi2(&desc, &token)
+    };
+    let binary = format!(
+        "binaries/{}/{}{}",
+        super::platform_folder(v3),
+        describe::model_identifier(&desc.id),
+        std::env::consts::DLL_SUFFIX
+    );
+
+    let partial = out.with_extension(format!("fmu.partial-{}", std::process::id()));
+    let file = std::fs::File::create(&partial)
+        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let text = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let library = text.unix_permissions(0o755);
+    let entries: [(&str, &[u8], _); 4] = [
+        ("modelDescription.xml", model_description.as_bytes(), text),
+        (&binary, &adapter_bytes, library),
+        (&format!("resources/{plugin_file}"), &plugin_bytes, library),
+        (&format!("resources/{CONFIG_FILE}"), config.as_bytes(), text),
+    ];
+    let written: Result<(), String> = (|| {
+        for (name, bytes, options) in entries {
+            zip.start_file(name, options).map_err(|e| e.to_string())?;
+            zip.write_all(bytes).map_err(|e| e.to_string())?;
+        }
+        zip.finish().map_err(|e| e.to_string())?;
+        Ok(())
+    })();
+    written.map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
+    std::fs::rename(&partial, out).map_err(|e| format!("cannot write {}: {e}", out.display()))
+}

@@ -1,0 +1,475 @@
+//! One FMU instance over one physrc plugin instance: the FMI state machine,
+//! logging through the importer's callback, and the value, step and state
+//! calls both FMI versions share.
+
+use crate::config::{Config, StartValues};
+use crate::plugin::Plugin;
+use physrc_abi::ffi;
+use std::cell::Cell;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+
+pub const OK: c_int = 0;
+pub const ERROR: c_int = 3;
+pub const FATAL: c_int = 4;
+
+/// FMI 3.0 `fmi3LogMessageCallback`.
+pub type Log3 = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+/// FMI 2.0 `fmi2CallbackLogger` (variadic: the message is a printf format).
+pub type Log2 =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+/// The importer's logger.
+pub enum Logger {
+    V3(Option<Log3>, *mut c_void),
+    V2(Option<Log2>, *mut c_void),
+}
+
+/// Where messages go; boxed so the plugin can hold a pointer to it.
+pub struct Sink {
+    pub logger: Logger,
+    pub name: CString,
+    pub logging_on: Cell<bool>,
+}
+
+impl Sink {
+    /// Log unless it is a debug message while logging is off.
+    pub fn log(&self, status: c_int, category: &CStr, message: &str) {
+        if status == OK && !self.logging_on.get() {
+            return;
+        }
+        let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the importer's callbacks with strings valid for the call.
+        unsafe {
+            match self.logger {
+                Logger::V3(Some(f), env) => f(env, status, category.as_ptr(), text.as_ptr()),
+                Logger::V2(Some(f), env) => f(
+                    env,
+                    self.name.as_ptr(),
+                    status,
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    text.as_ptr(),
+                ),
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The plugin's log callback: forwards to the importer.
+unsafe extern "C" fn plugin_log(
+    data: *mut c_void,
+    status: c_int,
+    _category: *const c_char,
+    message: *const c_char,
+) {
+    if let (Some(sink), false) = ((data as *const Sink).as_ref(), message.is_null()) {
+        let text = CStr::from_ptr(message).to_string_lossy();
+        sink.log(status, category(status), &text);
+    }
+}
+
+/// The standard log category for a status.
+pub fn category(status: c_int) -> &'static CStr {
+    match status {
+        0 => c"logStatusOK",
+        1 => c"logStatusWarning",
+        2 => c"logStatusDiscard",
+        3 => c"logStatusError",
+        _ => c"logStatusFatal",
+    }
+}
+
+/// FMI states of a co-simulation FMU without event mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    Initialization,
+    Step,
+    Terminated,
+    Broken,
+}
+
+pub struct Adapter {
+    pub plugin: Plugin,
+    raw: *mut ffi::physrc_instance_t,
+    pub phase: Phase,
+    pub time: f64,
+    pub sink: Box<Sink>,
+    _host: Box<ffi::physrc_host_t>,
+    config: Config,
+    /// FMI 2.0 value reference → (variable index, element).
+    pub scalars: Vec<(usize, usize)>,
+    /// FMI 3.0 value reference of `time`.
+    pub time_vr: u32,
+    pub buf_f: Vec<f64>,
+    pub buf_i: Vec<i64>,
+}
+
+/// The resources folder from FMI 2.0's `file:` URI.
+pub fn uri_path(uri: &str) -> PathBuf {
+    let rest = uri
+        .strip_prefix("file://localhost")
+        .or_else(|| uri.strip_prefix("file://"))
+        .or_else(|| uri.strip_prefix("file:"))
+        .unwrap_or(uri);
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = |b: u8| (b as char).to_digit(16);
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            if let (Some(h), Some(l)) = (hex(bytes[i + 1]), hex(bytes[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    PathBuf::from(String::from_utf8_lossy(&out).into_owned())
+}
+
+/// `resources/` found from this library's own location
+/// (`<fmu>/binaries/<platform>/<id>.so`), for importers that pass no path.
+pub fn own_resources() -> Option<PathBuf> {
+    #[cfg(unix)]
+    {
+        let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
+        // SAFETY: dladdr on the address of a function of this library.
+        let found = unsafe { libc::dladdr(own_resources as *const c_void, &mut info) };
+        if found == 0 || info.dli_fname.is_null() {
+            return None;
+        }
+        let so = unsafe { CStr::from_ptr(info.dli_fname) }
+            .to_string_lossy()
+            .into_owned();
+        Some(
+            Path::new(&so)
+                .parent()?
+                .parent()?
+                .parent()?
+                .join("resources"),
+        )
+    }
+    #[cfg(not(unix))]
+    None
+}
+
+impl Adapter {
+    /// Load the plugin from `resources`, check the token, instantiate and
+    /// apply the exported start values; a failure is logged and gives None.
+    pub fn new(resources: &Path, token: &str, sink: Box<Sink>) -> Option<Box<Adapter>> {
+        let refuse = |sink: &Sink, message: String| {
+            sink.log(ERROR, c"logStatusError", &message);
+            None
+        };
+        let config = match Config::read(resources) {
+            Ok(c) => c,
+            Err(e) => return refuse(&sink, e),
+        };
+        if config.token != token {
+            let message = format!(
+                "instantiation token '{token}' does not match this FMU's '{}'",
+                config.token
+            );
+            return refuse(&sink, message);
+        }
+        let plugin = match Plugin::open(&resources.join(&config.library), &config.component) {
+            Ok(p) => p,
+            Err(e) => return refuse(&sink, e),
+        };
+        let host = Box::new(ffi::physrc_host_t {
+            struct_size: size_of::<ffi::physrc_host_t>() as u32,
+            host_data: &*sink as *const Sink as *mut c_void,
+            log: Some(plugin_log),
+        });
+        let Some(instantiate) = plugin.table.instantiate else {
+            return refuse(&sink, "the plugin has no instantiate function".into());
+        };
+        // SAFETY: valid arguments; the plugin copies them.
+        let raw = unsafe { instantiate(plugin.table, &*host, sink.name.as_ptr()) };
+        if raw.is_null() {
+            let message = format!(
+                "the plugin component '{}' failed to instantiate",
+                config.component
+            );
+            return refuse(&sink, message);
+        }
+        let scalars = plugin
+            .vars
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| (0..v.length).map(move |e| (i, e)))
+            .collect();
+        let time_vr = plugin
+            .vars
+            .iter()
+            .map(|v| v.value_ref)
+            .max()
+            .map_or(0, |m| m + 1);
+        let mut adapter = Box::new(Adapter {
+            plugin,
+            raw,
+            phase: Phase::Instantiated,
+            time: 0.0,
+            sink,
+            _host: host,
+            config,
+            scalars,
+            time_vr,
+            buf_f: Vec::new(),
+            buf_i: Vec::new(),
+        });
+        if adapter.apply_starts() > 1 {
+            adapter.fail(ERROR, "the start values set at export were refused");
+            return None;
+        }
+        Some(adapter)
+    }
+
+    fn apply_starts(&mut self) -> c_int {
+        for i in 0..self.config.starts.len() {
+            let status = match &self.config.starts[i] {
+                StartValues::F64(vr, v) => {
+                    let v = v.clone();
+                    self.set_f64(&[*vr], &v)
+                }
+                StartValues::I64(vr, v) => {
+                    let v = v.clone();
+                    self.set_i64(&[*vr], &v)
+                }
+            };
+            if status > 1 {
+                return status;
+            }
+        }
+        OK
+    }
+
+    /// Log an error of the adapter itself and return `status`.
+    pub fn fail(&self, status: c_int, message: &str) -> c_int {
+        self.sink.log(status, category(status), message);
+        status
+    }
+
+    /// Refuse a call illegal in the current state.
+    pub fn require(&self, allowed: &[Phase], function: &str) -> Result<(), c_int> {
+        if allowed.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(self.fail(
+                ERROR,
+                &format!("{function} is illegal in state {:?}", self.phase),
+            ))
+        }
+    }
+
+    /// The plugin's status; the reason was logged through the plugin's callback.
+    fn status(&mut self, code: c_int) -> c_int {
+        if code >= FATAL {
+            self.phase = Phase::Broken;
+        }
+        code
+    }
+
+    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> c_int {
+        let f = self.plugin.table.set_f64.expect("checked");
+        let code = unsafe {
+            f(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        };
+        self.status(code)
+    }
+
+    pub fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> c_int {
+        let f = self.plugin.table.get_f64.expect("checked");
+        let code = unsafe {
+            f(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        };
+        self.status(code)
+    }
+
+    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> c_int {
+        let f = self.plugin.table.set_i64.expect("checked");
+        let code = unsafe {
+            f(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        };
+        self.status(code)
+    }
+
+    pub fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> c_int {
+        let f = self.plugin.table.get_i64.expect("checked");
+        let code = unsafe {
+            f(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                values.len(),
+            )
+        };
+        self.status(code)
+    }
+
+    /// Read one FMI 2.0 scalar of type f64 (`want_f64`) or i64, whole variable first.
+    pub fn scalar(&mut self, vr: u32, want_f64: bool) -> Result<(usize, usize), c_int> {
+        match self.scalars.get(vr as usize) {
+            Some(&(i, e)) if self.plugin.vars[i].f64 == want_f64 => Ok((i, e)),
+            _ => Err(self.fail(ERROR, &format!("unknown value reference {vr} of this type"))),
+        }
+    }
+
+    pub fn enter_initialization(&mut self, start: f64) -> c_int {
+        let f = self.plugin.table.enter_initialization.expect("checked");
+        let code = self.status(unsafe { f(self.raw, start) });
+        if code <= 1 {
+            self.time = start;
+            self.phase = Phase::Initialization;
+        }
+        code
+    }
+
+    pub fn exit_initialization(&mut self) -> c_int {
+        let f = self.plugin.table.exit_initialization.expect("checked");
+        let code = self.status(unsafe { f(self.raw) });
+        if code <= 1 {
+            self.phase = Phase::Step;
+        }
+        code
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> c_int {
+        let f = self.plugin.table.do_step.expect("checked");
+        let code = self.status(unsafe { f(self.raw, t, h) });
+        if code <= 1 {
+            self.time = t + h;
+        }
+        code
+    }
+
+    pub fn terminate(&mut self) -> c_int {
+        let f = self.plugin.table.terminate.expect("checked");
+        let code = self.status(unsafe { f(self.raw) });
+        if code <= 1 {
+            self.phase = Phase::Terminated;
+        }
+        code
+    }
+
+    pub fn reset(&mut self) -> c_int {
+        let f = self.plugin.table.reset.expect("checked");
+        let code = self.status(unsafe { f(self.raw) });
+        if code <= 1 {
+            self.phase = Phase::Instantiated;
+            self.time = 0.0;
+            return self.apply_starts();
+        }
+        code
+    }
+
+    /// A snapshot: the time, then the plugin's own state bytes.
+    pub fn snapshot(&mut self) -> Result<Vec<u8>, c_int> {
+        let t = self.plugin.table;
+        let (Some(size_fn), Some(get_fn)) = (t.state_size, t.get_state) else {
+            return Err(self.fail(ERROR, "the component does not support state snapshots"));
+        };
+        let mut size = 0usize;
+        let code = self.status(unsafe { size_fn(self.raw, &mut size) });
+        if code > 1 {
+            return Err(code);
+        }
+        let mut bytes = vec![0u8; 8 + size];
+        bytes[..8].copy_from_slice(&self.time.to_le_bytes());
+        let code = self.status(unsafe { get_fn(self.raw, bytes[8..].as_mut_ptr(), size) });
+        if code > 1 {
+            return Err(code);
+        }
+        Ok(bytes)
+    }
+
+    pub fn restore(&mut self, bytes: &[u8]) -> c_int {
+        let Some(set_fn) = self.plugin.table.set_state else {
+            return self.fail(ERROR, "the component does not support state snapshots");
+        };
+        if bytes.len() < 8 {
+            return self.fail(ERROR, "the FMU state is too short");
+        }
+        let code = self.status(unsafe { set_fn(self.raw, bytes[8..].as_ptr(), bytes.len() - 8) });
+        if code <= 1 {
+            self.time = f64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+        }
+        code
+    }
+}
+
+impl Drop for Adapter {
+    fn drop(&mut self) {
+        if let Some(f) = self.plugin.table.free_instance {
+            // SAFETY: created by this component's instantiate, freed once.
+            unsafe { f(self.raw) };
+        }
+    }
+}
+
+/// Run an exported function's body with the instance, catching panics (a
+/// panic must not cross into the importer): FATAL, and the instance is broken.
+pub unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Adapter) -> c_int) -> c_int {
+    let Some(adapter) = (instance as *mut Adapter).as_mut() else {
+        return ERROR;
+    };
+    if adapter.phase == Phase::Broken {
+        return adapter.fail(
+            ERROR,
+            "the instance failed fatally; only freeing it is legal",
+        );
+    }
+    let ptr = adapter as *mut Adapter;
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut *ptr))) {
+        Ok(code) => code,
+        Err(_) => {
+            let adapter = &mut *ptr;
+            adapter.phase = Phase::Broken;
+            adapter.fail(FATAL, "internal error (panic) in the physrc FMU adapter")
+        }
+    }
+}
+
+/// Slices from raw arguments; NULL with a non-zero count is refused.
+pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    match (n, p.is_null()) {
+        (0, _) => Some(&[]),
+        (_, true) => None,
+        _ => Some(std::slice::from_raw_parts(p, n)),
+    }
+}
+
+pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    match (n, p.is_null()) {
+        (0, _) => Some(&mut []),
+        (_, true) => None,
+        _ => Some(std::slice::from_raw_parts_mut(p, n)),
+    }
+}
+
+/// An FMU state: the snapshot bytes, boxed.
+pub type StateBox = Vec<u8>;

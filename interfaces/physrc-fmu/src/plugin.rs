@@ -1,0 +1,81 @@
+//! Loading the physrc plugin library an FMU carries in `resources/` and
+//! finding its component and variable table.
+
+use physrc_abi::ffi;
+use std::ffi::CStr;
+use std::path::Path;
+
+/// One variable of the component, as the adapter needs it.
+pub struct Var {
+    pub value_ref: u32,
+    pub f64: bool,
+    pub length: usize,
+}
+
+/// The loaded library and the component's function table.
+pub struct Plugin {
+    pub table: &'static ffi::physrc_component_t,
+    pub vars: Vec<Var>,
+    _lib: libloading::Library,
+}
+
+impl Plugin {
+    pub fn open(path: &Path, id: &str) -> Result<Plugin, String> {
+        let fail = |e: String| format!("{}: {e}", path.display());
+        #[cfg(unix)]
+        let lib: libloading::Library = {
+            use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
+            // SAFETY: the FMU's own plugin library.
+            unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
+                .map_err(|e| fail(e.to_string()))?
+                .into()
+        };
+        #[cfg(not(unix))]
+        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| fail(e.to_string()))?;
+        // SAFETY: the symbol's type is fixed by the physrc ABI.
+        let get_entry: ffi::physrc_get_entry_fn = unsafe {
+            *lib.get::<ffi::physrc_get_entry_fn>(ffi::PHYSRC_ENTRY_SYMBOL)
+                .map_err(|_| fail("not a physrc plugin".into()))?
+        };
+        // SAFETY: a static entry or NULL (see physrc.h).
+        let entry = unsafe { get_entry().as_ref() }.ok_or_else(|| fail("NULL entry".into()))?;
+        if entry.abi_version.major != ffi::PHYSRC_ABI_MAJOR {
+            return Err(fail(format!(
+                "built for physrc ABI {}",
+                entry.abi_version.major
+            )));
+        }
+        let (Some(count), Some(get)) = (entry.component_count, entry.component) else {
+            return Err(fail("NULL factory".into()));
+        };
+        for i in 0..count() {
+            // SAFETY: static tables owned by the library, which `Plugin` keeps loaded.
+            let Some(table) = (unsafe { get(i).as_ref::<'static>() }) else {
+                continue;
+            };
+            let Some(desc) = (unsafe { table.descriptor.as_ref() }) else {
+                continue;
+            };
+            if desc.id.is_null() || unsafe { CStr::from_ptr(desc.id) }.to_bytes() != id.as_bytes() {
+                continue;
+            }
+            let vars = (0..desc.variable_count as usize)
+                .map(|k| {
+                    // SAFETY: variable_count entries (see physrc.h).
+                    let v = unsafe { &*desc.variables.add(k) };
+                    Var {
+                        value_ref: v.value_ref,
+                        f64: v.type_ == ffi::PHYSRC_TYPE_F64,
+                        length: v.length as usize,
+                    }
+                })
+                .collect();
+            return Ok(Plugin {
+                table,
+                vars,
+                _lib: lib,
+            });
+        }
+        Err(fail(format!("no component '{id}'")))
+    }
+}
