@@ -1,0 +1,509 @@
+//! FMI both ways, through the CLI as a user runs it: physrc components
+//! exported as FMI 3.0 and 2.0 FMUs and imported back give the native
+//! plugins' outputs bit for bit; hand-written C FMUs run as scenario bodies
+//! with their known memory capacity; FMPy, an independent importer,
+//! validates the exported FMUs and reproduces `physrc simulate`; broken FMUs
+//! get one-line errors naming the file and the problem.
+
+use physrc_tests::{compile_c, run_physrc, scratch, workspace_root};
+use serde_json::Value;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// `physrc fmu export COMPONENT --fmi-version V [--set …] -o DIR/NAME`.
+fn export(dir: &Path, component: &str, version: u32, sets: &[&str], name: &str) -> PathBuf {
+    let out = dir.join(name);
+    let mut args: Vec<String> = vec![
+        "fmu".into(),
+        "export".into(),
+        component.into(),
+        "--fmi-version".into(),
+        version.to_string(),
+        "-o".into(),
+        out.display().to_string(),
+    ];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let r = run_physrc(&args);
+    assert!(r.success(), "export {component} failed: {}", r.stderr);
+    out
+}
+
+/// `physrc simulate` stdout (the CSV), asserting success.
+fn simulate(plugin: &str, extra: &[&str]) -> String {
+    let mut args = vec!["simulate", plugin];
+    args.extend_from_slice(extra);
+    let r = run_physrc(&args);
+    assert!(r.success(), "simulate {plugin} failed: {}", r.stderr);
+    assert!(r.stdout.lines().count() > 2, "no rows from {plugin}");
+    r.stdout
+}
+
+/// Zip `entries` (name, bytes) into `path`.
+fn zip_files(path: &Path, entries: &[(&str, Vec<u8>)]) {
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for (name, bytes) in entries {
+        zip.start_file(*name, zip::write::SimpleFileOptions::default())
+            .unwrap();
+        zip.write_all(bytes).unwrap();
+    }
+    zip.finish().unwrap();
+}
+
+/// A hand-written C FMU of `tests/fmu/` (`stem` = shift3 or shift2), with
+/// `defines` for the broken variants and `xml` replacing its model description.
+fn c_fmu(dir: &Path, stem: &str, defines: &[&str], xml: Option<String>, name: &str) -> PathBuf {
+    let mut extra = vec!["-shared", "-fPIC"];
+    extra.extend_from_slice(defines);
+    let so = compile_c(
+        &format!("tests/fmu/{stem}.c"),
+        &format!("{stem}{}.so", defines.join("")),
+        &extra,
+    );
+    let folder = if stem == "shift3" {
+        "x86_64-linux"
+    } else {
+        "linux64"
+    };
+    let xml = xml.unwrap_or_else(|| {
+        std::fs::read_to_string(workspace_root().join(format!("tests/fmu/{stem}.xml"))).unwrap()
+    });
+    let path = dir.join(name);
+    zip_files(
+        &path,
+        &[
+            ("modelDescription.xml", xml.into_bytes()),
+            (
+                &format!("binaries/{folder}/{stem}.so"),
+                std::fs::read(so).unwrap(),
+            ),
+        ],
+    );
+    path
+}
+
+#[test]
+fn exported_fmus_simulate_bit_identically_to_the_native_plugins() {
+    let dir = scratch("fmi-simulate");
+    let input = dir.join("input.csv");
+    std::fs::write(&input, "time,u\n0,0.25\n0.3,0.9\n0.7,-0.4\n1.2,0.6\n").unwrap();
+    let input = input.display().to_string();
+    let cases: [(&str, &[&str], Vec<&str>); 3] = [
+        (
+            "cc-arm",
+            &["pressure[0]=250000", "pressure[4]=180000"],
+            vec![
+                "--set",
+                "damping=80",
+                "--stop-time",
+                "1.5",
+                "--step",
+                "0.01",
+            ],
+        ),
+        (
+            "esn",
+            &["n=30", "seed=7"],
+            vec!["--input", &input, "--stop-time", "2", "--step", "0.1"],
+        ),
+        (
+            "delay-line",
+            &["taps=5"],
+            vec!["--input", &input, "--stop-time", "2", "--step", "0.1"],
+        ),
+    ];
+    for (component, export_sets, args) in cases {
+        // The native run sets the same start values the FMU carries.
+        let mut native_args: Vec<&str> = Vec::new();
+        for s in export_sets {
+            native_args.extend(["--set", s]);
+        }
+        native_args.extend(&args);
+        let native = simulate(component, &native_args);
+        for version in [3, 2] {
+            let fmu = export(
+                dir.as_path(),
+                component,
+                version,
+                export_sets,
+                &format!("{component}-{version}.fmu"),
+            );
+            let fmu = fmu.display().to_string();
+            let imported = simulate(&fmu, &args);
+            assert!(
+                native == imported,
+                "{component} FMI {version}: outputs differ from the native plugin"
+            );
+        }
+    }
+}
+
+/// A scenario's one trial record.
+fn run_scenario(dir: &Path, name: &str, text: &str) -> Value {
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join(format!("{name}-out"));
+    let r = run_physrc([
+        "run".as_ref(),
+        file.as_os_str(),
+        "--output".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    assert!(r.success(), "run {name} failed: {}", r.stderr);
+    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
+    let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
+    assert_eq!(record["status"], "ok", "{record}");
+    record
+}
+
+/// The scored parts of a record (everything but identity and timings).
+fn scores(record: &Value) -> Value {
+    let mut r = record.clone();
+    for key in ["scenario", "scenario_hash", "timings", "physrc_version"] {
+        r.as_object_mut().unwrap().remove(key);
+    }
+    r
+}
+
+/// A short scenario around `plugin` with NARMA and Legendre tasks.
+fn scenario(
+    plugin: &str,
+    parameters: &str,
+    drive: &str,
+    nodes: &str,
+    samples: u32,
+    degrees: u32,
+    delays: u32,
+) -> String {
+    format!(
+        r#"name = "fmi"
+seed = 5
+[model]
+plugin = "{plugin}"
+parameters = {{ {parameters} }}
+[input]
+plugin = "random-input"
+[drive]
+{drive}
+[timing]
+tau = 1.0
+samples_per_step = {samples}
+[readout]
+nodes = [{nodes}]
+lambda = "auto"
+[phases]
+washout = 100
+train = 1000
+eval = 1000
+[[task]]
+plugin = "narma"
+names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = {degrees}, delays = {delays} }}
+"#
+    )
+}
+
+#[test]
+fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
+    let dir = scratch("fmi-scenario");
+    let arm_drive = "inputs = [\"pressure[0]\", \"pressure[1]\", \"pressure[2]\"]\namplitude = 6.0\noffset = 100e3\nunit = 100e3";
+    let cases = [
+        ("cc-arm", "", arm_drive, "\"tip[0..9]\"", 2u32),
+        (
+            "esn",
+            "n = 40",
+            "inputs = [\"u\"]\namplitude = 1.0",
+            "\"x[0..40]\"",
+            1,
+        ),
+        (
+            "delay-line",
+            "taps = 30",
+            "inputs = [\"u\"]\namplitude = 1.0",
+            "\"y\"",
+            1,
+        ),
+    ];
+    for (component, params, drive, nodes, samples) in cases {
+        let native = run_scenario(
+            &dir,
+            &format!("{component}-native"),
+            &scenario(component, params, drive, nodes, samples, 10, 51),
+        );
+        for version in [3, 2] {
+            let fmu = export(
+                &dir,
+                component,
+                version,
+                &[],
+                &format!("{component}-{version}.fmu"),
+            );
+            let record = run_scenario(
+                &dir,
+                &format!("{component}-fmi{version}"),
+                &scenario(
+                    &fmu.display().to_string(),
+                    params,
+                    drive,
+                    nodes,
+                    samples,
+                    10,
+                    51,
+                ),
+            );
+            assert_eq!(
+                scores(&native),
+                scores(&record),
+                "{component} FMI {version}: trial records differ"
+            );
+        }
+    }
+}
+
+fn capacities(record: &Value) -> Vec<f64> {
+    record["capacities"][0]["capacity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn hand_written_c_fmus_run_as_bodies_with_their_known_capacity() {
+    let dir = scratch("fmi-c-bodies");
+    // (FMU, nodes, shift register length): C_1 equals the length, nothing nonlinear.
+    let cases = [
+        (
+            c_fmu(&dir, "shift3", &[], None, "shift3.fmu"),
+            "\"x\"",
+            20.0,
+        ),
+        (
+            c_fmu(&dir, "shift2", &[], None, "shift2.fmu"),
+            "\"x\"",
+            12.0,
+        ),
+    ];
+    for (fmu, nodes, length) in cases {
+        let text = scenario(
+            &fmu.display().to_string(),
+            "gain = 2.0",
+            "inputs = [\"u\"]\namplitude = 1.0",
+            nodes,
+            1,
+            10,
+            51,
+        );
+        let record = run_scenario(&dir, fmu.file_stem().unwrap().to_str().unwrap(), &text);
+        let c = capacities(&record);
+        assert!(
+            (c[0] - length).abs() < 0.01,
+            "{}: C_1 = {}, expected {length}",
+            fmu.display(),
+            c[0]
+        );
+        assert!(c[1] < 0.01, "{}: C_2 = {}", fmu.display(), c[1]);
+    }
+}
+
+/// The FMPy interpreter: `PHYSRC_FMPY_PYTHON`, else the venv `.ci/run` creates.
+fn fmpy_python() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("PHYSRC_FMPY_PYTHON") {
+        return Some(PathBuf::from(p));
+    }
+    let venv = workspace_root().join("target/fmpy-venv/bin/python");
+    venv.is_file().then_some(venv)
+}
+
+const FMPY_SCRIPT: &str = r#"
+import json, sys
+import numpy as np
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+fmu, version, out = sys.argv[1], sys.argv[2], sys.argv[3]
+problems = validate_fmu(fmu)
+names = ['tip'] if version == '3' else ['tip[%d]' % i for i in range(12)]
+r = simulate_fmu(fmu, stop_time=1.5, output_interval=0.01, output=names)
+if version == '3':
+    tips = np.array([list(row) for row in r['tip']])
+else:
+    tips = np.column_stack([r[n] for n in names])
+json.dump({'problems': [str(p) for p in problems], 'time': list(r['time']), 'tips': tips.tolist()}, open(out, 'w'))
+"#;
+
+#[test]
+fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
+    let Some(python) = fmpy_python() else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "FMPy is missing under CI: .ci/run must create target/fmpy-venv with fmpy installed"
+        );
+        eprintln!("skipped: no FMPy (run .ci/run once, or set PHYSRC_FMPY_PYTHON)");
+        return;
+    };
+    let dir = scratch("fmi-fmpy");
+    let script = dir.join("fmpy_run.py");
+    std::fs::write(&script, FMPY_SCRIPT).unwrap();
+    // A pressure step on one base PMA at t = 0, carried as the FMU's start value.
+    let step = "pressure[0]=250000";
+    let native = simulate(
+        "cc-arm",
+        &[
+            "--set",
+            step,
+            "--stop-time",
+            "1.5",
+            "--step",
+            "0.01",
+            "--outputs",
+            "tip",
+        ],
+    );
+    let native: Vec<Vec<f64>> = native
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    for version in [3, 2] {
+        let fmu = export(
+            &dir,
+            "cc-arm",
+            version,
+            &[step],
+            &format!("cc-arm-{version}.fmu"),
+        );
+        let out = dir.join(format!("fmpy-{version}.json"));
+        let status = std::process::Command::new(&python)
+            .arg(&script)
+            .arg(&fmu)
+            .arg(version.to_string())
+            .arg(&out)
+            .status()
+            .expect("python runs");
+        assert!(status.success(), "FMPy failed on {}", fmu.display());
+        let result: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(
+            result["problems"],
+            serde_json::json!([]),
+            "FMI {version}: validate_fmu problems"
+        );
+        let tips = result["tips"].as_array().unwrap();
+        assert_eq!(tips.len(), native.len(), "FMI {version}: rows");
+        let mut worst = 0.0f64;
+        for (row, want) in tips.iter().zip(&native) {
+            let row: Vec<f64> = row
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            assert_eq!(row.len(), 12);
+            for (a, b) in row.iter().zip(&want[1..]) {
+                worst = worst.max((a - b).abs());
+            }
+        }
+        assert!(
+            worst <= 1e-12,
+            "FMI {version}: FMPy tips differ from physrc simulate by {worst:e}"
+        );
+        // The step moved the arm: the comparison is not between two resting arms.
+        let moved = (native.last().unwrap()[1] - native[0][1]).abs();
+        assert!(moved > 1e-3, "the arm did not move ({moved})");
+    }
+}
+
+#[test]
+fn broken_fmus_get_one_line_errors_naming_file_and_problem() {
+    let dir = scratch("fmi-broken");
+    let xml = std::fs::read_to_string(workspace_root().join("tests/fmu/shift3.xml")).unwrap();
+    let not_zip = dir.join("not-a-zip.fmu");
+    std::fs::write(&not_zip, "this is text").unwrap();
+    let no_md = dir.join("no-md.fmu");
+    zip_files(&no_md, &[("resources/readme.txt", b"nothing".to_vec())]);
+    let no_binary = dir.join("no-binary.fmu");
+    zip_files(
+        &no_binary,
+        &[("modelDescription.xml", xml.clone().into_bytes())],
+    );
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (not_zip, "not a zip archive"),
+        (no_md, "no modelDescription.xml"),
+        (
+            c_fmu(
+                &dir,
+                "shift3",
+                &[],
+                Some(xml[..xml.len() / 2].to_string()),
+                "malformed.fmu",
+            ),
+            "malformed XML",
+        ),
+        (
+            c_fmu(
+                &dir,
+                "shift3",
+                &[],
+                Some(xml.replace("fmiVersion=\"3.0\"", "fmiVersion=\"1.0\"")),
+                "fmi1.fmu",
+            ),
+            "FMI version '1.0' is not supported",
+        ),
+        (
+            c_fmu(
+                &dir,
+                "shift3",
+                &[],
+                Some(xml.replace("<CoSimulation", "<ModelExchange")),
+                "me-only.fmu",
+            ),
+            "Model Exchange only",
+        ),
+        (
+            no_binary,
+            "no binary for this platform: binaries/x86_64-linux/shift3.so is missing",
+        ),
+        (
+            c_fmu(&dir, "shift3", &["-DOMIT_DOSTEP"], None, "no-dostep.fmu"),
+            "has no function fmi3DoStep",
+        ),
+        (
+            c_fmu(
+                &dir,
+                "shift3",
+                &["-DFAIL_INSTANTIATE"],
+                None,
+                "no-instance.fmu",
+            ),
+            "instantiate function returned NULL: this build refuses to instantiate",
+        ),
+    ];
+    for (fmu, problem) in cases {
+        let path = fmu.display().to_string();
+        let r = run_physrc(["simulate", &path, "--stop-time", "1", "--step", "0.1"]);
+        assert_eq!(
+            r.code,
+            Some(2),
+            "{path}: expected a clean error, got {:?}: {}",
+            r.code,
+            r.stderr
+        );
+        let lines: Vec<&str> = r.stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "{path}: not one line: {}", r.stderr);
+        assert!(
+            lines[0].contains(&path),
+            "{path}: the error does not name the file: {}",
+            lines[0]
+        );
+        assert!(
+            lines[0].contains(problem),
+            "{path}: expected '{problem}' in: {}",
+            lines[0]
+        );
+    }
+}
