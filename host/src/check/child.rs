@@ -83,7 +83,10 @@ fn load(plugin: &str) -> CheckResult {
     }
     // Absolute, so the per-check children (and dlopen) find the same file.
     let path = std::fs::canonicalize(library.path()).unwrap_or_else(|_| library.path().into());
-    factory_bounds(&path)?;
+    // An FMU's table is the host's own import shim: no factory to probe.
+    if !crate::fmi::is_fmu(&path) {
+        factory_bounds(&path)?;
+    }
     emit("library", &path.display().to_string());
     for id in &ids {
         emit("component", id);

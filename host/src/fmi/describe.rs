@@ -1,10 +1,12 @@
 //! Writing the `modelDescription.xml` of an exported physrc component.
 //!
 //! FMI 3.0: one variable per physrc variable, value references kept, arrays
-//! with a `<Dimension>`, and the independent variable `time` at the value
-//! reference after the largest one. FMI 2.0 has no arrays: element `i` of
+//! with a `<Dimension>` (a fixed `start`, or the `valueReference` of the
+//! `UInt64` `structuralParameter` that sizes them), and the independent
+//! variable `time` at the value reference after the largest one. FMI 2.0 has no arrays: element `i` of
 //! array `name` becomes the scalar `name[i]`, and value references count the
-//! scalars in table order (0, 1, …). The adapter library applies the same
+//! scalars in table order (0, 1, …), at the lengths exported (a structural
+//! parameter becomes a fixed `calculatedParameter`). The adapter library applies the same
 //! two rules when it maps FMI calls back onto the plugin.
 
 use crate::plugin::{ComponentDesc, Start, VarDesc};
@@ -71,16 +73,29 @@ fn variability(v: &VarDesc) -> (&'static str, bool) {
 }
 
 /// Common attributes of one variable (name given separately).
-fn attributes(v: &VarDesc) -> String {
-    let (variability, _) = variability(v);
-    let mut a = format!(
-        " causality=\"{}\" variability=\"{variability}\"",
-        causality_text(v.causality)
-    );
-    if !v.description.is_empty() {
-        let _ = write!(a, " description=\"{}\"", xml(&v.description));
+fn description(v: &VarDesc) -> String {
+    if v.description.is_empty() {
+        String::new()
+    } else {
+        format!(" description=\"{}\"", xml(&v.description))
     }
-    a
+}
+
+/// Common attributes of one variable (name given separately). FMI 2.0 has
+/// no structural parameters: one is fixed at the exported value.
+fn attributes(v: &VarDesc) -> String {
+    if v.range.is_some() {
+        return format!(
+            " causality=\"calculatedParameter\" variability=\"fixed\" initial=\"calculated\"{}",
+            description(v)
+        );
+    }
+    let (variability, _) = variability(v);
+    format!(
+        " causality=\"{}\" variability=\"{variability}\"{}",
+        causality_text(v.causality),
+        description(v)
+    )
 }
 
 fn units(desc: &ComponentDesc) -> String {
@@ -158,6 +173,18 @@ pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
         "    <Float64 name=\"time\" valueReference=\"{time_vr}\" causality=\"independent\" variability=\"continuous\"/>"
     );
     for v in &desc.variables {
+        if let Some((min, max)) = v.range {
+            // A structural parameter: FMI 3.0 sizes arrays by a UInt64 one.
+            let _ = writeln!(
+                s,
+                "    <UInt64 name=\"{}\" valueReference=\"{}\" causality=\"structuralParameter\" variability=\"fixed\"{} start=\"{}\" min=\"{min}\" max=\"{max}\"/>",
+                xml(&v.name),
+                v.value_ref,
+                description(v),
+                start_text(&v.start, 0..1)
+            );
+            continue;
+        }
         let tag = if v.var_type == VarType::F64 {
             "Float64"
         } else {
@@ -174,14 +201,15 @@ pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
         if variability(v).1 {
             let _ = write!(s, " start=\"{}\"", start_text(&v.start, 0..v.length));
         }
-        if v.length > 1 {
-            let _ = writeln!(
-                s,
-                ">\n      <Dimension start=\"{}\"/>\n    </{tag}>",
-                v.length
-            );
-        } else {
+        let dimension = match &v.length_from {
+            Some(rule) => format!("valueReference=\"{}\"", rule.value_ref),
+            None if v.length > 1 => format!("start=\"{}\"", v.length),
+            None => String::new(),
+        };
+        if dimension.is_empty() {
             s += "/>\n";
+        } else {
+            let _ = writeln!(s, ">\n      <Dimension {dimension}/>\n    </{tag}>");
         }
     }
     s += "  </ModelVariables>\n  <ModelStructure>\n";
@@ -222,7 +250,7 @@ pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
     );
     s += "  <ModelVariables>\n";
     let mut index = 0usize; // 1-based index of the last ScalarVariable
-    let mut outputs = Vec::new();
+    let (mut outputs, mut initial) = (Vec::new(), Vec::new());
     for v in &desc.variables {
         let tag = if v.var_type == VarType::F64 {
             "Real"
@@ -242,12 +270,15 @@ pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
                 attributes(v)
             );
             index += 1;
-            if variability(v).1 {
+            if variability(v).1 && v.range.is_none() {
                 let _ = write!(s, " start=\"{}\"", start_text(&v.start, e..e + 1));
             }
             let _ = writeln!(s, "{}/>\n    </ScalarVariable>", unit_attribute(v));
             if v.causality == Causality::Output {
                 outputs.push(index);
+            }
+            if v.causality == Causality::Output || v.range.is_some() {
+                initial.push(index);
             }
         }
     }
@@ -257,8 +288,11 @@ pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
         for i in &outputs {
             let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
         }
-        s += "    </Outputs>\n    <InitialUnknowns>\n";
-        for i in &outputs {
+        s += "    </Outputs>\n";
+    }
+    if !initial.is_empty() {
+        s += "    <InitialUnknowns>\n";
+        for i in &initial {
             let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
         }
         s += "    </InitialUnknowns>\n";

@@ -86,6 +86,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
         role,
         capabilities,
         variables: vars.iter().map(|v| v.desc.clone()).collect(),
+        dimensions: Vec::new(),
     };
     Ok((vars, desc))
 }
@@ -108,6 +109,8 @@ fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32) -> ShimVar {
             start,
             unit: v.unit.clone(),
             description: v.description.clone(),
+            length_from: None,
+            range: None,
         },
         fmi_vrs: vec![v.value_ref],
         kind: v.kind,

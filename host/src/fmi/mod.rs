@@ -14,6 +14,7 @@ mod mapping;
 mod model;
 pub mod package;
 mod shim;
+mod table;
 
 use crate::plugin::{Library, PluginError};
 use std::ffi::CString;
@@ -103,7 +104,7 @@ pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
         CString::new(location).map_err(|_| fail("the cache path holds a NUL byte".into()))?,
         vars,
     ));
-    let component = shim::ShimComponent::new(shared);
+    let component = shim::ShimComponent::new(shared, &desc);
     let table = component.table();
     Ok(Library::in_process(
         path,

@@ -71,6 +71,36 @@ fn apply_sets(
     Ok(changed)
 }
 
+/// Split `--set`s into structural parameter values (value reference,
+/// value) and the rest.
+fn structural_sets(
+    component: &Component,
+    sets: &[String],
+) -> Result<(Vec<(u32, i64)>, Vec<String>), String> {
+    let mut structural = Vec::new();
+    let mut others = Vec::new();
+    for set in sets {
+        let (name, value) = set.split_once('=').unwrap_or((set, ""));
+        match component
+            .desc()
+            .structural()
+            .find(|v| v.name == name.trim())
+        {
+            Some(v) => {
+                let n = value.trim().parse().map_err(|_| {
+                    format!(
+                        "--set '{set}': structural parameter '{}' takes an integer",
+                        v.name
+                    )
+                })?;
+                structural.push((v.value_ref, n));
+            }
+            None => others.push(set.clone()),
+        }
+    }
+    Ok((structural, others))
+}
+
 /// A GUID-shaped token from the model description's content and the plugin's bytes.
 fn token(seed_text: &str, plugin: &[u8]) -> String {
     use super::archive::fnv64;
@@ -114,8 +144,16 @@ pub fn export(
     adapter: &Path,
     out: &Path,
 ) -> Result<(), String> {
+    // Structural parameters first: they give the arrays their lengths.
+    let (structural, others) = structural_sets(component, sets)?;
+    let component = component.with_structure(&structural)?;
     let mut desc = component.desc().clone();
-    let changed = apply_sets(&mut desc, sets)?;
+    let mut changed: Vec<u32> = structural.iter().map(|(vr, _)| *vr).collect();
+    for vr in apply_sets(&mut desc, &others)? {
+        if !changed.contains(&vr) {
+            changed.push(vr);
+        }
+    }
     let plugin_path = component.library().path();
     let plugin_bytes = std::fs::read(plugin_path)
         .map_err(|e| format!("cannot read {}: {e}", plugin_path.display()))?;
@@ -131,10 +169,10 @@ pub fn export(
         "# Read by the physrc FMU adapter at instantiation.\nlibrary {plugin_file}\ncomponent {}\n",
         desc.id
     );
-    for v in desc
-        .variables
+    // In `changed` order, so the adapter sets structural parameters first.
+    for v in changed
         .iter()
-        .filter(|v| changed.contains(&v.value_ref))
+        .filter_map(|vr| desc.variables.iter().find(|v| v.value_ref == *vr))
     {
         let (ty, values): (&str, Vec<String>) = match &v.start {
             Start::F64(x) => ("f64", x.iter().map(|x| format!("{x:?}")).collect()),

@@ -67,6 +67,7 @@ impl Shared {
 pub struct ShimComponent {
     table: ffi::physrc_component_t,
     shared: Arc<Shared>,
+    _descriptor: Box<super::table::RawDescriptor>,
 }
 
 // SAFETY: the table is immutable after construction and its functions may
@@ -76,11 +77,12 @@ unsafe impl Send for ShimComponent {}
 unsafe impl Sync for ShimComponent {}
 
 impl ShimComponent {
-    pub fn new(shared: Arc<Shared>) -> Box<ShimComponent> {
+    pub fn new(shared: Arc<Shared>, desc: &crate::plugin::ComponentDesc) -> Box<ShimComponent> {
+        let raw = super::table::RawDescriptor::new(desc);
         Box::new(ShimComponent {
             table: ffi::physrc_component_t {
                 struct_size: size_of::<ffi::physrc_component_t>() as u32,
-                descriptor: std::ptr::null(),
+                descriptor: &raw.descriptor,
                 instantiate: Some(instantiate),
                 free_instance: Some(free_instance),
                 set_f64: Some(set_f64),
@@ -98,6 +100,7 @@ impl ShimComponent {
                 last_error: Some(last_error),
             },
             shared,
+            _descriptor: raw,
         })
     }
 

@@ -85,6 +85,8 @@ pub fn category(status: c_int) -> &'static CStr {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     Instantiated,
+    /// FMI 3.0 configuration mode: structural parameters may be set.
+    Configuration,
     Initialization,
     Step,
     Terminated,
@@ -198,12 +200,6 @@ impl Adapter {
             );
             return refuse(&sink, message);
         }
-        let scalars = plugin
-            .vars
-            .iter()
-            .enumerate()
-            .flat_map(|(i, v)| (0..v.length).map(move |e| (i, e)))
-            .collect();
         let time_vr = plugin
             .vars
             .iter()
@@ -218,7 +214,7 @@ impl Adapter {
             sink,
             _host: host,
             config,
-            scalars,
+            scalars: Vec::new(),
             time_vr,
             buf_f: Vec::new(),
             buf_i: Vec::new(),
@@ -228,6 +224,41 @@ impl Adapter {
             return None;
         }
         Some(adapter)
+    }
+
+    /// Array lengths from the current structural parameter values, and the
+    /// FMI 2.0 scalar numbering over them.
+    pub fn refresh_lengths(&mut self) -> c_int {
+        for k in 0..self.plugin.sizing.len() {
+            let (array, by, factor) = {
+                let d = &self.plugin.sizing[k];
+                (d.array, d.by, d.factor)
+            };
+            let mut n = [0i64];
+            let code = self.get_i64(&[by], &mut n);
+            if code > 1 {
+                return code;
+            }
+            if let Some(v) = self.plugin.vars.iter_mut().find(|v| v.value_ref == array) {
+                v.length = factor * n[0].max(0) as usize;
+            }
+        }
+        self.scalars = self
+            .plugin
+            .vars
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| (0..v.length).map(move |e| (i, e)))
+            .collect();
+        OK
+    }
+
+    /// Whether `vr` is a structural parameter.
+    pub fn is_structural(&self, vr: u32) -> bool {
+        self.plugin
+            .vars
+            .iter()
+            .any(|v| v.value_ref == vr && v.structural)
     }
 
     fn apply_starts(&mut self) -> c_int {
@@ -246,7 +277,7 @@ impl Adapter {
                 return status;
             }
         }
-        OK
+        self.refresh_lengths()
     }
 
     /// Log an error of the adapter itself and return `status`.

@@ -296,6 +296,9 @@ pub unsafe extern "C" fn fmi2SetInteger(
                 Ok(x) => x,
                 Err(code) => return code,
             };
+            if a.plugin.vars[i].structural {
+                return a.fail(ERROR, &format!("fmi2SetInteger: {vr} is a structural parameter, fixed when the FMU was exported"));
+            }
             let code = read_i64(a, i);
             if code > 1 {
                 return code;

@@ -254,6 +254,15 @@ macro_rules! passthrough {
                         concat!(stringify!($fmi), ": NULL array with a non-zero count"),
                     );
                 };
+                if vrs.iter().any(|vr| a.is_structural(*vr)) {
+                    return a.fail(
+                        ERROR,
+                        concat!(
+                            stringify!($fmi),
+                            ": a structural parameter is a UInt64 (fmi3SetUInt64 / fmi3GetUInt64)"
+                        ),
+                    );
+                }
                 if vrs.contains(&a.time_vr) {
                     return a.fail(
                         ERROR,
@@ -299,7 +308,6 @@ no_variables! {
     fmi3GetUInt16(v: *mut u16, n: usize);
     fmi3GetInt32(v: *mut i32, n: usize);
     fmi3GetUInt32(v: *mut u32, n: usize);
-    fmi3GetUInt64(v: *mut u64, n: usize);
     fmi3GetBoolean(v: *mut bool, n: usize);
     fmi3GetString(v: *mut *const c_char, n: usize);
     fmi3GetBinary(sizes: *mut usize, v: *mut *const u8, n: usize);
@@ -311,7 +319,6 @@ no_variables! {
     fmi3SetUInt16(v: *const u16, n: usize);
     fmi3SetInt32(v: *const i32, n: usize);
     fmi3SetUInt32(v: *const u32, n: usize);
-    fmi3SetUInt64(v: *const u64, n: usize);
     fmi3SetBoolean(v: *const bool, n: usize);
     fmi3SetString(v: *const *const c_char, n: usize);
     fmi3SetBinary(sizes: *const usize, v: *const *const u8, n: usize);
@@ -339,8 +346,6 @@ macro_rules! unsupported {
 
 unsupported! {
     fmi3EnterEventMode();
-    fmi3EnterConfigurationMode();
-    fmi3ExitConfigurationMode();
     fmi3EnterStepMode();
     fmi3EnterContinuousTimeMode();
     fmi3EvaluateDiscreteStates();
@@ -454,5 +459,103 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
             ERROR,
             "fmi3DeserializeFMUState: NULL buffer or state pointer",
         ),
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: Instance) -> c_int {
+    with(instance, |a| {
+        match a.require(&[Phase::Instantiated], "fmi3EnterConfigurationMode") {
+            Ok(()) if a.plugin.sizing.is_empty() => a.fail(
+                ERROR,
+                "fmi3EnterConfigurationMode: this FMU has no structural parameters",
+            ),
+            Ok(()) => {
+                a.phase = Phase::Configuration;
+                OK
+            }
+            Err(code) => code,
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ExitConfigurationMode(instance: Instance) -> c_int {
+    with(instance, |a| {
+        match a.require(&[Phase::Configuration], "fmi3ExitConfigurationMode") {
+            Ok(()) => {
+                a.phase = Phase::Instantiated;
+                OK
+            }
+            Err(code) => code,
+        }
+    })
+}
+
+/// Check that every reference is a structural parameter (the only UInt64 variables).
+fn structural_only(a: &Adapter, vrs: &[u32], function: &str) -> Result<(), c_int> {
+    match vrs.iter().find(|vr| !a.is_structural(**vr)) {
+        Some(vr) => Err(a.fail(ERROR, &format!("{function}: {vr} is not a UInt64 variable"))),
+        None => Ok(()),
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetUInt64(
+    instance: Instance,
+    vrs: *const u32,
+    nvr: usize,
+    values: *mut u64,
+    nvalues: usize,
+) -> c_int {
+    with(instance, |a| {
+        let (Some(vrs), Some(values)) = (slice(vrs, nvr), slice_mut(values, nvalues)) else {
+            return a.fail(ERROR, "fmi3GetUInt64: NULL array with a non-zero count");
+        };
+        if let Err(code) = structural_only(a, vrs, "fmi3GetUInt64") {
+            return code;
+        }
+        let mut wide = vec![0i64; values.len()];
+        let code = a.get_i64(vrs, &mut wide);
+        for (out, v) in values.iter_mut().zip(&wide) {
+            *out = (*v).max(0) as u64;
+        }
+        code
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetUInt64(
+    instance: Instance,
+    vrs: *const u32,
+    nvr: usize,
+    values: *const u64,
+    nvalues: usize,
+) -> c_int {
+    with(instance, |a| {
+        if let Err(code) = a.require(
+            &[Phase::Instantiated, Phase::Configuration],
+            "fmi3SetUInt64",
+        ) {
+            return code;
+        }
+        let (Some(vrs), Some(values)) = (slice(vrs, nvr), slice(values, nvalues)) else {
+            return a.fail(ERROR, "fmi3SetUInt64: NULL array with a non-zero count");
+        };
+        if let Err(code) = structural_only(a, vrs, "fmi3SetUInt64") {
+            return code;
+        }
+        let Ok(narrow) = values
+            .iter()
+            .map(|v| i64::try_from(*v))
+            .collect::<Result<Vec<i64>, _>>()
+        else {
+            return a.fail(ERROR, "fmi3SetUInt64: value out of range");
+        };
+        let code = a.set_i64(vrs, &narrow);
+        if code > 1 {
+            return code;
+        }
+        a.refresh_lengths()
     })
 }

@@ -10,12 +10,22 @@ pub struct Var {
     pub value_ref: u32,
     pub f64: bool,
     pub length: usize,
+    /// ABI 1.1: a structural parameter (exported as an FMI 3.0 UInt64).
+    pub structural: bool,
+}
+
+/// ABI 1.1: array `array` holds `factor` elements per unit of parameter `by`.
+pub struct Sizing {
+    pub array: u32,
+    pub by: u32,
+    pub factor: usize,
 }
 
 /// The loaded library and the component's function table.
 pub struct Plugin {
     pub table: &'static ffi::physrc_component_t,
     pub vars: Vec<Var>,
+    pub sizing: Vec<Sizing>,
     _lib: libloading::Library,
 }
 
@@ -59,6 +69,25 @@ impl Plugin {
             if desc.id.is_null() || unsafe { CStr::from_ptr(desc.id) }.to_bytes() != id.as_bytes() {
                 continue;
             }
+            // The 1.1 dimension table, when the descriptor is long enough to hold it.
+            let sizing: Vec<Sizing> = if desc.struct_size as usize
+                >= size_of::<ffi::physrc_descriptor_t>()
+                && !desc.dimensions.is_null()
+            {
+                (0..desc.dimension_count as usize)
+                    .map(|k| {
+                        // SAFETY: dimension_count entries (see physrc.h).
+                        let d = unsafe { &*desc.dimensions.add(k) };
+                        Sizing {
+                            array: d.value_ref,
+                            by: d.length_ref,
+                            factor: d.factor as usize,
+                        }
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let vars = (0..desc.variable_count as usize)
                 .map(|k| {
                     // SAFETY: variable_count entries (see physrc.h).
@@ -67,12 +96,14 @@ impl Plugin {
                         value_ref: v.value_ref,
                         f64: v.type_ == ffi::PHYSRC_TYPE_F64,
                         length: v.length as usize,
+                        structural: sizing.iter().any(|d| d.by == v.value_ref),
                     }
                 })
                 .collect();
             return Ok(Plugin {
                 table,
                 vars,
+                sizing,
                 _lib: lib,
             });
         }
