@@ -140,18 +140,20 @@ fn exported_fmus_simulate_bit_identically_to_the_native_plugins() {
     }
 }
 
-/// A scenario's one trial record.
-fn run_scenario(dir: &Path, name: &str, text: &str) -> Value {
+/// A scenario's one trial record; `extra` are further `physrc run` arguments.
+fn run_scenario(dir: &Path, name: &str, text: &str, extra: &[&str]) -> Value {
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
     let out = dir.join(format!("{name}-out"));
-    let r = run_physrc([
+    let mut args: Vec<&std::ffi::OsStr> = vec![
         "run".as_ref(),
         file.as_os_str(),
         "--output".as_ref(),
         out.as_os_str(),
         "--quiet".as_ref(),
-    ]);
+    ];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    let r = run_physrc(args);
     assert!(r.success(), "run {name} failed: {}", r.stderr);
     let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
     let record: Value = serde_json::from_str(log.lines().next().expect("one record")).unwrap();
@@ -234,6 +236,7 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
             &dir,
             &format!("{component}-native"),
             &scenario(component, params, drive, nodes, samples, 10, 51),
+            &[],
         );
         for version in [3, 2] {
             let fmu = export(
@@ -255,6 +258,12 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
                     10,
                     51,
                 ),
+                // The delay line's FMUs run in worker processes, with a timeout.
+                if component == "delay-line" {
+                    &["--isolate", "--trial-timeout", "120"]
+                } else {
+                    &[]
+                },
             );
             assert_eq!(
                 scores(&native),
@@ -300,7 +309,7 @@ fn hand_written_c_fmus_run_as_bodies_with_their_known_capacity() {
             10,
             51,
         );
-        let record = run_scenario(&dir, fmu.file_stem().unwrap().to_str().unwrap(), &text);
+        let record = run_scenario(&dir, fmu.file_stem().unwrap().to_str().unwrap(), &text, &[]);
         let c = capacities(&record);
         assert!(
             (c[0] - length).abs() < 0.01,
@@ -415,6 +424,35 @@ fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
         // The step moved the arm: the comparison is not between two resting arms.
         let moved = (native.last().unwrap()[1] - native[0][1]).abs();
         assert!(moved > 1e-3, "the arm did not move ({moved})");
+    }
+    // The other exported components validate too, FMI 3.0 and 2.0.
+    let mut fmus = Vec::new();
+    for component in ["esn", "delay-line"] {
+        for version in [3, 2] {
+            fmus.push(export(
+                &dir,
+                component,
+                version,
+                &[],
+                &format!("{component}-{version}.fmu"),
+            ));
+        }
+    }
+    let out = std::process::Command::new(&python)
+        .arg("-c")
+        .arg("import sys\nfrom fmpy.validation import validate_fmu\nfor f in sys.argv[1:]:\n    print(f, validate_fmu(f))")
+        .args(&fmus)
+        .output()
+        .expect("python runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(text.lines().count(), fmus.len(), "{text}");
+    for line in text.lines() {
+        assert!(line.ends_with(" []"), "validate_fmu found problems: {line}");
     }
 }
 
