@@ -71,12 +71,11 @@ fn apply_sets(
     Ok(changed)
 }
 
-/// Split `--set`s into structural parameter values (value reference,
-/// value) and the rest.
-fn structural_sets(
-    component: &Component,
-    sets: &[String],
-) -> Result<(Vec<(u32, i64)>, Vec<String>), String> {
+/// Structural parameter values (value reference, value) and the other `--set`s.
+type SplitSets = (Vec<(u32, i64)>, Vec<String>);
+
+/// Split `--set`s into structural parameter values and the rest.
+fn structural_sets(component: &Component, sets: &[String]) -> Result<SplitSets, String> {
     let mut structural = Vec::new();
     let mut others = Vec::new();
     for set in sets {

@@ -1,0 +1,235 @@
+//! One imported FMU instance: the physrc state machine over the FMU's
+//! lifecycle, step and state functions.
+
+use super::super::binary::{Api, Callbacks2, FmuState, Instance as FmuInstance, Status};
+use super::sink::Sink;
+use super::Shared;
+use crate::plugin::Start;
+use physrc_abi::ffi;
+use std::ffi::CString;
+use std::sync::Arc;
+
+/// The physrc lifecycle states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Phase {
+    Instantiated,
+    Initialization,
+    Step,
+    Terminated,
+    Fatal,
+}
+
+/// One instance: the FMU instance, the physrc state and the values set
+/// before initialization (FMI forbids reading them back then).
+pub(super) struct ShimInstance {
+    pub(super) shared: Arc<Shared>,
+    pub(super) fmu: FmuInstance,
+    pub(super) phase: Phase,
+    pub(super) sink: Box<Sink>,
+    pub(super) _callbacks: Box<Callbacks2>,
+    pub(super) last_error: CString,
+    pub(super) values: Vec<Start>,
+    pub(super) first_h: Option<f64>,
+    pub(super) scratch_vrs: Vec<u32>,
+    pub(super) scratch_i32: Vec<i32>,
+}
+
+pub(super) type Outcome<T = ()> = Result<T, (Status, String)>;
+
+pub(super) fn error<T>(message: impl Into<String>) -> Outcome<T> {
+    Err((ffi::PHYSRC_ERROR, message.into()))
+}
+
+pub(super) fn starts(shared: &Shared) -> Vec<Start> {
+    shared.vars.iter().map(|v| v.desc.start.clone()).collect()
+}
+
+impl ShimInstance {
+    /// Map an FMI status onto physrc's, taking the reason from the FMU's log.
+    pub(super) fn fmi(&mut self, function: &str, code: Status) -> Outcome {
+        let code = if code == 5 { ffi::PHYSRC_ERROR } else { code };
+        match code {
+            ffi::PHYSRC_OK | ffi::PHYSRC_WARNING => Ok(()),
+            _ => {
+                if code >= ffi::PHYSRC_FATAL || !(0..=4).contains(&code) {
+                    self.phase = Phase::Fatal;
+                }
+                let logged = std::mem::take(&mut *self.sink.fmu_error.borrow_mut());
+                let status = ["OK", "Warning", "Discard", "Error", "Fatal"]
+                    .get(code as usize)
+                    .copied()
+                    .unwrap_or("an unknown status");
+                let mut message = format!("{}: {function} returned {status}", self.shared.file);
+                if !logged.is_empty() {
+                    message = format!("{message}: {logged}");
+                }
+                Err((code.clamp(ffi::PHYSRC_DISCARD, ffi::PHYSRC_FATAL), message))
+            }
+        }
+    }
+
+    pub(super) fn require(&self, allowed: &[Phase], what: &str) -> Outcome {
+        if self.phase == Phase::Fatal {
+            return Err((
+                ffi::PHYSRC_ERROR,
+                format!("{what}: the instance failed fatally; only free_instance is legal"),
+            ));
+        }
+        if allowed.contains(&self.phase) {
+            Ok(())
+        } else {
+            error(format!("{what} is illegal in state {:?}", self.phase))
+        }
+    }
+
+    pub(super) fn enter_initialization(&mut self, start_time: f64) -> Outcome {
+        self.require(&[Phase::Instantiated], "enter_initialization")?;
+        if !start_time.is_finite() {
+            return error(format!("start time {start_time} is not finite"));
+        }
+        let fmu = self.fmu;
+        match &self.shared.binary.api {
+            Api::V3(a) => {
+                let code =
+                    unsafe { (a.enter_initialization)(fmu, false, 0.0, start_time, false, 0.0) };
+                self.fmi("fmi3EnterInitializationMode", code)?;
+            }
+            Api::V2(a) => {
+                let (setup, enter) = (a.setup_experiment, a.enter_initialization);
+                let code = unsafe { setup(fmu, 0, 0.0, start_time, 0, 0.0) };
+                self.fmi("fmi2SetupExperiment", code)?;
+                let code = unsafe { enter(fmu) };
+                self.fmi("fmi2EnterInitializationMode", code)?;
+            }
+        }
+        self.phase = Phase::Initialization;
+        Ok(())
+    }
+
+    pub(super) fn plain(
+        &mut self,
+        allowed: &[Phase],
+        next: Phase,
+        which: fn(&Api) -> (&'static str, unsafe extern "C" fn(FmuInstance) -> Status),
+    ) -> Outcome {
+        let (name, f) = which(&self.shared.binary.api);
+        self.require(allowed, name)?;
+        let code = unsafe { f(self.fmu) };
+        self.fmi(name, code)?;
+        self.phase = next;
+        Ok(())
+    }
+
+    pub(super) fn do_step(&mut self, t: f64, h: f64) -> Outcome {
+        self.require(&[Phase::Step], "do_step")?;
+        if !(h.is_finite() && h > 0.0 && t.is_finite()) {
+            return error(format!(
+                "do_step(t={t}, h={h}): t must be finite and h finite and > 0"
+            ));
+        }
+        if !self.shared.md.variable_step {
+            match self.first_h {
+                Some(first) if first != h => {
+                    return error(format!(
+                        "{} cannot handle a variable communication step size (canHandleVariableCommunicationStepSize is false): first step {first}, now {h}",
+                        self.shared.file
+                    ))
+                }
+                _ => self.first_h = Some(h),
+            }
+        }
+        let fmu = self.fmu;
+        match &self.shared.binary.api {
+            Api::V3(a) => {
+                let (mut event, mut stop, mut early, mut reached) = (false, false, false, t);
+                let code = unsafe {
+                    (a.do_step)(
+                        fmu,
+                        t,
+                        h,
+                        false,
+                        &mut event,
+                        &mut stop,
+                        &mut early,
+                        &mut reached,
+                    )
+                };
+                self.fmi("fmi3DoStep", code)?;
+                if stop {
+                    return Err((
+                        ffi::PHYSRC_DISCARD,
+                        format!(
+                            "{}: the FMU asked to terminate the simulation at t={reached}",
+                            self.shared.file
+                        ),
+                    ));
+                }
+            }
+            Api::V2(a) => {
+                let code = unsafe { (a.do_step)(fmu, t, h, 1) };
+                self.fmi("fmi2DoStep", code)?;
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn reset(&mut self) -> Outcome {
+        self.plain(
+            &[
+                Phase::Instantiated,
+                Phase::Initialization,
+                Phase::Step,
+                Phase::Terminated,
+            ],
+            Phase::Instantiated,
+            |api| match api {
+                Api::V3(a) => ("fmi3Reset", a.reset),
+                Api::V2(a) => ("fmi2Reset", a.reset),
+            },
+        )?;
+        self.values = starts(&self.shared);
+        self.first_h = None;
+        Ok(())
+    }
+
+    /// Take the FMU's state, hand it to `use_state`, and free it.
+    pub(super) fn with_state<T>(
+        &mut self,
+        use_state: impl FnOnce(&super::super::binary::State3, FmuInstance, FmuState) -> (Status, T),
+    ) -> Outcome<T> {
+        self.require(&[Phase::Step], "get_state")?;
+        let shared = Arc::clone(&self.shared);
+        let state_fns = match &shared.binary.api {
+            Api::V3(a) => a.state.as_ref(),
+            Api::V2(a) => a.state.as_ref(),
+        };
+        let Some(s) = state_fns else {
+            return error("the FMU cannot get, set and serialize its state");
+        };
+        let mut state: FmuState = std::ptr::null_mut();
+        let code = unsafe { (s.get)(self.fmu, &mut state) };
+        self.fmi("GetFMUState", code)?;
+        let (code, value) = use_state(s, self.fmu, state);
+        unsafe { (s.free)(self.fmu, &mut state) };
+        self.fmi("SerializeFMUState", code)?;
+        Ok(value)
+    }
+
+    pub(super) fn set_state(&mut self, bytes: &[u8]) -> Outcome {
+        self.require(&[Phase::Step], "set_state")?;
+        let shared = Arc::clone(&self.shared);
+        let state_fns = match &shared.binary.api {
+            Api::V3(a) => a.state.as_ref(),
+            Api::V2(a) => a.state.as_ref(),
+        };
+        let Some(s) = state_fns else {
+            return error("the FMU cannot get, set and serialize its state");
+        };
+        let mut state: FmuState = std::ptr::null_mut();
+        let code = unsafe { (s.deserialize)(self.fmu, bytes.as_ptr(), bytes.len(), &mut state) };
+        self.fmi("DeserializeFMUState", code)?;
+        let code = unsafe { (s.set)(self.fmu, state) };
+        unsafe { (s.free)(self.fmu, &mut state) };
+        self.fmi("SetFMUState", code)
+    }
+}

@@ -1,0 +1,283 @@
+
+/// Run one instance call: report a failure through the host log and
+/// `last_error`, and return its status.
+unsafe fn call(
+    instance: *mut ffi::physrc_instance_t,
+    f: impl FnOnce(&mut ShimInstance) -> Outcome,
+) -> Status {
+    let Some(inst) = (instance as *mut ShimInstance).as_mut() else {
+        return ffi::PHYSRC_ERROR;
+    };
+    match f(inst) {
+        Ok(()) => {
+            inst.last_error = CString::default();
+            ffi::PHYSRC_OK
+        }
+        Err((status, message)) => {
+            let text = CString::new(message.replace('\0', " ")).expect("NULs replaced");
+            if let Some(log) = inst.sink.host.log {
+                log(
+                    inst.sink.host.host_data,
+                    status,
+                    c"fmu".as_ptr(),
+                    text.as_ptr(),
+                );
+            }
+            inst.last_error = text;
+            status
+        }
+    }
+}
+
+unsafe extern "C" fn instantiate(
+    component: *const ffi::physrc_component_t,
+    host: *const ffi::physrc_host_t,
+    name: *const c_char,
+) -> *mut ffi::physrc_instance_t {
+    let Some(component) = (component as *const ShimComponent).as_ref() else {
+        return std::ptr::null_mut();
+    };
+    let shared = Arc::clone(&component.shared);
+    let host = host.as_ref().copied().unwrap_or(ffi::physrc_host_t {
+        struct_size: size_of::<ffi::physrc_host_t>() as u32,
+        host_data: std::ptr::null_mut(),
+        log: None,
+    });
+    let name: CString = if name.is_null() {
+        c"physrc".into()
+    } else {
+        CStr::from_ptr(name).into()
+    };
+    let sink = Box::new(Sink {
+        host,
+        fmu_error: RefCell::new(String::new()),
+    });
+    let env = &*sink as *const Sink as *mut c_void;
+    let callbacks = Box::new(Callbacks2 {
+        logger: Some(log2),
+        #[cfg(unix)]
+        allocate: Some(allocate),
+        #[cfg(unix)]
+        free: Some(release),
+        #[cfg(not(unix))]
+        allocate: None,
+        #[cfg(not(unix))]
+        free: None,
+        step_finished: None,
+        environment: env,
+    });
+    let fmu = match &shared.binary.api {
+        Api::V3(a) => (a.instantiate)(
+            name.as_ptr(),
+            shared.token.as_ptr(),
+            shared.resources.as_ptr(),
+            false,
+            true,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            env,
+            Some(log3),
+            std::ptr::null(),
+        ),
+        Api::V2(a) => (a.instantiate)(
+            name.as_ptr(),
+            1, // fmi2CoSimulation
+            shared.token.as_ptr(),
+            shared.resources.as_ptr(),
+            &*callbacks,
+            0,
+            1,
+        ),
+    };
+    if fmu.is_null() {
+        let logged = sink.fmu_error.borrow().clone();
+        let message = format!(
+            "{}: the FMU's instantiate function returned NULL{}",
+            shared.file,
+            if logged.is_empty() {
+                String::new()
+            } else {
+                format!(": {logged}")
+            }
+        );
+        let text = CString::new(message.replace('\0', " ")).expect("NULs replaced");
+        if let Some(log) = host.log {
+            log(
+                host.host_data,
+                ffi::PHYSRC_FATAL,
+                c"fmu".as_ptr(),
+                text.as_ptr(),
+            );
+        }
+        return std::ptr::null_mut();
+    }
+    let values = starts(&shared);
+    Box::into_raw(Box::new(ShimInstance {
+        shared,
+        fmu,
+        phase: Phase::Instantiated,
+        sink,
+        _callbacks: callbacks,
+        last_error: CString::default(),
+        values,
+        first_h: None,
+        scratch_vrs: Vec::new(),
+        scratch_i32: Vec::new(),
+    })) as *mut ffi::physrc_instance_t
+}
+
+unsafe extern "C" fn free_instance(instance: *mut ffi::physrc_instance_t) {
+    if instance.is_null() {
+        return;
+    }
+    let inst = Box::from_raw(instance as *mut ShimInstance);
+    match &inst.shared.binary.api {
+        Api::V3(a) => (a.free_instance)(inst.fmu),
+        Api::V2(a) => (a.free_instance)(inst.fmu),
+    }
+}
+
+/// Slices from the raw arguments; NULL with a non-zero count is an error.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    match (p.is_null(), n) {
+        (_, 0) => Some(&[]),
+        (true, _) => None,
+        (false, _) => Some(std::slice::from_raw_parts(p, n)),
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    match (p.is_null(), n) {
+        (_, 0) => Some(&mut []),
+        (true, _) => None,
+        (false, _) => Some(std::slice::from_raw_parts_mut(p, n)),
+    }
+}
+
+macro_rules! accessor {
+    ($name:ident, $method:ident, $t:ty, $ptr:ty, $slice:ident) => {
+        unsafe extern "C" fn $name(
+            instance: *mut ffi::physrc_instance_t,
+            vrs: *const u32,
+            nvr: usize,
+            values: $ptr,
+            nvalues: usize,
+        ) -> Status {
+            call(instance, |inst| {
+                let (Some(vrs), Some(values)) = (slice(vrs, nvr), $slice(values, nvalues)) else {
+                    return error("NULL array with a non-zero count");
+                };
+                inst.$method(vrs, values)
+            })
+        }
+    };
+}
+
+accessor!(set_f64, set_f64, f64, *const f64, slice);
+accessor!(get_f64, get_f64, f64, *mut f64, slice_mut);
+accessor!(set_i64, set_i64, i64, *const i64, slice);
+accessor!(get_i64, get_i64, i64, *mut i64, slice_mut);
+
+unsafe extern "C" fn enter_initialization(instance: *mut ffi::physrc_instance_t, t: f64) -> Status {
+    call(instance, |inst| inst.enter_initialization(t))
+}
+
+unsafe extern "C" fn exit_initialization(instance: *mut ffi::physrc_instance_t) -> Status {
+    call(instance, |inst| {
+        inst.plain(&[Phase::Initialization], Phase::Step, |api| match api {
+            Api::V3(a) => ("fmi3ExitInitializationMode", a.exit_initialization),
+            Api::V2(a) => ("fmi2ExitInitializationMode", a.exit_initialization),
+        })
+    })
+}
+
+unsafe extern "C" fn do_step(instance: *mut ffi::physrc_instance_t, t: f64, h: f64) -> Status {
+    call(instance, |inst| inst.do_step(t, h))
+}
+
+unsafe extern "C" fn terminate(instance: *mut ffi::physrc_instance_t) -> Status {
+    call(instance, |inst| {
+        inst.plain(
+            &[Phase::Initialization, Phase::Step],
+            Phase::Terminated,
+            |api| match api {
+                Api::V3(a) => ("fmi3Terminate", a.terminate),
+                Api::V2(a) => ("fmi2Terminate", a.terminate),
+            },
+        )
+    })
+}
+
+unsafe extern "C" fn reset(instance: *mut ffi::physrc_instance_t) -> Status {
+    call(instance, |inst| inst.reset())
+}
+
+unsafe extern "C" fn state_size(instance: *mut ffi::physrc_instance_t, size: *mut usize) -> Status {
+    call(instance, |inst| {
+        if size.is_null() {
+            return error("NULL size pointer");
+        }
+        let n = inst.with_state(|s, fmu, state| {
+            let mut n = 0usize;
+            (unsafe { (s.size)(fmu, state, &mut n) }, n)
+        })?;
+        *size = n;
+        Ok(())
+    })
+}
+
+unsafe extern "C" fn get_state(
+    instance: *mut ffi::physrc_instance_t,
+    buffer: *mut u8,
+    size: usize,
+) -> Status {
+    call(instance, |inst| {
+        let Some(out) = slice_mut(buffer, size) else {
+            return error("NULL buffer with a non-zero size");
+        };
+        let bytes = inst.with_state(|s, fmu, state| {
+            let mut n = 0usize;
+            let code = unsafe { (s.size)(fmu, state, &mut n) };
+            if code > ffi::PHYSRC_WARNING {
+                return (code, Vec::new());
+            }
+            let mut bytes = vec![0u8; n];
+            (
+                unsafe { (s.serialize)(fmu, state, bytes.as_mut_ptr(), n) },
+                bytes,
+            )
+        })?;
+        if bytes.len() != out.len() {
+            return error(format!(
+                "the state holds {} bytes, the buffer {}",
+                bytes.len(),
+                out.len()
+            ));
+        }
+        out.copy_from_slice(&bytes);
+        Ok(())
+    })
+}
+
+unsafe extern "C" fn set_state(
+    instance: *mut ffi::physrc_instance_t,
+    buffer: *const u8,
+    size: usize,
+) -> Status {
+    call(instance, |inst| {
+        let Some(bytes) = slice(buffer, size) else {
+            return error("NULL buffer with a non-zero size");
+        };
+        inst.set_state(bytes)
+    })
+}
+
+unsafe extern "C" fn last_error(instance: *mut ffi::physrc_instance_t) -> *const c_char {
+    match (instance as *const ShimInstance).as_ref() {
+        Some(inst) => inst.last_error.as_ptr(),
+        None => c"NULL instance".as_ptr(),
+    }
+}
+

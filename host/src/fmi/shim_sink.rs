@@ -1,0 +1,71 @@
+
+/// The physrc lifecycle states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Instantiated,
+    Initialization,
+    Step,
+    Terminated,
+    Fatal,
+}
+
+/// Where the FMU's log messages go: the physrc host callback, and the last
+/// error-level message for `last_error`. Boxed and passed to the FMU as its
+/// environment pointer; only shared references are taken.
+struct Sink {
+    host: ffi::physrc_host_t,
+    fmu_error: RefCell<String>,
+}
+
+impl Sink {
+    fn forward(&self, status: Status, category: *const c_char, message: *const c_char) {
+        if status >= ffi::PHYSRC_ERROR && !message.is_null() {
+            // SAFETY: the FMU passes a NUL-terminated message valid during the call.
+            let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
+            *self.fmu_error.borrow_mut() = text.into_owned();
+        }
+        if let Some(log) = self.host.log {
+            let fallback = c"fmu";
+            let category = if category.is_null() {
+                fallback.as_ptr()
+            } else {
+                category
+            };
+            if !message.is_null() {
+                // SAFETY: the host's callback, with strings valid for the call.
+                unsafe { log(self.host.host_data, status.min(4), category, message) };
+            }
+        }
+    }
+}
+
+unsafe extern "C" fn log3(
+    env: *mut c_void,
+    status: Status,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
+    if let Some(sink) = (env as *const Sink).as_ref() {
+        sink.forward(status, cat, msg);
+    }
+}
+
+unsafe extern "C" fn log2(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: Status,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
+    log3(env, status, cat, msg);
+}
+
+#[cfg(unix)]
+unsafe extern "C" fn allocate(n: usize, size: usize) -> *mut c_void {
+    libc::calloc(n, size)
+}
+
+#[cfg(unix)]
+unsafe extern "C" fn release(p: *mut c_void) {
+    libc::free(p)
+}
