@@ -545,3 +545,28 @@ fn broken_fmus_get_one_line_errors_naming_file_and_problem() {
         );
     }
 }
+
+#[test]
+fn an_fmu_without_variable_steps_refuses_a_step_size_change() {
+    let dir = scratch("fmi-fixed-step");
+    // shift2 declares canHandleVariableCommunicationStepSize="false".
+    let fmu = c_fmu(&dir, "shift2", &[], None, "shift2.fmu");
+    let component = physrc::plugin::SearchPath::standard(None)
+        .resolve(fmu.to_str().unwrap())
+        .unwrap();
+    let mut inst = physrc::plugin::Instance::new(&component, "t").unwrap();
+    inst.enter_initialization(0.0).unwrap();
+    inst.exit_initialization().unwrap();
+    inst.do_step(0.0, 0.1).unwrap();
+    inst.do_step(0.1, 0.1).unwrap();
+    let e = inst.do_step(0.2, 0.05).unwrap_err().to_string();
+    assert!(
+        e.contains("shift2.fmu cannot handle a variable communication step size"),
+        "{e}"
+    );
+    // The refused step changed nothing: the register shifted twice.
+    let mut steps = [0i64];
+    let steps_vr = component.desc().variable("steps").unwrap().value_ref;
+    inst.get_i64(&[steps_vr], &mut steps).unwrap();
+    assert_eq!(steps, [2]);
+}

@@ -257,3 +257,61 @@ fn physrc_note(root: roxmltree::Node) -> Option<PhysrcNote> {
         capabilities: c.attribute("capabilities")?.parse().ok()?,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const V2: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{g}">
+      <CoSimulation modelIdentifier="m" canGetAndSetFMUstate="true"/>
+      <ModelVariables>
+        <ScalarVariable name="k" valueReference="0" causality="parameter" variability="fixed"><Integer start="3"/></ScalarVariable>
+        <ScalarVariable name="b" valueReference="1" causality="input"><Boolean start="false"/></ScalarVariable>
+        <ScalarVariable name="y[0]" valueReference="2" causality="output"><Real/></ScalarVariable>
+      </ModelVariables></fmiModelDescription>"#;
+
+    #[test]
+    fn fmi2_keeps_real_and_integer_and_reads_capabilities() {
+        let md = ModelDescription::parse(V2).unwrap();
+        assert_eq!(md.version, FmiVersion::V2);
+        assert_eq!(md.token, "{g}");
+        assert!(md.can_get_set_state && !md.can_serialize_state && !md.variable_step);
+        let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["k", "y[0]"], "the Boolean is not shown");
+        assert_eq!(md.variables[0].kind, Kind::Int32);
+        assert_eq!(md.variables[0].start, ["3"]);
+        assert_eq!(md.variables[1].causality, Causality::Output);
+    }
+
+    #[test]
+    fn fmi3_dimensions_follow_start_or_a_structural_parameter() {
+        let md = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+            <CoSimulation modelIdentifier="m" canHandleVariableCommunicationStepSize="true"/>
+            <ModelVariables>
+              <UInt64 name="n" valueReference="7" causality="structuralParameter" variability="fixed" start="4"/>
+              <Float64 name="a" valueReference="1" causality="output"><Dimension start="2"/><Dimension start="3"/></Float64>
+              <Float64 name="b" valueReference="2" causality="output"><Dimension valueReference="7"/></Float64>
+            </ModelVariables></fmiModelDescription>"#,
+        )
+        .unwrap();
+        assert!(md.variable_step);
+        let lengths: Vec<usize> = md.variables.iter().map(|v| v.length).collect();
+        assert_eq!(lengths, [6, 4]);
+    }
+
+    #[test]
+    fn unsupported_descriptions_are_named() {
+        let fmi1 = V2.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
+        assert!(ModelDescription::parse(&fmi1)
+            .unwrap_err()
+            .contains("'1.0' is not supported"));
+        let me = V2.replace("<CoSimulation", "<ModelExchange");
+        assert!(ModelDescription::parse(&me)
+            .unwrap_err()
+            .contains("Model Exchange only"));
+        assert!(ModelDescription::parse("<fmiModelDescription")
+            .unwrap_err()
+            .contains("malformed XML"));
+    }
+}
