@@ -5,31 +5,13 @@
 //! validates the exported FMUs and reproduces `physrc simulate`; broken FMUs
 //! get one-line errors naming the file and the problem.
 
+mod fmi_common;
+
+use fmi_common::export;
 use physrc_tests::{compile_c, run_physrc, scratch, workspace_root};
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// `physrc fmu export COMPONENT --fmi-version V [--set …] -o DIR/NAME`.
-fn export(dir: &Path, component: &str, version: u32, sets: &[&str], name: &str) -> PathBuf {
-    let out = dir.join(name);
-    let mut args: Vec<String> = vec![
-        "fmu".into(),
-        "export".into(),
-        component.into(),
-        "--fmi-version".into(),
-        version.to_string(),
-        "-o".into(),
-        out.display().to_string(),
-    ];
-    for s in sets {
-        args.push("--set".into());
-        args.push(s.to_string());
-    }
-    let r = run_physrc(&args);
-    assert!(r.success(), "export {component} failed: {}", r.stderr);
-    out
-}
 
 /// `physrc simulate` stdout (the CSV), asserting success.
 fn simulate(plugin: &str, extra: &[&str]) -> String {

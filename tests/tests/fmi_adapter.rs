@@ -3,29 +3,13 @@
 //! snapshots), `physrc check` on exported FMUs, and ABI 1.1 structural
 //! parameters exported as FMI 3.0 dimensions.
 
+mod fmi_common;
+
+use fmi_common::export;
 use physrc_tests::{run_physrc, scratch, target_dir, workspace_root};
 use std::ffi::{c_char, c_void, CStr};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-
-fn export(dir: &Path, component: &str, version: u32, sets: &[&str], name: &str) -> PathBuf {
-    let out = dir.join(name);
-    let mut args = vec![
-        "fmu".to_string(),
-        "export".into(),
-        component.into(),
-        "--fmi-version".into(),
-        version.to_string(),
-        "-o".into(),
-        out.display().to_string(),
-    ];
-    for s in sets {
-        args.extend(["--set".to_string(), s.to_string()]);
-    }
-    let r = run_physrc(&args);
-    assert!(r.success(), "export {component}: {}", r.stderr);
-    out
-}
 
 fn unpack(fmu: &Path, dir: &Path) -> String {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();

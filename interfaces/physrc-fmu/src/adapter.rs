@@ -93,6 +93,30 @@ pub enum Phase {
     Broken,
 }
 
+/// One typed get/set on the plugin instance (lengths are the plugin's to check).
+macro_rules! plugin_value_access {
+    ($name:ident, $values:ty, $ptr:ident) => {
+        pub fn $name(&mut self, vrs: &[u32], values: $values) -> c_int {
+            let f = self
+                .plugin
+                .table
+                .$name
+                .expect("checked when the plugin was opened");
+            // SAFETY: both slices are valid for the call.
+            let code = unsafe {
+                f(
+                    self.raw,
+                    vrs.as_ptr(),
+                    vrs.len(),
+                    values.$ptr(),
+                    values.len(),
+                )
+            };
+            self.status(code)
+        }
+    };
+}
+
 pub struct Adapter {
     pub plugin: Plugin,
     raw: *mut ffi::physrc_instance_t,
@@ -306,61 +330,10 @@ impl Adapter {
         code
     }
 
-    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> c_int {
-        let f = self.plugin.table.set_f64.expect("checked");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        };
-        self.status(code)
-    }
-
-    pub fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> c_int {
-        let f = self.plugin.table.get_f64.expect("checked");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        self.status(code)
-    }
-
-    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> c_int {
-        let f = self.plugin.table.set_i64.expect("checked");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        };
-        self.status(code)
-    }
-
-    pub fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> c_int {
-        let f = self.plugin.table.get_i64.expect("checked");
-        let code = unsafe {
-            f(
-                self.raw,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        self.status(code)
-    }
+    plugin_value_access!(set_f64, &[f64], as_ptr);
+    plugin_value_access!(get_f64, &mut [f64], as_mut_ptr);
+    plugin_value_access!(set_i64, &[i64], as_ptr);
+    plugin_value_access!(get_i64, &mut [i64], as_mut_ptr);
 
     /// Read one FMI 2.0 scalar of type f64 (`want_f64`) or i64, whole variable first.
     pub fn scalar(&mut self, vr: u32, want_f64: bool) -> Result<(usize, usize), c_int> {
@@ -371,7 +344,11 @@ impl Adapter {
     }
 
     pub fn enter_initialization(&mut self, start: f64) -> c_int {
-        let f = self.plugin.table.enter_initialization.expect("checked");
+        let f = self
+            .plugin
+            .table
+            .enter_initialization
+            .expect("checked when the plugin was opened");
         let code = self.status(unsafe { f(self.raw, start) });
         if code <= 1 {
             self.time = start;
@@ -381,7 +358,11 @@ impl Adapter {
     }
 
     pub fn exit_initialization(&mut self) -> c_int {
-        let f = self.plugin.table.exit_initialization.expect("checked");
+        let f = self
+            .plugin
+            .table
+            .exit_initialization
+            .expect("checked when the plugin was opened");
         let code = self.status(unsafe { f(self.raw) });
         if code <= 1 {
             self.phase = Phase::Step;
@@ -390,7 +371,11 @@ impl Adapter {
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> c_int {
-        let f = self.plugin.table.do_step.expect("checked");
+        let f = self
+            .plugin
+            .table
+            .do_step
+            .expect("checked when the plugin was opened");
         let code = self.status(unsafe { f(self.raw, t, h) });
         if code <= 1 {
             self.time = t + h;
@@ -399,7 +384,11 @@ impl Adapter {
     }
 
     pub fn terminate(&mut self) -> c_int {
-        let f = self.plugin.table.terminate.expect("checked");
+        let f = self
+            .plugin
+            .table
+            .terminate
+            .expect("checked when the plugin was opened");
         let code = self.status(unsafe { f(self.raw) });
         if code <= 1 {
             self.phase = Phase::Terminated;
@@ -408,7 +397,11 @@ impl Adapter {
     }
 
     pub fn reset(&mut self) -> c_int {
-        let f = self.plugin.table.reset.expect("checked");
+        let f = self
+            .plugin
+            .table
+            .reset
+            .expect("checked when the plugin was opened");
         let code = self.status(unsafe { f(self.raw) });
         if code <= 1 {
             self.phase = Phase::Instantiated;

@@ -69,6 +69,22 @@ impl Plugin {
             if desc.id.is_null() || unsafe { CStr::from_ptr(desc.id) }.to_bytes() != id.as_bytes() {
                 continue;
             }
+            let required = [
+                table.instantiate.is_some(),
+                table.free_instance.is_some(),
+                table.set_f64.is_some(),
+                table.get_f64.is_some(),
+                table.set_i64.is_some(),
+                table.get_i64.is_some(),
+                table.enter_initialization.is_some(),
+                table.exit_initialization.is_some(),
+                table.do_step.is_some(),
+                table.terminate.is_some(),
+                table.reset.is_some(),
+            ];
+            if required.contains(&false) {
+                return Err(fail(format!("component '{id}' lacks a required function")));
+            }
             // The 1.1 dimension table, when the descriptor is long enough to hold it.
             let sizing: Vec<Sizing> = if desc.struct_size as usize
                 >= size_of::<ffi::physrc_descriptor_t>()
