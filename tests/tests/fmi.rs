@@ -184,7 +184,6 @@ train = 1000
 eval = 1000
 [[task]]
 plugin = "narma"
-names = ["NARMA2", "NARMA3", "NARMA4", "NARMA5", "NARMA6", "NARMA7", "NARMA8", "NARMA9", "NARMA10"]
 [[task]]
 plugin = "legendre"
 capacity = {{ degrees = {degrees}, delays = {delays} }}
@@ -220,12 +219,20 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
             &scenario(component, params, drive, nodes, samples, 10, 51),
             &[],
         );
+        // The parameters go into the FMU as start values: structural ones
+        // (esn's n, the delay line's taps) are fixed when it is exported.
+        let sets: Vec<String> = params
+            .split(',')
+            .filter(|p| !p.trim().is_empty())
+            .map(|p| p.replace(' ', ""))
+            .collect();
+        let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
         for version in [3, 2] {
             let fmu = export(
                 &dir,
                 component,
                 version,
-                &[],
+                &sets,
                 &format!("{component}-{version}.fmu"),
             );
             let record = run_scenario(
@@ -233,7 +240,7 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
                 &format!("{component}-fmi{version}"),
                 &scenario(
                     &fmu.display().to_string(),
-                    params,
+                    "",
                     drive,
                     nodes,
                     samples,
