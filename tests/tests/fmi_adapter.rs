@@ -136,8 +136,9 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
             last_ptr,
         )
     };
-    let mut y = [0.0f64; 64];
-    let read = |y: &mut [f64; 64]| unsafe { get(inst, &2, 1, y.as_mut_ptr(), 64) };
+    // taps = 3: y holds 3 values (a structural length since ABI 1.1).
+    let mut y = [0.0f64; 3];
+    let read = |y: &mut [f64; 3]| unsafe { get(inst, &2, 1, y.as_mut_ptr(), 3) };
     // Illegal in Instantiated: stepping, reading; illegal always: event mode.
     assert_eq!(step(0.0), 3);
     assert_eq!(read(&mut y), 3);
@@ -169,7 +170,7 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
         "no event, no termination request, no early return"
     );
     assert_eq!(read(&mut y), 0);
-    assert_eq!(&y[..3], &[3.0, 2.0, 1.0]);
+    assert_eq!(&y[..], &[3.0, 2.0, 1.0]);
     // A snapshot, two more steps, restore: the outputs come back.
     let mut state: *mut c_void = std::ptr::null_mut();
     assert_eq!(unsafe { get_state(inst, &mut state) }, 0);
@@ -179,10 +180,10 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
         k += 0.1;
     }
     assert_eq!(read(&mut y), 0);
-    assert_eq!(&y[..3], &[8.0, 7.0, 3.0]);
+    assert_eq!(&y[..], &[8.0, 7.0, 3.0]);
     assert_eq!(unsafe { set_state(inst, state) }, 0);
     assert_eq!(read(&mut y), 0);
-    assert_eq!(&y[..3], &[3.0, 2.0, 1.0]);
+    assert_eq!(&y[..], &[3.0, 2.0, 1.0]);
     assert_eq!(unsafe { free_state(inst, &mut state) }, 0);
     assert!(state.is_null());
     // Outputs cannot be set; nothing steps after termination.
