@@ -326,10 +326,12 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 fmu, version, out = sys.argv[1], sys.argv[2], sys.argv[3]
 problems = validate_fmu(fmu)
-names = ['tip'] if version == '3' else ['tip[%d]' % i for i in range(12)]
+from fmpy import read_model_description
+scalars = [v.name for v in read_model_description(fmu).modelVariables if v.name.startswith('tip[')]
+names = ['tip'] if version == '3' else scalars
 r = simulate_fmu(fmu, stop_time=1.5, output_interval=0.01, output=names)
 if version == '3':
-    tips = np.array([list(row) for row in r['tip']])
+    tips = np.array([np.ravel(row) for row in r['tip']])
 else:
     tips = np.column_stack([r[n] for n in names])
 json.dump({'problems': [str(p) for p in problems], 'time': list(r['time']), 'tips': tips.tolist()}, open(out, 'w'))
@@ -401,7 +403,7 @@ fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
                 .iter()
                 .map(|v| v.as_f64().unwrap())
                 .collect();
-            assert_eq!(row.len(), 12);
+            assert_eq!(row.len(), want.len() - 1, "FMI {version}: tip columns");
             for (a, b) in row.iter().zip(&want[1..]) {
                 worst = worst.max((a - b).abs());
             }

@@ -201,15 +201,27 @@ pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
         if variability(v).1 {
             let _ = write!(s, " start=\"{}\"", start_text(&v.start, 0..v.length));
         }
-        let dimension = match &v.length_from {
-            Some(rule) => format!("valueReference=\"{}\"", rule.value_ref),
-            None if v.length > 1 => format!("start=\"{}\"", v.length),
-            None => String::new(),
+        // A sized array of `factor` elements per unit of its parameter is a
+        // (parameter × factor) array, row-major as physrc stores it.
+        let dimensions: Vec<String> = match &v.length_from {
+            Some(rule) if rule.factor == 1 => {
+                vec![format!("valueReference=\"{}\"", rule.value_ref)]
+            }
+            Some(rule) => vec![
+                format!("valueReference=\"{}\"", rule.value_ref),
+                format!("start=\"{}\"", rule.factor),
+            ],
+            None if v.length > 1 => vec![format!("start=\"{}\"", v.length)],
+            None => Vec::new(),
         };
-        if dimension.is_empty() {
+        if dimensions.is_empty() {
             s += "/>\n";
         } else {
-            let _ = writeln!(s, ">\n      <Dimension {dimension}/>\n    </{tag}>");
+            s += ">\n";
+            for d in dimensions {
+                let _ = writeln!(s, "      <Dimension {d}/>");
+            }
+            let _ = writeln!(s, "    </{tag}>");
         }
     }
     s += "  </ModelVariables>\n  <ModelStructure>\n";
