@@ -154,25 +154,131 @@ pub unsafe extern "C" fn fmi2DoStep(c: Component, t: f64, h: f64, _new_step: c_i
 const READABLE: &[Phase] = &[Phase::Initialization, Phase::Step, Phase::Terminated];
 const WRITABLE: &[Phase] = &[Phase::Instantiated, Phase::Initialization, Phase::Step];
 
-/// Read the whole physrc variable `i` into the adapter's buffer.
-fn read_f64(a: &mut Adapter, i: usize) -> c_int {
-    let var = &a.plugin.vars[i];
-    let (vr, n) = (var.value_ref, var.length);
-    let mut buf = std::mem::take(&mut a.buf_f);
-    buf.resize(n, 0.0);
-    let code = a.get_f64(&[vr], &mut buf);
-    a.buf_f = buf;
-    code
+/// The physrc type behind an FMI 2.0 scalar type: the adapter's buffer for
+/// one whole variable, and the plugin's get/set.
+trait Wide: Copy + Default {
+    const F64: bool;
+    fn buffer(a: &mut Adapter) -> &mut Vec<Self>;
+    fn get(a: &mut Adapter, vr: u32, values: &mut [Self]) -> c_int;
+    fn set(a: &mut Adapter, vr: u32, values: &[Self]) -> c_int;
 }
 
-fn read_i64(a: &mut Adapter, i: usize) -> c_int {
+impl Wide for f64 {
+    const F64: bool = true;
+    fn buffer(a: &mut Adapter) -> &mut Vec<f64> {
+        &mut a.buf_f
+    }
+    fn get(a: &mut Adapter, vr: u32, values: &mut [f64]) -> c_int {
+        a.get_f64(&[vr], values)
+    }
+    fn set(a: &mut Adapter, vr: u32, values: &[f64]) -> c_int {
+        a.set_f64(&[vr], values)
+    }
+}
+
+impl Wide for i64 {
+    const F64: bool = false;
+    fn buffer(a: &mut Adapter) -> &mut Vec<i64> {
+        &mut a.buf_i
+    }
+    fn get(a: &mut Adapter, vr: u32, values: &mut [i64]) -> c_int {
+        a.get_i64(&[vr], values)
+    }
+    fn set(a: &mut Adapter, vr: u32, values: &[i64]) -> c_int {
+        a.set_i64(&[vr], values)
+    }
+}
+
+/// Locate scalar `vr` and read its whole physrc variable into the buffer:
+/// (variable index, element).
+fn read<T: Wide>(a: &mut Adapter, vr: u32) -> Result<(usize, usize), c_int> {
+    let (i, e) = a.scalar(vr, T::F64)?;
     let var = &a.plugin.vars[i];
-    let (vr, n) = (var.value_ref, var.length);
-    let mut buf = std::mem::take(&mut a.buf_i);
-    buf.resize(n, 0);
-    let code = a.get_i64(&[vr], &mut buf);
-    a.buf_i = buf;
-    code
+    let (pvr, n) = (var.value_ref, var.length);
+    let mut buf = std::mem::take(T::buffer(a));
+    buf.resize(n, T::default());
+    let code = T::get(a, pvr, &mut buf);
+    *T::buffer(a) = buf;
+    if code > 1 {
+        return Err(code);
+    }
+    Ok((i, e))
+}
+
+/// fmi2Get*: each scalar from its variable, converted by `narrow`.
+unsafe fn get_scalars<T: Wide, U>(
+    c: Component,
+    function: &str,
+    vrs: *const u32,
+    n: usize,
+    out: *mut U,
+    narrow: impl Fn(&Adapter, u32, T) -> Result<U, c_int>,
+) -> c_int {
+    with(c, |a| {
+        if let Err(code) = a.require(READABLE, function) {
+            return code;
+        }
+        let (Some(vrs), Some(out)) = (slice(vrs, n), slice_mut(out, n)) else {
+            return a.fail(
+                ERROR,
+                &format!("{function}: NULL array with a non-zero count"),
+            );
+        };
+        for (vr, out) in vrs.iter().zip(out) {
+            let value = match read::<T>(a, *vr) {
+                Ok((_, e)) => T::buffer(a)[e],
+                Err(code) => return code,
+            };
+            match narrow(a, *vr, value) {
+                Ok(v) => *out = v,
+                Err(code) => return code,
+            }
+        }
+        OK
+    })
+}
+
+/// fmi2Set*: each scalar written into its whole variable (structural
+/// parameters are fixed at export).
+unsafe fn set_scalars<T: Wide, U: Copy>(
+    c: Component,
+    function: &str,
+    vrs: *const u32,
+    n: usize,
+    values: *const U,
+    widen: impl Fn(U) -> T,
+) -> c_int {
+    with(c, |a| {
+        if let Err(code) = a.require(WRITABLE, function) {
+            return code;
+        }
+        let (Some(vrs), Some(values)) = (slice(vrs, n), slice(values, n)) else {
+            return a.fail(
+                ERROR,
+                &format!("{function}: NULL array with a non-zero count"),
+            );
+        };
+        for (vr, v) in vrs.iter().zip(values) {
+            let (i, e) = match read::<T>(a, *vr) {
+                Ok(x) => x,
+                Err(code) => return code,
+            };
+            if a.plugin.vars[i].structural {
+                let message = format!(
+                    "{function}: {vr} is a structural parameter, fixed when the FMU was exported"
+                );
+                return a.fail(ERROR, &message);
+            }
+            let mut buf = std::mem::take(T::buffer(a));
+            buf[e] = widen(*v);
+            let code = T::set(a, a.plugin.vars[i].value_ref, &buf);
+            *T::buffer(a) = buf;
+            if code > 1 {
+                return code;
+            }
+        }
+        OK
+    })
 }
 
 #[no_mangle]
@@ -182,26 +288,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     n: usize,
     out: *mut f64,
 ) -> c_int {
-    with(c, |a| {
-        if let Err(code) = a.require(READABLE, "fmi2GetReal") {
-            return code;
-        }
-        let (Some(vrs), Some(out)) = (slice(vrs, n), slice_mut(out, n)) else {
-            return a.fail(ERROR, "fmi2GetReal: NULL array with a non-zero count");
-        };
-        for (vr, out) in vrs.iter().zip(out) {
-            let (i, e) = match a.scalar(*vr, true) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            let code = read_f64(a, i);
-            if code > 1 {
-                return code;
-            }
-            *out = a.buf_f[e];
-        }
-        OK
-    })
+    get_scalars(c, "fmi2GetReal", vrs, n, out, |_, _, v: f64| Ok(v))
 }
 
 #[no_mangle]
@@ -211,32 +298,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     n: usize,
     values: *const f64,
 ) -> c_int {
-    with(c, |a| {
-        if let Err(code) = a.require(WRITABLE, "fmi2SetReal") {
-            return code;
-        }
-        let (Some(vrs), Some(values)) = (slice(vrs, n), slice(values, n)) else {
-            return a.fail(ERROR, "fmi2SetReal: NULL array with a non-zero count");
-        };
-        for (vr, v) in vrs.iter().zip(values) {
-            let (i, e) = match a.scalar(*vr, true) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            let code = read_f64(a, i);
-            if code > 1 {
-                return code;
-            }
-            a.buf_f[e] = *v;
-            let buf = std::mem::take(&mut a.buf_f);
-            let code = a.set_f64(&[a.plugin.vars[i].value_ref], &buf);
-            a.buf_f = buf;
-            if code > 1 {
-                return code;
-            }
-        }
-        OK
-    })
+    set_scalars(c, "fmi2SetReal", vrs, n, values, |v: f64| v)
 }
 
 #[no_mangle]
@@ -246,34 +308,13 @@ pub unsafe extern "C" fn fmi2GetInteger(
     n: usize,
     out: *mut i32,
 ) -> c_int {
-    with(c, |a| {
-        if let Err(code) = a.require(READABLE, "fmi2GetInteger") {
-            return code;
-        }
-        let (Some(vrs), Some(out)) = (slice(vrs, n), slice_mut(out, n)) else {
-            return a.fail(ERROR, "fmi2GetInteger: NULL array with a non-zero count");
-        };
-        for (vr, out) in vrs.iter().zip(out) {
-            let (i, e) = match a.scalar(*vr, false) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            let code = read_i64(a, i);
-            if code > 1 {
-                return code;
-            }
-            let Ok(v) = i32::try_from(a.buf_i[e]) else {
-                return a.fail(
-                    ERROR,
-                    &format!(
-                        "value {} of reference {vr} does not fit a 32-bit Integer",
-                        a.buf_i[e]
-                    ),
-                );
-            };
-            *out = v;
-        }
-        OK
+    get_scalars(c, "fmi2GetInteger", vrs, n, out, |a, vr, v: i64| {
+        i32::try_from(v).map_err(|_| {
+            a.fail(
+                ERROR,
+                &format!("value {v} of reference {vr} does not fit a 32-bit Integer"),
+            )
+        })
     })
 }
 
@@ -284,35 +325,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     n: usize,
     values: *const i32,
 ) -> c_int {
-    with(c, |a| {
-        if let Err(code) = a.require(WRITABLE, "fmi2SetInteger") {
-            return code;
-        }
-        let (Some(vrs), Some(values)) = (slice(vrs, n), slice(values, n)) else {
-            return a.fail(ERROR, "fmi2SetInteger: NULL array with a non-zero count");
-        };
-        for (vr, v) in vrs.iter().zip(values) {
-            let (i, e) = match a.scalar(*vr, false) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            if a.plugin.vars[i].structural {
-                return a.fail(ERROR, &format!("fmi2SetInteger: {vr} is a structural parameter, fixed when the FMU was exported"));
-            }
-            let code = read_i64(a, i);
-            if code > 1 {
-                return code;
-            }
-            a.buf_i[e] = i64::from(*v);
-            let buf = std::mem::take(&mut a.buf_i);
-            let code = a.set_i64(&[a.plugin.vars[i].value_ref], &buf);
-            a.buf_i = buf;
-            if code > 1 {
-                return code;
-            }
-        }
-        OK
-    })
+    set_scalars(c, "fmi2SetInteger", vrs, n, values, |v: i32| i64::from(v))
 }
 
 /// Boolean and String variables: physrc components have none.
