@@ -199,13 +199,7 @@ impl ShimInstance {
     ) -> Outcome<T> {
         self.require(&[Phase::Step], "get_state")?;
         let shared = Arc::clone(&self.shared);
-        let state_fns = match &shared.binary.api {
-            Api::V3(a) => a.state.as_ref(),
-            Api::V2(a) => a.state.as_ref(),
-        };
-        let Some(s) = state_fns else {
-            return error("the FMU cannot get, set and serialize its state");
-        };
+        let s = state_functions(&shared)?;
         let mut state: FmuState = std::ptr::null_mut();
         let code = unsafe { (s.get)(self.fmu, &mut state) };
         self.fmi("GetFMUState", code)?;
@@ -218,13 +212,7 @@ impl ShimInstance {
     pub(super) fn set_state(&mut self, bytes: &[u8]) -> Outcome {
         self.require(&[Phase::Step], "set_state")?;
         let shared = Arc::clone(&self.shared);
-        let state_fns = match &shared.binary.api {
-            Api::V3(a) => a.state.as_ref(),
-            Api::V2(a) => a.state.as_ref(),
-        };
-        let Some(s) = state_fns else {
-            return error("the FMU cannot get, set and serialize its state");
-        };
+        let s = state_functions(&shared)?;
         let mut state: FmuState = std::ptr::null_mut();
         let code = unsafe { (s.deserialize)(self.fmu, bytes.as_ptr(), bytes.len(), &mut state) };
         self.fmi("DeserializeFMUState", code)?;
@@ -232,4 +220,18 @@ impl ShimInstance {
         unsafe { (s.free)(self.fmu, &mut state) };
         self.fmi("SetFMUState", code)
     }
+}
+
+/// The FMU's state functions, or the error that it has none.
+fn state_functions(shared: &Shared) -> Outcome<&super::super::binary::State3> {
+    let state = match &shared.binary.api {
+        Api::V3(a) => a.state.as_ref(),
+        Api::V2(a) => a.state.as_ref(),
+    };
+    state.ok_or_else(|| {
+        (
+            ffi::PHYSRC_ERROR,
+            "the FMU cannot get, set and serialize its state".to_string(),
+        )
+    })
 }
