@@ -6,6 +6,7 @@ pub mod capacity;
 pub mod check;
 pub mod cli;
 pub mod experiment;
+pub mod fmi;
 pub mod metrics;
 pub mod plugin;
 pub mod readout;

@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod check;
+mod fmu;
 mod input_table;
 mod inspect;
 mod list;
@@ -41,6 +42,8 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// FMI: export a component as a co-simulation FMU (FMUs are run wherever a plugin is accepted).
+    Fmu(fmu::Args),
     /// Plot CSV columns (e.g. a `simulate` output) as an SVG line figure.
     Plot(plot::Args),
     /// Measure the real-time factor of model plugins and project the paper sweep's wall time.
@@ -109,6 +112,7 @@ fn dispatch() -> ExitCode {
         }
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
+        Command::Fmu(args) => fmu::run(args),
     };
     match result {
         Ok(code) => code,
