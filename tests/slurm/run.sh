@@ -6,7 +6,9 @@
 #
 # Run by .ci/run; runnable by hand from anywhere (as root, or with Slurm and
 # munge installed): tests/slurm/run.sh
-# Needs target/release/physrc and the plugins (cargo build --release --workspace).
+# Needs target/release/physrc and the plugins (cargo build --release --workspace),
+# or the physrc binary named by PHYSRC_BIN (its folder holds the plugins);
+# tests/tests/slurm.rs runs it so from `cargo test`.
 # Exit status: 0 passed, 1 failed, 0 with a last line "SKIPPED: reason" when
 # this machine cannot run Slurm (the reason says exactly why).
 set -uo pipefail
@@ -17,7 +19,8 @@ WAIT_LIMIT=${PHYSRC_SLURM_WAIT:-1800}   # seconds the array may take (bounded wa
 skip() { echo "SKIPPED: $*"; exit 0; }
 fail() { echo "FAILED: $*"; exit 1; }
 
-[ -x "$REPO/target/release/physrc" ] || fail "target/release/physrc missing: run cargo build --release --workspace first"
+PHYSRC="${PHYSRC_BIN:-$REPO/target/release/physrc}"
+[ -x "$PHYSRC" ] || fail "$PHYSRC missing: run cargo build --release --workspace first"
 
 # 1. Slurm and munge from the Debian packages, if missing.
 if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
@@ -119,6 +122,7 @@ sed -e "s|--array=1-20|--array=1-$SHARDS|" \
     -e "s|scenarios/paper.toml|scenarios/quick.toml|" \
     -e "s|}/20\"|}/$SHARDS\"|" \
     -e "s|runs/paper-shard-|$T/runs/quick-shard-|" \
+    -e "s|srun target/release/physrc |srun $PHYSRC |" \
     "$T/readme-job.sh" >"$T/job.sh"
 grep -q "quick.toml" "$T/job.sh" && grep -q "/$SHARDS\"" "$T/job.sh" || fail "the README's job script did not take the substitutions: $(cat "$T/job.sh")"
 JOB="$(cd "$REPO" && sbatch --parsable --chdir="$REPO" --output="$T/runs/slurm-%A_%a.out" "$T/job.sh")" \
@@ -138,9 +142,9 @@ done
 echo "slurm: all $SHARDS shards finished in ~$waited s"
 
 # 5. Merge, and compare with an unsharded run.
-"$REPO/target/release/physrc" merge "$T"/runs/quick-shard-* --output "$T/runs/merged" >"$T/merge.log" 2>&1 \
+"$PHYSRC" merge "$T"/runs/quick-shard-* --output "$T/runs/merged" >"$T/merge.log" 2>&1 \
     || fail "physrc merge failed: $(tail -n 3 "$T/merge.log")"
-(cd "$REPO" && target/release/physrc run scenarios/quick.toml --output "$T/runs/whole") >"$T/whole.log" 2>&1 \
+(cd "$REPO" && "$PHYSRC" run scenarios/quick.toml --output "$T/runs/whole") >"$T/whole.log" 2>&1 \
     || fail "the unsharded run failed: $(tail -n 3 "$T/whole.log")"
 cmp -s "$T/runs/merged/summary.csv" "$T/runs/whole/summary.csv" \
     || fail "merged summary differs from the unsharded one: $(diff "$T/runs/merged/summary.csv" "$T/runs/whole/summary.csv" | head -n 5)"
