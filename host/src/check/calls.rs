@@ -56,11 +56,7 @@ pub fn from_code(inst: &mut Instance, function: &'static str, code: i32) -> Call
         message = inst.take_log().pop().map(|m| m.1).unwrap_or_default();
     }
     if status.code() != code {
-        message = if message.is_empty() {
-            format!("unknown status code {code} (and no reason given)")
-        } else {
-            format!("unknown status code {code}; {message}")
-        };
+        message = CallError::unknown_status_reason(code, &message);
     }
     Err(CallError {
         component: inst.component().id().to_string(),

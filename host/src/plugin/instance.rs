@@ -33,6 +33,18 @@ impl fmt::Display for CallError {
 
 impl std::error::Error for CallError {}
 
+impl CallError {
+    /// The reason for a status `code` outside the ABI's five, keeping the
+    /// plugin's own `message` where it gave one.
+    pub fn unknown_status_reason(code: i32, message: &str) -> String {
+        if message.is_empty() {
+            format!("unknown status code {code} (and no reason given)")
+        } else {
+            format!("unknown status code {code}; {message}")
+        }
+    }
+}
+
 /// Messages a plugin logged through the host callback, newest last.
 #[derive(Default)]
 struct LogSink {
@@ -174,7 +186,7 @@ impl Instance {
                         .unwrap_or_default();
                 }
                 if code != status.code() {
-                    message = format!("unknown status code {code}; {message}");
+                    message = CallError::unknown_status_reason(code, &message);
                 }
                 Err(CallError {
                     component: self.component.id().to_string(),
@@ -272,5 +284,22 @@ impl Drop for Instance {
         let f = self.component.raw().free_instance.expect("checked at load");
         // SAFETY: raw came from this component's instantiate and is freed once.
         unsafe { f(self.raw) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CallError;
+
+    #[test]
+    fn an_unknown_status_without_a_reason_says_so_instead_of_ending_on_a_separator() {
+        assert_eq!(
+            CallError::unknown_status_reason(42, ""),
+            "unknown status code 42 (and no reason given)"
+        );
+        assert_eq!(
+            CallError::unknown_status_reason(42, "disk full"),
+            "unknown status code 42; disk full"
+        );
     }
 }
