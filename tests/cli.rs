@@ -418,3 +418,37 @@ fn simulate_refuses_an_element_beyond_the_resolved_length() {
         1 + 12
     );
 }
+
+#[test]
+fn plot_reads_a_spreadsheet_csv_and_names_the_line_of_a_bad_cell() {
+    let dir = scratch("plot-csv");
+    let csv = dir.join("s.csv");
+    let svg = dir.join("s.svg");
+    std::fs::write(
+        &csv,
+        "\u{feff}\"time\",\"y\"\n# written by a spreadsheet\n0,1\n1,4\n",
+    )
+    .unwrap();
+    let args = |file: &std::path::Path| -> Vec<std::ffi::OsString> {
+        vec![
+            "plot".into(),
+            file.into(),
+            "--y".into(),
+            "y".into(),
+            "-o".into(),
+            svg.clone().into(),
+        ]
+    };
+    let out = run_physrc(args(&csv));
+    assert!(out.success(), "{out:?}");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    std::fs::write(&csv, "time,y\n# a comment\n0,1\n1,four\n").unwrap();
+    let out = run_physrc(args(&csv));
+    assert!(!out.success());
+    assert!(
+        out.stderr
+            .contains("s.csv:4 column 2: 'four' is not a number"),
+        "{}",
+        out.stderr
+    );
+}

@@ -1,10 +1,10 @@
 //! The input table of `physrc simulate`: CSV with a first column `time`,
 //! then one column per input (`name` or `name[i]`); each row's values hold
-//! from its time until the next row's (zero-order hold). Read with the
-//! `csv` crate, so quoted headers and a UTF-8 byte-order mark (as
-//! spreadsheet tools and pandas write them) are read like plain ones.
+//! from its time until the next row's (zero-order hold). Read as a
+//! [`NumberTable`] (quoted headers and a UTF-8 byte-order mark are fine).
 //! Times must increase strictly: a repeated time would hide a row.
 
+use super::number_table::NumberTable;
 use crate::plugin::{ComponentDesc, Instance};
 use anyhow::{anyhow, bail, Context};
 use physrc_abi::{Causality, VarType};
@@ -27,46 +27,18 @@ impl InputTable {
 
     /// Parse `bytes`, the contents of `path` (named in errors).
     pub fn parse(path: &Path, bytes: &[u8], desc: &ComponentDesc) -> anyhow::Result<InputTable> {
-        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        let table = NumberTable::parse(path, bytes)?;
         let at = |line: u64| format!("{}:{line}", path.display());
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(bytes);
-        let mut records = reader.records();
-        let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line());
-        let read = |r: Option<Result<csv::StringRecord, csv::Error>>| -> anyhow::Result<Option<csv::StringRecord>> {
-            match r {
-                None => Ok(None),
-                Some(Ok(r)) => Ok(Some(r)),
-                Some(Err(e)) => {
-                    let line = e.position().map_or(0, |p| p.line());
-                    Err(anyhow!("{}: not CSV: {e}", at(line)))
-                }
-            }
-        };
-        // Blank lines are skipped by the reader; a row of one empty cell too.
-        let blank = |r: &csv::StringRecord| r.iter().all(str::is_empty);
-        let header = loop {
-            match read(records.next())? {
-                None => bail!("{}: the table is empty", path.display()),
-                Some(r) if blank(&r) => continue,
-                Some(r) => break r,
-            }
-        };
-        let hline = line_of(&header);
-        let names: Vec<&str> = header.iter().collect();
-        if names.first() != Some(&"time") {
+        let hline = table.header_line;
+        if table.header.first().map(String::as_str) != Some("time") {
             bail!(
                 "{}: the first column must be 'time', got '{}'",
                 at(hline),
-                names[0]
+                table.header[0]
             );
         }
         let mut targets = Vec::new();
-        for (col, name) in names.iter().enumerate().skip(1) {
+        for (col, name) in table.header.iter().enumerate().skip(1) {
             let (var, element) = desc
                 .address(name)
                 .map_err(|e| anyhow!("{} column {}: {e}", at(hline), col + 1))?;
@@ -90,28 +62,9 @@ impl InputTable {
             targets.push((var.value_ref, element.unwrap_or(0), var.length));
         }
         let (mut times, mut rows) = (Vec::new(), Vec::<Vec<f64>>::new());
-        while let Some(record) = read(records.next())? {
-            if blank(&record) {
-                continue;
-            }
-            let line = line_of(&record);
-            if record.len() != names.len() {
-                bail!(
-                    "{}: {} values, the header has {}",
-                    at(line),
-                    record.len(),
-                    names.len()
-                );
-            }
-            let mut values = Vec::with_capacity(record.len());
-            for (col, cell) in record.iter().enumerate() {
-                let v: f64 = cell.parse().map_err(|_| {
-                    anyhow!("{} column {}: '{cell}' is not a number", at(line), col + 1)
-                })?;
-                if !v.is_finite() {
-                    bail!("{} column {}: value must be finite", at(line), col + 1);
-                }
-                values.push(v);
+        for (line, values) in table.rows {
+            if let Some(col) = values.iter().position(|v| !v.is_finite()) {
+                bail!("{} column {}: value must be finite", at(line), col + 1);
             }
             if let Some(&last) = times.last() {
                 if values[0] <= last {

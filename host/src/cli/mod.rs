@@ -10,6 +10,7 @@ mod input_table;
 mod inspect;
 mod list;
 mod merge;
+mod number_table;
 mod plot;
 mod report;
 mod run;

@@ -2,6 +2,7 @@
 //! `time`), one panel per `--y` list, as SVG — enough to look at a
 //! `physrc simulate` run without leaving the terminal toolchain.
 
+use super::number_table::NumberTable;
 use super::CliResult;
 use crate::report::figures::lines::{draw, Line, LinePanel};
 use crate::report::figures::render;
@@ -37,15 +38,8 @@ const PANEL_SERIES: usize = 8;
 const MAX_PANELS: usize = 12;
 
 pub fn run(args: Args) -> CliResult {
-    let text = std::fs::read_to_string(&args.csv)
-        .with_context(|| format!("cannot read {}", args.csv.display()))?;
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| anyhow!("{}: empty file", args.csv.display()))?
-        .split(',')
-        .map(str::trim)
-        .collect();
+    let table = NumberTable::read(&args.csv)?;
+    let header: Vec<&str> = table.header.iter().map(String::as_str).collect();
     let column = |name: &str| {
         header.iter().position(|h| *h == name).ok_or_else(|| {
             anyhow!(
@@ -55,13 +49,7 @@ pub fn run(args: Args) -> CliResult {
             )
         })
     };
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let row: Result<Vec<f64>, _> = line.split(',').map(|c| c.trim().parse::<f64>()).collect();
-        rows.push(
-            row.map_err(|_| anyhow!("{}:{}: not a row of numbers", args.csv.display(), i + 2))?,
-        );
-    }
+    let rows: Vec<Vec<f64>> = table.rows.into_iter().map(|(_, r)| r).collect();
     let xi = column(&args.x)?;
     let panels: Vec<Vec<String>> = if args.panels.is_empty() {
         // Every column but x, at most PANEL_SERIES to a panel.
