@@ -1,7 +1,9 @@
 //! What the analysis reports for one trial (the `ipc` field of the trial
-//! record; README "Trial records" documents it).
+//! record; README "Trial records" documents it). Non-finite numbers are
+//! written as JSON `null` and read back as NaN, as in the rest of the record.
 
 use super::basis::Factor;
+use crate::experiment::lenient;
 use serde::{Deserialize, Serialize};
 
 /// The information processing capacity of one trial.
@@ -9,6 +11,7 @@ use serde::{Deserialize, Serialize};
 pub struct Ipc {
     /// The significance rule: "robust", "chi2" or "surrogate".
     pub threshold: String,
+    #[serde(deserialize_with = "lenient::number")]
     pub p_value: f64,
     /// Rows the capacities are computed on (train + eval).
     pub rows: usize,
@@ -17,25 +20,34 @@ pub struct Ipc {
     /// Numerical rank r of the centred node matrix: the bound on C_tot.
     pub rank: usize,
     /// C_tot: Σ over significant terms of the bias-adjusted capacity.
+    #[serde(deserialize_with = "lenient::number")]
     pub total: f64,
     /// C_tot / r.
+    #[serde(deserialize_with = "lenient::number")]
     pub ratio: f64,
     /// The stated estimation noise of C_tot (two standard deviations plus
     /// the expected false positives); C_tot ≤ r + noise must hold.
+    #[serde(deserialize_with = "lenient::number")]
     pub noise: f64,
     /// Σ of the plain in-sample Ĉ over every evaluated term.
+    #[serde(deserialize_with = "lenient::number")]
     pub total_raw: f64,
     /// C_tot split by total degree (index n − 1).
+    #[serde(deserialize_with = "lenient::numbers")]
     pub by_degree: Vec<f64>,
     /// Σ of the plain Ĉ per degree, every evaluated term.
+    #[serde(deserialize_with = "lenient::numbers")]
     pub by_degree_raw: Vec<f64>,
     /// C_tot split by memory depth, the largest delay of a term (index d).
+    #[serde(deserialize_with = "lenient::numbers")]
     pub by_depth: Vec<f64>,
     /// The part of C_tot in single-delay terms P̃_n(s_{k−d}), the kind the
     /// `legendre` task measures.
+    #[serde(deserialize_with = "lenient::number")]
     pub single_delay: f64,
     /// Bias-adjusted capacity of every evaluated single-delay term,
     /// `[degree − 1][delay]`, significant or not.
+    #[serde(deserialize_with = "lenient::matrix")]
     pub single: Vec<Vec<f64>>,
     /// Basis functions evaluated by the search.
     pub functions_evaluated: usize,
@@ -44,7 +56,8 @@ pub struct Ipc {
     /// Largest delay the search reached, per degree.
     pub depth_reached: Vec<usize>,
     /// The per-degree threshold on Ĉ ("surrogate" only).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, deserialize_with = "lenient::numbers")]
     pub surrogate_thresholds: Vec<f64>,
     /// The strongest significant terms, strongest first.
     pub strongest: Vec<StrongTerm>,
@@ -58,7 +71,9 @@ pub struct StrongTerm {
     pub factors: Vec<Factor>,
     pub degree: usize,
     /// Bias-adjusted capacity (what C_tot sums).
+    #[serde(deserialize_with = "lenient::number")]
     pub capacity: f64,
     /// Plain in-sample Ĉ.
+    #[serde(deserialize_with = "lenient::number")]
     pub raw: f64,
 }

@@ -8,6 +8,7 @@ mod score;
 mod simulate;
 
 pub use plan::{plan, Assignment, Plan, TaskPlan};
+pub(crate) use record::lenient;
 pub use record::{CapacityResult, TargetResult, Timings, TrialRecord, TrialStatus};
 pub use score::{score, Scores};
 pub use simulate::{simulate, SimError, TrialData};

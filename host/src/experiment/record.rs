@@ -133,8 +133,9 @@ fn one() -> u32 {
     1
 }
 
-/// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN.
-mod lenient {
+/// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN;
+/// the capacity analysis's `ipc` result uses them too.
+pub(crate) mod lenient {
     use crate::metrics::TargetScore;
     use serde::{Deserialize, Deserializer};
 
@@ -201,5 +202,39 @@ mod tests {
         assert_eq!(back.readout.nmse_paper, 0.5);
         assert!(back.readout.nmse_var.is_nan() && back.readout.mf.is_nan());
         assert!(back.lambda.is_nan());
+    }
+
+    /// A log line whose `ipc` numbers were written as `null` (non-finite
+    /// values) reads back, with NaN in their place.
+    #[test]
+    fn a_record_with_null_ipc_numbers_reads_back() {
+        let line = r#"{"scenario":"s","scenario_hash":"h","point_index":0,"point":{},
+            "point_label":"p","trial":0,"seed":1,"status":"ok","amplitude":1.0,"tau":0.5,
+            "ipc":{"threshold":"robust","p_value":null,"rows":100,"nodes":4,"rank":4,
+                "total":null,"ratio":null,"noise":0.1,"total_raw":null,
+                "by_degree":[1.0,null],"by_degree_raw":[null],"by_depth":[null,2.0],
+                "single_delay":null,"single":[[0.5,null]],"functions_evaluated":3,
+                "significant":1,"depth_reached":[1,0],"surrogate_thresholds":[null],
+                "strongest":[{"label":"P1(k-0)","factors":[{"delay":0,"degree":1}],
+                    "degree":1,"capacity":null,"raw":null}]},
+            "timings":{"simulate_s":0.1,"fit_s":0.2},"physrc_version":"0.1.0"}"#;
+        let record: TrialRecord = serde_json::from_str(line).unwrap();
+        let ipc = record.ipc.expect("the ipc field is read");
+        for x in [
+            ipc.p_value,
+            ipc.total,
+            ipc.ratio,
+            ipc.total_raw,
+            ipc.single_delay,
+        ] {
+            assert!(x.is_nan(), "{x}");
+        }
+        assert_eq!(ipc.noise, 0.1);
+        assert_eq!(ipc.by_degree[0], 1.0);
+        assert!(ipc.by_degree[1].is_nan() && ipc.by_degree_raw[0].is_nan());
+        assert!(ipc.by_depth[0].is_nan() && ipc.by_depth[1] == 2.0);
+        assert!(ipc.single[0][0] == 0.5 && ipc.single[0][1].is_nan());
+        assert!(ipc.surrogate_thresholds[0].is_nan());
+        assert!(ipc.strongest[0].capacity.is_nan() && ipc.strongest[0].raw.is_nan());
     }
 }
