@@ -381,8 +381,8 @@ fn check_one(text: &str) -> bool {
 /// Cases the fuzz found, kept as regressions.
 #[test]
 fn fuzz_regressions() {
-    // Phases whose sum overflows usize panicked in debug builds.
-    check_one(
+    // Phases whose sum overflows usize panicked in debug builds; they are refused.
+    let phases_refused = !check_one(
         &BASE
             .replace(
                 "washout = 10",
@@ -390,14 +390,19 @@ fn fuzz_regressions() {
             )
             .replacen("train = 100\n", "", 1),
     );
+    assert!(
+        phases_refused,
+        "phases summing past usize::MAX were accepted"
+    );
     // A grid whose point count overflows usize panicked (capacity overflow).
     let many: Vec<String> = (0..1000).map(|i| format!("{i}")).collect();
     let axes: Vec<String> = (0..8)
         .map(|a| format!("\"model.parameters.p{a}\" = [{}]", many.join(",")))
         .collect();
-    let _ = check_one(&BASE.replacen(
+    let grid_refused = !check_one(&BASE.replacen(
         "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }",
         &format!("grid = {{ {} }}", axes.join(", ")),
         1,
     ));
+    assert!(grid_refused, "a grid of 1000^8 points was expanded");
 }
