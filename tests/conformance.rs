@@ -111,7 +111,14 @@ fn assert_rejected(out: &Output, id: &str, failing: &str, reason: &str, passing:
 fn every_workspace_plugin_passes() {
     let plugins = cdylib_plugins();
     let names: Vec<&str> = plugins.iter().map(|(n, _)| n.as_str()).collect();
-    for expected in ["delay-line", "random-input"] {
+    for expected in [
+        "arm",
+        "delay-line",
+        "esn",
+        "legendre",
+        "narma",
+        "random-input",
+    ] {
         assert!(names.contains(&expected), "no {expected} among {names:?}");
     }
     let mut rejected = Vec::new();

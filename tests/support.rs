@@ -197,7 +197,7 @@ pub fn c_fixture(stem: &str) -> PathBuf {
 }
 
 /// Every plugin crate under `plugins/` that builds a cdylib (the rlib
-/// helpers such as arm-core and prng are skipped), as (crate name, folder).
+/// `arm-core` is skipped), as (crate name, folder).
 pub fn cdylib_plugins() -> Vec<(String, PathBuf)> {
     let mut found = Vec::new();
     let entries = std::fs::read_dir(workspace_root().join("plugins")).expect("read plugins/");
