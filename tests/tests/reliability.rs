@@ -1051,9 +1051,16 @@ fn fuzz_abi_call_sequences_on_every_plugin() {
                     .join("\n")
             )),
             Some(_) => {
+                // A library without components, or zero cases, fuzzes nothing.
+                let ran = stdout
+                    .lines()
+                    .find_map(|l| l.rsplit_once("fuzz done: ").map(|(_, n)| n))
+                    .and_then(|l| l.strip_suffix(" cases"))
+                    .and_then(|n| n.parse::<usize>().ok());
                 assert!(
-                    stdout.contains("fuzz done"),
-                    "the child fuzzed nothing: {stdout}"
+                    ran.is_some_and(|n| n > 0),
+                    "{}: the child fuzzed nothing: {stdout}",
+                    library.display()
                 );
                 None
             }
@@ -1081,8 +1088,10 @@ fn fuzz_abi_child() {
     let library = Library::open(Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
     let first = fuzz_seed();
     let cases = fuzz_cases(40);
+    let mut ran = 0usize;
     for component in library.components() {
         for case in 0..cases as u64 {
+            ran += 1;
             let seed = first.wrapping_add(case);
             println!(
                 "fuzz case {} seed {seed} (PHYSRC_FUZZ_SEED={seed} PHYSRC_FUZZ_CASES=1)",
@@ -1095,7 +1104,7 @@ fn fuzz_abi_child() {
             }
         }
     }
-    println!("fuzz done");
+    println!("fuzz done: {ran} cases");
 }
 
 /// Choices for call sequences, from physrc's one splitmix64.
