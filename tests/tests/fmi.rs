@@ -339,14 +339,10 @@ json.dump({'problems': [str(p) for p in problems], 'time': list(r['time']), 'tip
 
 #[test]
 fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
-    let Some(python) = fmpy_python() else {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "FMPy is missing under CI: .ci/run must create target/fmpy-venv with fmpy installed"
-        );
-        eprintln!("skipped: no FMPy (run .ci/run once, or set PHYSRC_FMPY_PYTHON)");
-        return;
-    };
+    // Without FMPy this fails (like the Slurm test) rather than passing unseen.
+    let python = fmpy_python().expect(
+        "no FMPy: create target/fmpy-venv with fmpy installed (`.ci/run` does), or set PHYSRC_FMPY_PYTHON",
+    );
     let dir = scratch("fmi-fmpy");
     let script = dir.join("fmpy_run.py");
     std::fs::write(&script, FMPY_SCRIPT).unwrap();
