@@ -146,7 +146,7 @@ fn cog_and_integral_models_share_statics_and_differ_in_dynamics() {
         d_cc < 1e-8 && d_cog < 1e-8,
         "settled poses differ from statics: {d_cc:e}, {d_cog:e}"
     );
-    // Dynamic difference on the same step input: measured, sanity-bounded.
+    // Dynamic difference on the same step input.
     let a = step_response(par.clone(), Model::Integral, &p, 3.0, 0.0125).unwrap();
     let b = step_response(par, Model::Cog, &p, 3.0, 0.0125).unwrap();
     let (mut num, mut den) = (0.0, 0.0);
@@ -167,5 +167,10 @@ fn cog_and_integral_models_share_statics_and_differ_in_dynamics() {
         .map(|(x, y)| max_abs(&[x[6] - y[6], x[7] - y[7], x[8] - y[8]]))
         .fold(0.0, f64::max);
     println!("cog vs integral, 3 s step response: relative RMS tip difference {rel:.3e}, peak distal-tip difference {:.2} mm", peak * 1e3);
-    assert!(rel.is_finite() && rel > 1e-6 && rel < 0.5, "{rel}");
+    // The README states 14 %; a factor of two either way means the models
+    // changed, not the integrator's noise.
+    assert!(
+        rel > 0.07 && rel < 0.28,
+        "relative RMS tip difference {rel}"
+    );
 }
