@@ -171,5 +171,10 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot = {total} > r = {r} + {}",
         ipc["noise"]
     );
-    assert!(total > 0.2 * r, "the arm computes: C_tot = {total}");
+    // README "Information processing capacity": C_tot / r = 0.53 here.
+    assert!(
+        total > 0.4 * r && total < 0.7 * r,
+        "C_tot / r = {} (about 0.5 expected)",
+        total / r
+    );
 }
