@@ -116,6 +116,13 @@ fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task()
         let single = list(&ipc["single"][n]);
         let mf_n = list(&mf[n]);
         let d_max = single.len().min(51);
+        // The search evaluates delays up to where the memory fades (34 for
+        // degree 1 here); a short or empty list would compare nothing.
+        assert!(
+            d_max >= 10,
+            "degree {}: only {d_max} delays compared",
+            n + 1
+        );
         for d in 0..d_max {
             let diff = single[d] - mf_n[d];
             assert!(
