@@ -9,8 +9,8 @@ use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Plugin id (e.g. `delay-line`) or path to a plugin library; every
-    /// component of a library is checked.
+    /// Plugin id (e.g. `delay-line`), path to a plugin library, or an FMU
+    /// (`*.fmu`); every component of a library is checked.
     #[arg(required_unless_present = "list")]
     plugin: Option<String>,
     /// Wall-clock limit of one check (s); a check that takes longer fails.

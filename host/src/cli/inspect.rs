@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Plugin id (e.g. `cc-arm`) or path to a plugin library.
+    /// Plugin id (e.g. `cc-arm`), path to a plugin library, or an FMU (`*.fmu`).
     plugin: String,
     /// Print the descriptor as JSON.
     #[arg(long)]

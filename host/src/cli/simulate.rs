@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Plugin id (e.g. `delay-line`) or path to a plugin library.
+    /// Plugin id (e.g. `delay-line`), path to a plugin library, or an FMU (`*.fmu`).
     plugin: String,
     /// Set a parameter or a constant input: NAME=VALUE, NAME[i]=VALUE (0-based).
     #[arg(long = "set", value_name = "NAME=VALUE")]
