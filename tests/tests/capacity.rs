@@ -116,6 +116,13 @@ fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task()
         let single = list(&ipc["single"][n]);
         let mf_n = list(&mf[n]);
         let d_max = single.len().min(51);
+        // The search evaluates delays up to where the memory fades (34 for
+        // degree 1 here); a short or empty list would compare nothing.
+        assert!(
+            d_max >= 10,
+            "degree {}: only {d_max} delays compared",
+            n + 1
+        );
         for d in 0..d_max {
             let diff = single[d] - mf_n[d];
             assert!(
@@ -171,5 +178,10 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot = {total} > r = {r} + {}",
         ipc["noise"]
     );
-    assert!(total > 0.2 * r, "the arm computes: C_tot = {total}");
+    // README "Information processing capacity": C_tot / r = 0.53 here.
+    assert!(
+        total > 0.4 * r && total < 0.7 * r,
+        "C_tot / r = {} (about 0.5 expected)",
+        total / r
+    );
 }
