@@ -141,10 +141,6 @@ impl Table {
     pub fn from_records(records: &[TrialRecord]) -> Table {
         let mut seen = BTreeSet::new();
         let mut duplicates = 0;
-        let mut by_point: BTreeMap<(usize, String), Vec<&TrialRecord>> = BTreeMap::new();
-        let mut keys = BTreeSet::new();
-        let mut targets: Vec<(String, String)> = Vec::new();
-        let mut capacities: Vec<CapacityShape> = Vec::new();
         // The first record of each (point, trial) in log order, then in
         // trial order, so the means do not depend on finishing order.
         let mut unique: Vec<&TrialRecord> = Vec::with_capacity(records.len());
@@ -155,6 +151,21 @@ impl Table {
                 duplicates += 1;
             }
         }
+        let mut t = Table::from_unique(unique, true);
+        t.duplicates = duplicates;
+        t
+    }
+
+    /// Aggregate records already free of repeated (point, trial) keys (a
+    /// bootstrap resample repeats trials on purpose). Without `with_ipc`
+    /// the information processing capacity is not aggregated (it is the
+    /// costliest part and no finding reads it).
+    pub fn from_unique(mut unique: Vec<&TrialRecord>, with_ipc: bool) -> Table {
+        let mut by_point: BTreeMap<(usize, String), Vec<&TrialRecord>> = BTreeMap::new();
+        let mut keys = BTreeSet::new();
+        let mut targets: Vec<(String, String)> = Vec::new();
+        let mut capacities: Vec<CapacityShape> = Vec::new();
+        let first = unique.first().copied();
         unique.sort_by_key(|r| (r.point_index, r.trial));
         for r in unique {
             keys.extend(r.point.keys().cloned());
@@ -175,9 +186,10 @@ impl Table {
         }
         let points = by_point
             .into_iter()
-            .map(|((index, label), rs)| aggregate_point(index, label, &rs, &targets, &capacities))
+            .map(|((index, label), rs)| {
+                aggregate_point(index, label, &rs, &targets, &capacities, with_ipc)
+            })
             .collect();
-        let first = records.first();
         Table {
             scenario: first.map(|r| r.scenario.clone()).unwrap_or_default(),
             scenario_hash: first.map(|r| r.scenario_hash.clone()).unwrap_or_default(),
@@ -185,7 +197,7 @@ impl Table {
             targets,
             capacities,
             points,
-            duplicates,
+            duplicates: 0,
         }
     }
 
@@ -221,6 +233,7 @@ fn aggregate_point(
     records: &[&TrialRecord],
     targets: &[(String, String)],
     capacities: &[CapacityShape],
+    with_ipc: bool,
 ) -> PointAgg {
     let first = records[0];
     let ok: Vec<&TrialRecord> = records
@@ -254,7 +267,11 @@ fn aggregate_point(
         errors,
         targets,
         capacities,
-        ipc: super::ipc::aggregate(&ok),
+        ipc: if with_ipc {
+            super::ipc::aggregate(&ok)
+        } else {
+            None
+        },
     }
 }
 

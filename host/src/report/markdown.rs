@@ -34,6 +34,8 @@ pub struct Inputs<'a> {
     pub bad_series_lines: usize,
     /// The scenario's `[report] findings` profile, if any.
     pub findings: Option<&'a str>,
+    /// The bootstrap share of each finding's verdict, if computed.
+    pub confidence: Option<&'a findings::Confidence>,
 }
 
 pub fn render(i: &Inputs) -> String {
@@ -92,7 +94,7 @@ pub fn render(i: &Inputs) -> String {
         let _ = writeln!(s, "\nFailed trials are left out of every mean and counted in the `failed` column; see their `error` field in `trials.jsonl`.");
     }
     if let Some(profile) = i.findings {
-        s.push_str(&findings::section(profile, t));
+        s.push_str(&findings::section(profile, t, i.confidence));
     }
     trials_section(&mut s, t, i.expected);
     nmse_section(&mut s, t);

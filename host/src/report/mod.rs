@@ -48,7 +48,14 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
     let summary_path = dir.join(summary::FILE);
     std::fs::write(&summary_path, summary::csv(&table))
         .with_context(|| format!("cannot write {}", summary_path.display()))?;
-    let figures = figures::write(dir, &table, &series)?;
+    let mut figures = figures::write(dir, &table, &series)?;
+    let mut confidence = None;
+    if let Some(profile) = profile.as_deref() {
+        let extra = findings::figures(profile, &table)?;
+        figures::save(dir, &extra)?;
+        figures.extend(extra);
+        confidence = findings::confidence(profile, &records);
+    }
     let text = markdown::render(&markdown::Inputs {
         table: &table,
         figures: &figures,
@@ -57,6 +64,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
         series_lines: series.len(),
         bad_series_lines: bad_series,
         findings: profile.as_deref(),
+        confidence: confidence.as_ref(),
     });
     let report = dir.join(markdown::FILE);
     std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;

@@ -5,8 +5,8 @@
 
 mod axis;
 mod capacity;
-mod colour;
-mod heatmap;
+pub(crate) mod colour;
+pub(crate) mod heatmap;
 mod ipc;
 mod layout;
 pub mod lines;
@@ -67,15 +67,21 @@ pub fn build(table: &Table, series: &[Series]) -> anyhow::Result<Vec<Figure>> {
 /// Render and write every figure into `dir/figures/`; returns them.
 pub fn write(dir: &Path, table: &Table, series: &[Series]) -> anyhow::Result<Vec<Figure>> {
     let figures = build(table, series)?;
+    save(dir, &figures)?;
+    Ok(figures)
+}
+
+/// Write `figures` into `dir/figures/`.
+pub fn save(dir: &Path, figures: &[Figure]) -> anyhow::Result<()> {
     let folder = dir.join(FOLDER);
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
-    for f in &figures {
+    for f in figures {
         let path = dir.join(&f.file);
         std::fs::write(&path, &f.svg)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    Ok(figures)
+    Ok(())
 }
 
 /// An SVG document of `width` × `height` with `title` on top; `draw` fills
@@ -98,7 +104,7 @@ pub fn render(
 }
 
 /// A file-name-safe version of a label.
-fn file_safe(s: &str) -> String {
+pub(crate) fn file_safe(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '.' || c == '-' {

@@ -12,22 +12,45 @@
 //! Findings 1–4 are decided on the paper's NMSE (NMSE_paper) and, as a
 //! second opinion, on NMSE_var; 5–8 on the capacities.
 
+pub mod bootstrap;
+mod calibration;
+#[cfg(test)]
+mod calibration_tests;
 mod capacity;
+mod figure;
 mod nmse;
 mod section;
 #[cfg(test)]
 mod tests;
 
 use super::aggregate::{PointAgg, Table};
+use super::figures::Figure;
+use crate::experiment::TrialRecord;
+pub use bootstrap::Confidence;
 
 /// The profiles a scenario may name in `[report] findings`.
 pub const PROFILES: &[&str] = &["torres2018"];
 
-/// The report section of `profile` (one of [`PROFILES`]) for table `t`.
-pub fn section(profile: &str, t: &Table) -> String {
+/// The report section of `profile` (one of [`PROFILES`]) for table `t`,
+/// with each verdict's bootstrap share when `conf` is given.
+pub fn section(profile: &str, t: &Table, conf: Option<&Confidence>) -> String {
     match profile {
-        "torres2018" => section::section(t),
+        "torres2018" => section::section(t, conf),
         other => format!("\n(unknown findings profile '{other}': no findings section)\n"),
+    }
+}
+
+/// The bootstrap confidence of `profile`'s verdicts over `records`.
+pub fn confidence(profile: &str, records: &[TrialRecord]) -> Option<Confidence> {
+    (profile == "torres2018").then(|| bootstrap::confidence(records, bootstrap::RESAMPLES))
+}
+
+/// The profile's figures: findings reproduced over (damping, stiffness)
+/// when the grid has both axes.
+pub fn figures(profile: &str, t: &Table) -> anyhow::Result<Vec<Figure>> {
+    match profile {
+        "torres2018" => figure::figures(&calibration::by_slice(t)),
+        _ => Ok(Vec::new()),
     }
 }
 use super::grid::{num, Grid};

@@ -1,0 +1,110 @@
+//! The findings per value of the grid axes other than A and τ (e.g. one
+//! row per (damping, stiffness) of a calibration study): which findings
+//! hold in each, and how many.
+
+use super::bootstrap::{percent, Confidence};
+use super::{evaluate, Finding, Verdict};
+use crate::report::aggregate::{value_text, Table, AMPLITUDE_KEY, TAU_KEY};
+use crate::report::markdown::cell;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// The findings of one slice.
+pub struct SliceFindings {
+    /// Empty when the grid has no axis besides A and τ.
+    pub label: String,
+    /// The slice's values of the other axes, by dotted key.
+    pub values: BTreeMap<String, toml::Value>,
+    pub found: Vec<Finding>,
+}
+
+impl SliceFindings {
+    pub fn count(&self, v: Verdict) -> usize {
+        self.found.iter().filter(|f| f.check.verdict == v).count()
+    }
+
+    /// The value of axis `key` as a number, if the slice has one.
+    pub fn number(&self, key: &str) -> Option<f64> {
+        match self.values.get(key)? {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+}
+
+/// Every slice of `t`, in order of first appearance, with its findings.
+pub fn by_slice(t: &Table) -> Vec<SliceFindings> {
+    t.slices()
+        .into_iter()
+        .map(|s| SliceFindings {
+            values: s.points[0]
+                .point
+                .iter()
+                .filter(|(k, _)| k.as_str() != AMPLITUDE_KEY && k.as_str() != TAU_KEY)
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
+            found: evaluate(&s.points),
+            label: s.label,
+        })
+        .collect()
+}
+
+/// The overview table: one row per slice, a column per finding (✓ holds,
+/// ✗ does not, – not testable, with the bootstrap share), and the count.
+pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confidence>) {
+    let Some(first) = slices.first() else {
+        return;
+    };
+    let keys: Vec<&String> = first.values.keys().collect();
+    let ids: Vec<u8> = first.found.iter().map(|f| f.id).collect();
+    let _ = writeln!(s, "\n### Findings per value of the other grid axes\n");
+    let _ = writeln!(
+        s,
+        "One row per combination of {}: ✓ reproduced, ✗ not reproduced, – not testable{}.\n",
+        keys.iter()
+            .map(|k| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if conf.is_some() {
+            "; the percentage is how often the finding holds over the bootstrap resamples"
+        } else {
+            ""
+        }
+    );
+    let mut header: Vec<String> = keys
+        .iter()
+        .map(|k| k.rsplit('.').next().unwrap_or(k).to_string())
+        .collect();
+    header.extend(ids.iter().map(|id| id.to_string()));
+    header.push("reproduced".into());
+    let _ = writeln!(s, "| {} |", header.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(header.len()));
+    for sl in slices {
+        let mut cells: Vec<String> = keys
+            .iter()
+            .map(|k| sl.values.get(*k).map(value_text).unwrap_or_default())
+            .map(|v| cell(&v))
+            .collect();
+        for f in &sl.found {
+            let mark = match f.check.verdict {
+                Verdict::Reproduced => "✓",
+                Verdict::NotReproduced => "✗",
+                Verdict::NotTestable => "–",
+            };
+            let share = conf
+                .and_then(|c| c.of(&sl.label, f.id))
+                .filter(|_| f.check.verdict != Verdict::NotTestable);
+            cells.push(match share {
+                Some(p) => format!("{mark} {}", percent(p)),
+                None => mark.to_string(),
+            });
+        }
+        cells.push(format!(
+            "**{}** of {}",
+            sl.count(Verdict::Reproduced),
+            sl.found.len()
+        ));
+        let _ = writeln!(s, "| {} |", cells.join(" | "));
+    }
+}
