@@ -147,3 +147,28 @@ fn the_figure_maps_the_count_over_damping_and_stiffness() {
     let plain = Table::from_records(&log(2, |_| 1.0, 0.1, &[(DAMPING, 1.0)]));
     assert!(figures(&by_slice(&plain)).unwrap().is_empty());
 }
+
+#[test]
+fn a_further_axis_gets_one_map_per_value() {
+    let mass = "model.parameters.mass";
+    let mut records = Vec::new();
+    for m in [1.0, 2.0] {
+        for d in [1.0, 2.0] {
+            let extra = [(DAMPING, d), (STIFFNESS, 3.0), (mass, m)];
+            records.extend(log(2, |_| 1.0, 0.1, &extra));
+        }
+    }
+    let t = Table::from_records(&records);
+    let files: Vec<String> = figures(&by_slice(&t))
+        .unwrap()
+        .into_iter()
+        .map(|f| f.file)
+        .collect();
+    assert_eq!(
+        files,
+        [
+            "figures/findings_damping_stiffness_mass_1.0.svg",
+            "figures/findings_damping_stiffness_mass_2.0.svg"
+        ]
+    );
+}
