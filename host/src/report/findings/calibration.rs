@@ -107,4 +107,48 @@ pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confiden
         ));
         let _ = writeln!(s, "| {} |", cells.join(" | "));
     }
+    if let Some((best, expected)) = best(slices, conf) {
+        let _ = writeln!(
+            s,
+            "\nMost findings reproduced: {} ({} of {}{}).",
+            if best.label.is_empty() {
+                "the one slice"
+            } else {
+                &best.label
+            },
+            best.count(Verdict::Reproduced),
+            best.found.len(),
+            expected.map_or(String::new(), |e| format!(
+                "; {e:.2} expected over the resamples"
+            ))
+        );
+    }
+}
+
+/// The slice with the most findings reproduced; ties go to the larger sum
+/// of bootstrap shares (the expected count), then to the first.
+pub fn best<'a>(
+    slices: &'a [SliceFindings],
+    conf: Option<&Confidence>,
+) -> Option<(&'a SliceFindings, Option<f64>)> {
+    let expected = |sl: &SliceFindings| {
+        conf.map(|c| {
+            sl.found
+                .iter()
+                .filter_map(|f| c.of(&sl.label, f.id))
+                .sum::<f64>()
+        })
+    };
+    let mut out: Option<(&SliceFindings, Option<f64>)> = None;
+    for sl in slices {
+        let e = expected(sl);
+        let better = out.is_none_or(|(b, be)| {
+            let (n, bn) = (sl.count(Verdict::Reproduced), b.count(Verdict::Reproduced));
+            n > bn || (n == bn && e.unwrap_or(0.0) > be.unwrap_or(0.0))
+        });
+        if better {
+            out = Some((sl, e));
+        }
+    }
+    out
 }

@@ -127,6 +127,11 @@ fn the_overview_has_one_row_per_combination_with_its_count() {
     assert_eq!(low.len(), 2);
     assert!(low[0].contains("| ✗ 0 % |") && low[0].ends_with("| **0** of 8 |"));
     assert!(s.contains("| damping | stiffness | 1 | 2 |"), "{s}");
+    // Both damping-2 rows reproduce 1 finding; the first of them wins.
+    assert!(
+        s.contains("Most findings reproduced: model.parameters.damping=2.0,model.parameters.stiffness=3.0 (1 of 8; 1.00 expected over the resamples)."),
+        "{s}"
+    );
 }
 
 #[test]
