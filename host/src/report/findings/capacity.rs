@@ -50,10 +50,25 @@ pub fn high_degrees_vanish(grid: &Grid) -> Check {
     let Some((n, ia, it, v)) = worst else {
         return Check::untestable("no finite C_n for n ≥ 7");
     };
+    // Where that capacity sits tells estimation noise (spread thinly over
+    // the delays, near the MF threshold) from a real instantaneous
+    // nonlinearity (concentrated at d = 0).
+    let share = grid
+        .get(ia, it)
+        .and_then(cap)
+        .and_then(|cp| cp.mf.get(n - 1).and_then(|r| r.first()))
+        .map(|s| s.mean)
+        .filter(|m0| m0.is_finite() && v > 0.0)
+        .map_or(String::new(), |m0| {
+            format!(
+                "; MF_{{{n},0}} = {m0:.3} of it at d = 0 ({:.0} %)",
+                100.0 * m0 / v
+            )
+        });
     Check::decided(
         v < VANISH,
         format!(
-            "largest mean C_n for n = 7..{d}: C_{n} = {v:.3} at {} (threshold {VANISH})",
+            "largest mean C_n for n = 7..{d}: C_{n} = {v:.3} at {} (threshold {VANISH}){share}",
             at(grid, ia, it)
         ),
     )

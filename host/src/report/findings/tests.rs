@@ -223,6 +223,14 @@ fn finding_5_fails_when_a_high_degree_has_capacity() {
     let points = grid_with(&paper_nmse, &cap, 0.8);
     assert_eq!(verdict(&points, 5), Verdict::NotReproduced);
     assert_eq!(verdict(&points, 6), Verdict::Reproduced);
+    // The evidence says how much of it sits at d = 0 (0.8 of 0.3 here).
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    let evidence = &evaluate(&refs)[4].check.evidence;
+    assert!(
+        evidence.contains("C_8 = 0.300")
+            && evidence.contains("MF_{8,0} = 0.240 of it at d = 0 (80 %)"),
+        "{evidence}"
+    );
 }
 
 #[test]
