@@ -7,7 +7,8 @@
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
 //! step cap (for trying settings; the first-tenth column uses the defaults),
-//! `SEED` the input stream's seed (default 7).
+//! `SEED` the input stream's seed (default 7), `METHOD=ros34pw2` the old scheme
+//! (`REFMETHOD=ros34pw2` for the reference run).
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
@@ -59,13 +60,19 @@ fn main() {
         if let Some(t) = std::env::var("TOL").ok().and_then(|s| s.parse().ok()) {
             params.tolerance = t;
         }
+        if std::env::var("METHOD").is_ok_and(|m| m == "ros34pw2") {
+            params.method = physrc_arm::integrator::Method::Ros34pw2;
+        }
         if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
             params.max_step = t;
         }
-        let fine = ArmParams {
+        let mut fine = ArmParams {
             tolerance: params.tolerance * 1e-4,
             ..params.clone()
         };
+        if std::env::var("REFMETHOD").is_ok_and(|m| m == "ros34pw2") {
+            fine.method = physrc_arm::integrator::Method::Ros34pw2;
+        }
         let steps = (sim / tau).round() as usize;
         let mut arm = Arm::new(params, model).expect("valid");
         let t0 = Instant::now();

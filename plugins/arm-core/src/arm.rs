@@ -90,7 +90,7 @@ impl Arm {
         let mut arm = Self {
             dynamics,
             springs,
-            integrator: Integrator::new(params.tolerance, params.max_step),
+            integrator: Integrator::with_method(params.method, params.tolerance, params.max_step),
             terms: Terms::default(),
             q: [0.0; MAX_DOF],
             qd: [0.0; MAX_DOF],

@@ -79,7 +79,7 @@ pub enum StepFailure {
     StepTooSmall,
 }
 
-const MAX_STAGES: usize = 4;
+const MAX_STAGES: usize = 6;
 
 /// Rosenbrock–W tableau in transformed form (Hairer & Wanner IV.7):
 /// (1/(hγ) − A) u_i = f(y + Σ a_ij u_j) + Σ (c_ij / h) u_j, y⁺ = y + Σ m_i u_i,
@@ -92,6 +92,9 @@ pub struct RosenbrockW {
     c: [[f64; MAX_STAGES]; MAX_STAGES],
     m: [f64; MAX_STAGES],
     e: [f64; MAX_STAGES],
+    /// Power of h the error estimate scales with (embedded order + 1): the
+    /// step controller's exponent is −1/`est_order`.
+    est_order: u32,
 }
 
 impl RosenbrockW {
@@ -135,6 +138,7 @@ impl RosenbrockW {
             c,
             m,
             e,
+            est_order: 3,
         }
     }
 
@@ -143,41 +147,117 @@ impl RosenbrockW {
     #[allow(clippy::excessive_precision)]
     pub fn ros34pw2() -> Self {
         let g = 4.358_665_215_084_590e-1;
-        let alpha = [
-            [0.0; 4],
-            [8.717_330_430_169_180e-1, 0.0, 0.0, 0.0],
-            [
-                8.445_706_001_536_942e-1,
-                -1.129_906_423_648_418e-1,
-                0.0,
-                0.0,
-            ],
-            [0.0, 0.0, 1.0, 0.0],
-        ];
-        let gam = [
-            [g, 0.0, 0.0, 0.0],
-            [-8.717_330_430_169_180e-1, g, 0.0, 0.0],
-            [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, g, 0.0],
-            [
-                2.421_238_070_609_535e-1,
-                -1.223_250_583_904_515,
-                5.452_602_553_351_021e-1,
-                g,
-            ],
-        ];
+        let mut alpha = [[0.0; MAX_STAGES]; MAX_STAGES];
+        alpha[1][0] = 8.717_330_430_169_180e-1;
+        alpha[2][..2].copy_from_slice(&[8.445_706_001_536_942e-1, -1.129_906_423_648_418e-1]);
+        alpha[3][2] = 1.0;
+        let mut gam = [[0.0; MAX_STAGES]; MAX_STAGES];
+        gam[0][0] = g;
+        gam[1][..2].copy_from_slice(&[-8.717_330_430_169_180e-1, g]);
+        gam[2][..3].copy_from_slice(&[-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, g]);
+        gam[3][..4].copy_from_slice(&[
+            2.421_238_070_609_535e-1,
+            -1.223_250_583_904_515,
+            5.452_602_553_351_021e-1,
+            g,
+        ]);
         let b = [
             2.421_238_070_609_535e-1,
             -1.223_250_583_904_515,
             1.545_260_255_335_102,
             g,
+            0.0,
+            0.0,
         ];
         let b_hat = [
             3.781_090_314_581_937e-1,
             -9.604_229_221_242_318e-2,
             0.5,
             2.179_332_607_542_295e-1,
+            0.0,
+            0.0,
         ];
         Self::from_standard(4, &alpha, &gam, &b, &b_hat)
+    }
+
+    /// W6S4OS (Rahunanthan & Stanescu 2010, "High-order W-methods", J. Comput. Appl. Math.):
+    /// 6 stages, order 4 for *any* Jacobian approximation, L-stable (R(∞) = 0
+    /// to round-off), γ = 1/4. Published in transformed form without an
+    /// embedded solution; ours (an error estimate scaling with h⁴) is the one
+    /// free direction the W-order-3 conditions leave: those 8 conditions on the
+    /// 6 standard weights b̂ have rank 5, so b̂ = b + t·n with n their unit null
+    /// vector, and the transformed error weights are e = t·nΓ⁻¹ (t = 1; the
+    /// scale of t only rescales the tolerance). The tests check the orders with
+    /// a wrong Jacobian: 4 for the solution, h⁴ for the estimate.
+    #[allow(clippy::excessive_precision)]
+    pub fn w6s4os() -> Self {
+        let mut a = [[0.0; MAX_STAGES]; MAX_STAGES];
+        a[1][0] = 0.581_238_340_711_500_8;
+        a[2][..2].copy_from_slice(&[0.903_962_441_371_467_0, 1.861_519_155_534_501_0]);
+        a[3][..3].copy_from_slice(&[
+            2.076_579_719_675_000_0,
+            0.188_425_538_141_479_6,
+            1.870_158_967_491_032_0,
+        ]);
+        a[4][..4].copy_from_slice(&[
+            4.435_550_638_484_312_0,
+            5.457_181_798_610_189_0,
+            4.616_350_788_068_930_0,
+            3.118_111_952_402_361_0,
+        ]);
+        a[5][..5].copy_from_slice(&[
+            10.791_701_698_483_26,
+            -10.056_915_225_841_31,
+            14.995_644_854_284_19,
+            5.274_339_954_390_943_0,
+            1.429_730_871_261_190_0,
+        ]);
+        let mut c = [[0.0; MAX_STAGES]; MAX_STAGES];
+        c[1][0] = -2.661_294_105_131_369;
+        c[2][0] = -3.128_450_202_373_838;
+        c[3][..3].copy_from_slice(&[
+            -6.920_335_474_535_658,
+            -1.202_675_288_266_817,
+            -9.733_561_811_413_620,
+        ]);
+        c[4][..4].copy_from_slice(&[
+            -28.095_306_291_026_95,
+            20.371_262_954_793_77,
+            -41.043_752_753_028_69,
+            -19.663_731_756_208_95,
+        ]);
+        c[5][..5].copy_from_slice(&[
+            9.799_818_678_097_400_0,
+            11.935_792_886_603_18,
+            3.673_874_929_013_201_0,
+            14.807_828_541_095_50,
+            0.831_858_399_869_068_0,
+        ]);
+        let m = [
+            6.456_217_074_653_235_0,
+            -4.853_141_317_768_053,
+            9.765_318_334_069_260_0,
+            2.081_084_177_278_723_0,
+            0.660_393_686_635_241_7,
+            0.6,
+        ];
+        let e = [
+            0.077_094_866_062_258_8,
+            0.332_417_643_362_937,
+            0.489_861_983_834_413_7,
+            0.183_153_135_862_551,
+            0.325_058_096_464_795_66,
+            0.248_397_480_985_932_48,
+        ];
+        Self {
+            stages: 6,
+            gamma: 0.25,
+            a,
+            c,
+            m,
+            e,
+            est_order: 4,
+        }
     }
 
     /// Number of stages (= evaluations of f per step).
@@ -353,6 +433,28 @@ pub struct Stats {
     pub factorizations: u64,
 }
 
+/// Which W-method the driver uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// ROS34PW2: 4 stages, order 3, embedded order 2 (the default).
+    #[default]
+    Ros34pw2,
+    /// W6S4OS: 6 stages, order 4, embedded order 3. Measured on the arm it
+    /// is not a win (docs/arm-profile.md): more accurate after a jump, less
+    /// accurate over a long hold at the step cap, so it is only selectable.
+    W6s4os,
+}
+
+impl Method {
+    /// The tableau.
+    pub fn tableau(self) -> RosenbrockW {
+        match self {
+            Method::Ros34pw2 => RosenbrockW::ros34pw2(),
+            Method::W6s4os => RosenbrockW::w6s4os(),
+        }
+    }
+}
+
 /// Adaptive step-size driver around [`RosenbrockW`].
 #[derive(Clone)]
 pub struct Integrator {
@@ -366,10 +468,15 @@ pub struct Integrator {
 }
 
 impl Integrator {
-    /// Driver with the given error tolerance and step cap.
+    /// Driver with the default method, error tolerance and step cap.
     pub fn new(tolerance: f64, max_step: f64) -> Self {
+        Self::with_method(Method::default(), tolerance, max_step)
+    }
+
+    /// Driver with the given method, error tolerance and step cap.
+    pub fn with_method(method: Method, tolerance: f64, max_step: f64) -> Self {
         Self {
-            method: RosenbrockW::ros34pw2(),
+            method: method.tableau(),
             tolerance,
             max_step,
             h: JUMP_STEP,
@@ -461,7 +568,7 @@ impl Integrator {
             }
             let err = self.error_norm(sys.reference_mass(), n);
             let fac = if err > 0.0 {
-                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 4.0)
+                (0.9 * err.powf(-1.0 / self.method.est_order as f64)).clamp(0.2, 4.0)
             } else {
                 4.0
             };
@@ -523,7 +630,10 @@ mod tests {
     }
 
     fn run(h: f64, k_guess: f64) -> f64 {
-        let rw = RosenbrockW::ros34pw2();
+        run_with(RosenbrockW::ros34pw2(), h, k_guess)
+    }
+
+    fn run_with(rw: RosenbrockW, h: f64, k_guess: f64) -> f64 {
         let mut sys = Toy { k_guess };
         let mut ws = Workspace::default();
         let mut q = [0.0; MAX_DOF];
@@ -551,6 +661,56 @@ mod tests {
                 order > 2.6 && order < 3.6,
                 "k_guess {k_guess}: errors {e1:e} {e2:e}, order {order}"
             );
+        }
+    }
+
+    #[test]
+    fn w6s4os_is_fourth_order_even_with_a_wrong_jacobian() {
+        for &k_guess in &[1.0, 3.0, 0.0] {
+            let rw = RosenbrockW::w6s4os();
+            let reference = run_with(rw, 1e-4, k_guess);
+            let e1 = (run_with(rw, 0.04, k_guess) - reference).abs();
+            let e2 = (run_with(rw, 0.02, k_guess) - reference).abs();
+            let order = (e1 / e2).log2();
+            assert!(
+                order > 3.6 && order < 4.6,
+                "k_guess {k_guess}: errors {e1:e} {e2:e}, order {order}"
+            );
+        }
+    }
+
+    /// Size of the error estimate of one step of length h from a fixed state.
+    fn estimate(rw: &RosenbrockW, h: f64, k_guess: f64) -> f64 {
+        let mut sys = Toy { k_guess };
+        let mut ws = Workspace::default();
+        let mut q = [0.0; MAX_DOF];
+        q[0] = 1.0;
+        q[1] = 0.1;
+        let v = [0.0; MAX_DOF];
+        let (mut q1, mut v1) = (q, v);
+        rw.step(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+            .unwrap();
+        (0..2)
+            .map(|k| ws.err_q[k].powi(2) + ws.err_v[k].powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn error_estimates_scale_with_the_controller_power() {
+        // The embedded solutions are W-methods of orders 2 and 3: the local
+        // error estimate falls as h³ and h⁴ for any Jacobian approximation,
+        // the powers the step controller assumes (`est_order`).
+        for rw in [RosenbrockW::ros34pw2(), RosenbrockW::w6s4os()] {
+            for &k_guess in &[1.0, 0.0] {
+                let (e1, e2) = (estimate(&rw, 0.02, k_guess), estimate(&rw, 0.01, k_guess));
+                let power = (e1 / e2).log2();
+                assert!(
+                    (power - rw.est_order as f64).abs() < 0.4,
+                    "{} stages, k_guess {k_guess}: {e1:e} {e2:e}, power {power}",
+                    rw.stages
+                );
+            }
         }
     }
 
