@@ -7,12 +7,13 @@
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
 //! step cap (for trying settings; the first-tenth column uses the defaults),
-//! `SEED` the input stream's seed (default 7), `METHOD=ros34pw2` the old scheme
-//! (`REFMETHOD=ros34pw2` for the reference run).
+//! `SEED` the input stream's seed (default 7), `METHOD` the integrator
+//! (`hybrid`, the default, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
 use physrc_arm::drive::{run_paper_input, PaperInput};
+use physrc_arm::integrator::Method;
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
 
@@ -34,6 +35,16 @@ fn first_interval_steps(model: Model, tau: f64, steps: usize, seed: u64) -> f64 
         }
     }
     first as f64 / steps as f64
+}
+
+/// The integrator's method by name (`ros34pw2`, `w6s4os`).
+fn method(name: &str) -> Method {
+    match name {
+        "ros34pw2" => Method::Ros34pw2,
+        "w6s4os" => Method::W6s4os,
+        "hybrid" => Method::Hybrid,
+        _ => panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os or hybrid)"),
+    }
 }
 
 fn main() {
@@ -60,8 +71,8 @@ fn main() {
         if let Some(t) = std::env::var("TOL").ok().and_then(|s| s.parse().ok()) {
             params.tolerance = t;
         }
-        if std::env::var("METHOD").is_ok_and(|m| m == "ros34pw2") {
-            params.method = physrc_arm::integrator::Method::Ros34pw2;
+        if let Ok(m) = std::env::var("METHOD") {
+            params.method = method(&m);
         }
         if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
             params.max_step = t;
@@ -70,8 +81,8 @@ fn main() {
             tolerance: params.tolerance * 1e-4,
             ..params.clone()
         };
-        if std::env::var("REFMETHOD").is_ok_and(|m| m == "ros34pw2") {
-            fine.method = physrc_arm::integrator::Method::Ros34pw2;
+        if let Ok(m) = std::env::var("REFMETHOD") {
+            fine.method = method(&m);
         }
         let steps = (sim / tau).round() as usize;
         let mut arm = Arm::new(params, model).expect("valid");

@@ -143,12 +143,13 @@ impl Arm {
         self.params.dof()
     }
 
-    /// Length of the flat state vector (9N + 2): q (3N), q̇ (3N), t, the
-    /// integrator's next step size, and the PMA forces held over the last step
-    /// (3N; the next step restarts small only if its forces differ). Restoring
-    /// it continues a run bit-identically.
+    /// Length of the flat state vector (9N + 3): q (3N), q̇ (3N), t, the
+    /// integrator's next step size, the PMA forces held over the last step
+    /// (3N; the next step restarts small only if its forces differ) and the
+    /// time since the forces last changed (it selects the integrator's
+    /// method). Restoring it continues a run bit-identically.
     pub fn state_len(&self) -> usize {
-        3 * self.dof() + 2
+        3 * self.dof() + 3
     }
 
     /// Accepted and rejected internal steps since construction or reset.
@@ -213,7 +214,8 @@ impl Arm {
         self.q().iter().map(|&l| self.springs.wall_energy(l)).sum()
     }
 
-    /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N)] into `out` (length [`Self::state_len`]).
+    /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N), time since F
+    /// changed] into `out` (length [`Self::state_len`]).
     pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
         let n = self.dof();
         if out.len() != self.state_len() {
@@ -227,7 +229,8 @@ impl Arm {
         out[n..2 * n].copy_from_slice(self.qdot());
         out[2 * n] = self.t;
         out[2 * n + 1] = self.integrator.next_step();
-        out[2 * n + 2..].copy_from_slice(&self.force[..n]);
+        out[2 * n + 2..3 * n + 2].copy_from_slice(&self.force[..n]);
+        out[3 * n + 2] = self.integrator.since_jump();
         Ok(())
     }
 
@@ -261,10 +264,16 @@ impl Arm {
                 s[2 * n + 1]
             )));
         }
-        if let Some(i) = s[2 * n + 2..].iter().position(|&f| f < 0.0) {
+        if let Some(i) = s[2 * n + 2..3 * n + 2].iter().position(|&f| f < 0.0) {
             return Err(ArmError::InvalidInput(format!(
                 "held PMA force {i} must be >= 0, got {}",
                 s[2 * n + 2 + i]
+            )));
+        }
+        if s[3 * n + 2] < 0.0 {
+            return Err(ArmError::InvalidInput(format!(
+                "time since the last input change must be >= 0, got {}",
+                s[3 * n + 2]
             )));
         }
         // Everything is valid: only now commit, so a refused snapshot leaves
@@ -273,7 +282,8 @@ impl Arm {
         self.qd[..n].copy_from_slice(&s[n..2 * n]);
         self.t = s[2 * n];
         self.integrator.set_next_step(s[2 * n + 1]);
-        self.force[..n].copy_from_slice(&s[2 * n + 2..]);
+        self.force[..n].copy_from_slice(&s[2 * n + 2..3 * n + 2]);
+        self.integrator.set_since_jump(s[3 * n + 2]);
         self.update_tips();
         Ok(())
     }
@@ -291,7 +301,8 @@ impl Arm {
         s[n..2 * n].copy_from_slice(qd);
         s[2 * n] = self.t;
         s[2 * n + 1] = self.integrator.next_step();
-        s[2 * n + 2..].copy_from_slice(&self.force[..n]);
+        s[2 * n + 2..3 * n + 2].copy_from_slice(&self.force[..n]);
+        s[3 * n + 2] = self.integrator.since_jump();
         self.set_state(&s)
     }
 

@@ -44,6 +44,17 @@
 //! transient after each jump, which hardly moves the tips, and held the
 //! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
+//! # Alternative: an order-4 W-method
+//! [`Method::W6s4os`] (6 stages, order 4 for any A, L-stable, with an
+//! embedded W-order-3 estimate of our own, see [`RosenbrockW::w6s4os`]) is
+//! selectable through `ArmParams::method`. On the arm it is more accurate
+//! right after a jump (at τ = 0.125 s 3.6× less worst-node error for the same
+//! evaluations) but over a long hold at the step cap its error grows past
+//! ROS34PW2's on some input streams without its estimate noticing, and with
+//! a tolerance and cap that keep every τ and seed under 10⁻³ it costs more
+//! evaluations at τ ≤ 2 s; so ROS34PW2 stays the default (measurements in
+//! docs/arm-profile.md).
+//!
 //! Restoring (q, q̇, the next step size and the held input) restores the run
 //! exactly; results do not depend on wall-clock or thread count.
 
@@ -436,29 +447,35 @@ pub struct Stats {
 /// Which W-method the driver uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Method {
-    /// ROS34PW2: 4 stages, order 3, embedded order 2 (the default).
-    #[default]
+    /// ROS34PW2 throughout: 4 stages, order 3, embedded order 2 (the scheme
+    /// before the hybrid; kept for comparisons).
     Ros34pw2,
-    /// W6S4OS: 6 stages, order 4, embedded order 3. Measured on the arm it
-    /// is not a win (docs/arm-profile.md): more accurate after a jump, less
-    /// accurate over a long hold at the step cap, so it is only selectable.
+    /// W6S4OS throughout: 6 stages, order 4, embedded order 3. Alone it is
+    /// not a win on the arm (docs/arm-profile.md): more accurate after a
+    /// jump, less accurate over a long hold at the step cap.
     W6s4os,
+    /// W6S4OS for the first [`HYBRID_WINDOW`] after each input change at
+    /// [`HYBRID_TOL_FACTOR`] times the tolerance, ROS34PW2 after it (the
+    /// default: fewer evaluations at every hold time, see the module comment).
+    #[default]
+    Hybrid,
 }
 
-impl Method {
-    /// The tableau.
-    pub fn tableau(self) -> RosenbrockW {
-        match self {
-            Method::Ros34pw2 => RosenbrockW::ros34pw2(),
-            Method::W6s4os => RosenbrockW::w6s4os(),
-        }
-    }
-}
+/// Time after an input change that [`Method::Hybrid`] steps with W6S4OS (s).
+pub const HYBRID_WINDOW: f64 = 0.05;
+/// Tolerance of the W6S4OS steps of [`Method::Hybrid`], relative to the
+/// driver's tolerance (its embedded estimate is of higher order and larger
+/// scale than ROS34PW2's, so the same number would over-resolve).
+pub const HYBRID_TOL_FACTOR: f64 = 5.0;
 
 /// Adaptive step-size driver around [`RosenbrockW`].
 #[derive(Clone)]
 pub struct Integrator {
-    method: RosenbrockW,
+    method: Method,
+    ros34pw2: RosenbrockW,
+    w6s4os: RosenbrockW,
+    /// Time since the last input change (s); part of the restorable state.
+    since_jump: f64,
     tolerance: f64,
     max_step: f64,
     h: f64,
@@ -476,7 +493,10 @@ impl Integrator {
     /// Driver with the given method, error tolerance and step cap.
     pub fn with_method(method: Method, tolerance: f64, max_step: f64) -> Self {
         Self {
-            method: method.tableau(),
+            method,
+            ros34pw2: RosenbrockW::ros34pw2(),
+            w6s4os: RosenbrockW::w6s4os(),
+            since_jump: 0.0,
             tolerance,
             max_step,
             h: JUMP_STEP,
@@ -495,9 +515,33 @@ impl Integrator {
         self.h = h;
     }
 
-    /// Forgets the step size history (next step starts at `JUMP_STEP`).
+    /// Time since the last input change (s), as far as the driver has seen.
+    pub fn since_jump(&self) -> f64 {
+        self.since_jump
+    }
+
+    /// Sets the time since the last input change (checkpoint restore).
+    pub fn set_since_jump(&mut self, t: f64) {
+        self.since_jump = t;
+    }
+
+    /// Tableau and tolerance of the next step.
+    fn pick(&self) -> (&RosenbrockW, f64) {
+        match self.method {
+            Method::Ros34pw2 => (&self.ros34pw2, self.tolerance),
+            Method::W6s4os => (&self.w6s4os, self.tolerance),
+            Method::Hybrid if self.since_jump < HYBRID_WINDOW => {
+                (&self.w6s4os, self.tolerance * HYBRID_TOL_FACTOR)
+            }
+            Method::Hybrid => (&self.ros34pw2, self.tolerance),
+        }
+    }
+
+    /// Forgets the step size history (next step starts at `JUMP_STEP`, as
+    /// after an input change).
     pub fn reset(&mut self) {
         self.h = JUMP_STEP;
+        self.since_jump = 0.0;
         self.stats = Stats::default();
         self.ws.evals = 0;
         self.ws.factorizations = 0;
@@ -511,7 +555,7 @@ impl Integrator {
     /// directions, ~30× lever to the tip) are held tight, while the light
     /// directions' fast, overdamped velocity transients after a jump (which
     /// barely move the tips) no longer force tiny steps.
-    fn error_norm(&self, mass: f64, n: usize) -> f64 {
+    fn error_norm(&self, mass: f64, n: usize, tolerance: f64) -> f64 {
         let ws = &self.ws;
         let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         mat_vec(&ws.mass_n, n, &ws.err_q, &mut mq);
@@ -521,8 +565,8 @@ impl Integrator {
             dq += ws.err_q[k] * mq[k];
             dv += ws.err_v[k] * mv[k];
         }
-        let tq = self.tolerance * Q_SCALE;
-        let tv = self.tolerance * V_SCALE;
+        let tq = tolerance * Q_SCALE;
+        let tv = tolerance * V_SCALE;
         (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
     }
 
@@ -540,6 +584,7 @@ impl Integrator {
         let n = sys.dim();
         if input_changed {
             self.h = self.h.min(JUMP_STEP);
+            self.since_jump = 0.0;
         }
         let mut done = 0.0;
         let (mut q1, mut v1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
@@ -549,9 +594,9 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            let result = self
-                .method
-                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
+            let (method, tolerance) = self.pick();
+            let (method, est_order) = (*method, method.est_order);
+            let result = method.step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
             match result {
@@ -566,9 +611,9 @@ impl Integrator {
                 }
                 Err(e) => return Err((e, done)),
             }
-            let err = self.error_norm(sys.reference_mass(), n);
+            let err = self.error_norm(sys.reference_mass(), n, tolerance);
             let fac = if err > 0.0 {
-                (0.9 * err.powf(-1.0 / self.method.est_order as f64)).clamp(0.2, 4.0)
+                (0.9 * err.powf(-1.0 / est_order as f64)).clamp(0.2, 4.0)
             } else {
                 4.0
             };
@@ -581,6 +626,7 @@ impl Integrator {
                     done + h
                 };
                 self.stats.accepted += 1;
+                self.since_jump += h;
                 // Do not let the forced shortening at the interval end shrink the history.
                 self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
             } else {

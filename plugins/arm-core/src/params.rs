@@ -108,8 +108,9 @@ impl Default for ArmParams {
     }
 }
 
-/// Default step cap (s).
-pub const DEFAULT_MAX_STEP: f64 = 0.025;
+/// Default step cap (s): 0.025 before the hybrid method; 0.03 saves 5–10 %
+/// of the evaluations at τ ≥ 2 s within the accuracy bound (docs/arm-profile.md).
+pub const DEFAULT_MAX_STEP: f64 = 0.03;
 /// Default local error tolerance (integral model): see the `accuracy` test
 /// for what it buys.
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;

@@ -188,9 +188,10 @@ fn divergence_is_an_error_not_a_panic() {
     }
 }
 
-/// A snapshot refused for its last field (a negative held force) leaves the
-/// arm exactly as it was: everything is validated before anything is
-/// committed. (The arm once copied q and q̇ before checking the forces.)
+/// A snapshot refused for one of its last fields (a negative held force, a
+/// negative time since the last input change) leaves the arm exactly as it
+/// was: everything is validated before anything is committed. (The arm once
+/// copied q and q̇ before checking the forces.)
 #[test]
 fn a_refused_snapshot_changes_nothing() {
     let mut moved = Arm::new(ArmParams::default(), Model::Integral).unwrap();
@@ -198,19 +199,61 @@ fn a_refused_snapshot_changes_nothing() {
     for _ in 0..20 {
         moved.step(&p, 0.0125).unwrap();
     }
-    let mut bad = moved.state_vec();
-    let last = bad.len() - 1;
-    bad[last] = -1.0;
+    let good = moved.state_vec();
+    for (from_end, message) in [
+        (2, "held PMA force"),
+        (1, "time since the last input change"),
+    ] {
+        let mut bad = good.clone();
+        let i = bad.len() - from_end;
+        bad[i] = -1.0;
+        let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+        let before = arm.state_vec();
+        assert_ne!(before[..9], bad[..9], "the bad snapshot has other q");
+        let e = arm.set_state(&bad).unwrap_err();
+        assert!(e.to_string().contains(message), "{e}");
+        assert_eq!(arm.state_vec(), before);
+        assert_eq!(
+            arm.tips(),
+            Arm::new(ArmParams::default(), Model::Integral)
+                .unwrap()
+                .tips()
+        );
+    }
+}
+
+/// The default method switches from W6S4OS to ROS34PW2 a fixed time after an
+/// input change, so that time is part of the state: a snapshot taken inside
+/// the window continues bit-identically across the switch.
+#[test]
+fn restore_inside_the_method_window_is_exact() {
     let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
-    let before = arm.state_vec();
-    assert_ne!(before[..9], bad[..9], "the bad snapshot has other q");
-    let e = arm.set_state(&bad).unwrap_err();
-    assert!(e.to_string().contains("held PMA force"), "{e}");
-    assert_eq!(arm.state_vec(), before);
-    assert_eq!(
-        arm.tips(),
-        Arm::new(ArmParams::default(), Model::Integral)
-            .unwrap()
-            .tips()
+    let p = [500e3, 150e3, 300e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..10 {
+        arm.step(&p, 0.0125).unwrap();
+    }
+    let p2 = [200e3, 400e3, 100e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    arm.step(&p2, 0.0125).unwrap();
+    arm.step(&p2, 0.0125).unwrap();
+    let snap = arm.state_vec();
+    let since = snap[snap.len() - 1];
+    assert!(
+        since > 0.0 && since < physrc_arm::integrator::HYBRID_WINDOW,
+        "snapshot inside the window: {since}"
     );
+    let mut b = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    b.set_state(&snap).unwrap();
+    // The same snapshot with the window restarted: steps differently.
+    let mut restarted = snap.clone();
+    *restarted.last_mut().unwrap() = 0.0;
+    let mut c = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    c.set_state(&restarted).unwrap();
+    for _ in 0..10 {
+        arm.step(&p2, 0.0125).unwrap();
+        b.step(&p2, 0.0125).unwrap();
+        c.step(&p2, 0.0125).unwrap();
+    }
+    assert_eq!(arm.state_vec(), b.state_vec());
+    assert_eq!(arm.tips(), b.tips());
+    assert_ne!(arm.q(), c.q(), "the time since the input change matters");
 }
