@@ -1,7 +1,8 @@
 //! Time integration of M(q) q̈ = g(q, q̇), g = F − C q̇ − D q̇ − G − K(q).
 //!
 //! # Scheme
-//! Linearly implicit Rosenbrock–W method **ROS34PW2** (Rang & Angermann 2005,
+//! Linearly implicit Rosenbrock–W methods (see the next section for which
+//! one steps when); the first is **ROS34PW2** (Rang & Angermann 2005,
 //! BIT 45:761): 4 stages, order 3, L-stable, stiffly accurate, with an
 //! embedded order-2 solution for error control. As a W-method it keeps order
 //! 3 for *any* approximation A of the Jacobian; we use the stiff linear part:
@@ -32,31 +33,39 @@
 //! ½(e_qᵀM e_q / (m·(tol·0.01 m)²) + e_vᵀM e_v / (m·(tol·0.1 m/s)²)) with m
 //! the arm's total mass: the mean squared displacement and velocity error of
 //! the arm's material (see [`Integrator::error_norm`]); the step follows the
-//! standard controller h ← h · clamp(0.9 · err^(−1/3), 0.2, 4), capped by
-//! `max_step`. Steps end exactly on communication points (the remaining
+//! standard controller h ← h · clamp(0.9 · err^(−1/k), 0.2, 4), k = 3 for
+//! ROS34PW2 and 4 for W6S4OS (the power of h its estimate scales with),
+//! capped by `max_step`. Steps end exactly on communication points (the remaining
 //! interval is split into equal steps), and after an input change the next
 //! step starts at `JUMP_STEP`, which resolves the boundary layer without
-//! rejected steps. With the default tolerance 10⁻³ this takes ~260 steps per
-//! simulated second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
-//! ~5·10⁻⁴ (see `tests/accuracy.rs`, `examples/profile.rs` and
-//! docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
+//! rejected steps. With the default tolerance 10⁻³ ROS34PW2 alone takes ~260
+//! steps per simulated second at τ = 0.125 s (~70 at τ = 1 s) for a
+//! worst-node error of ~5·10⁻⁴, the hybrid below ~160 and ~55 (see
+//! `tests/accuracy.rs`, `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
 //! was measured before: it spent most steps on the light directions' velocity
 //! transient after each jump, which hardly moves the tips, and held the
 //! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
-//! # Alternative: an order-4 W-method
-//! [`Method::W6s4os`] (6 stages, order 4 for any A, L-stable, with an
-//! embedded W-order-3 estimate of our own, see [`RosenbrockW::w6s4os`]) is
-//! selectable through `ArmParams::method`. On the arm it is more accurate
-//! right after a jump (at τ = 0.125 s 3.6× less worst-node error for the same
-//! evaluations) but over a long hold at the step cap its error grows past
-//! ROS34PW2's on some input streams without its estimate noticing, and with
-//! a tolerance and cap that keep every τ and seed under 10⁻³ it costs more
-//! evaluations at τ ≤ 2 s; so ROS34PW2 stays the default (measurements in
-//! docs/arm-profile.md).
+//! # Two tableaus: W6S4OS after a jump, ROS34PW2 in the hold
+//! The default [`Method::Hybrid`] steps the first [`HYBRID_WINDOW`] (50 ms)
+//! after each input change with **W6S4OS** (Rahunanthan & Stanescu 2010: 6
+//! stages, order 4 for any A, L-stable; the embedded W-order-3 estimate is
+//! our own, see [`RosenbrockW::w6s4os`]) at [`HYBRID_TOL_FACTOR`] (5×) the
+//! tolerance, and the rest of the hold with ROS34PW2. Measured on the paper
+//! input (docs/arm-profile.md, seeds 1, 2, 3, 7): in the first readout
+//! interval after a jump the hybrid takes about half the steps (9.3 instead
+//! of 17.8 at τ = 0.125 s), while W6S4OS alone lets the error grow through a
+//! long hold at the step cap without its estimate noticing (worst-node
+//! 1.3·10⁻³ at τ = 1 s, seed 7, against 6.8·10⁻⁴). With the 30 ms cap the
+//! hybrid takes 9–19 % fewer evaluations than ROS34PW2 alone at every τ and
+//! seed (cc-arm 1054 → 877 per simulated second at τ = 0.125 s, 187 → 166
+//! at τ = 4 s), every worst-node error staying under 10⁻³ where it was.
+//! Which tableau a step uses depends on the time since the last input
+//! change, so that time is part of the restorable state.
 //!
-//! Restoring (q, q̇, the next step size and the held input) restores the run
-//! exactly; results do not depend on wall-clock or thread count.
+//! Restoring (q, q̇, the next step size, the held input and the time since
+//! it changed) restores the run exactly; results do not depend on
+//! wall-clock or thread count.
 
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
