@@ -35,14 +35,15 @@
 //! the arm's material (see [`Integrator::error_norm`]); the step follows the
 //! standard controller h ← h · clamp(0.9 · err^(−1/k), 0.2, 4), k = 3 for
 //! ROS34PW2 and 4 for W6S4OS (the power of h its estimate scales with),
-//! capped by `max_step`. Steps end exactly on communication points (the remaining
-//! interval is split into equal steps), and after an input change the next
-//! step starts at `JUMP_STEP`, which resolves the boundary layer without
-//! rejected steps. With the default tolerance 10⁻³ ROS34PW2 alone takes ~260
-//! steps per simulated second at τ = 0.125 s (~70 at τ = 1 s) for a
-//! worst-node error of ~5·10⁻⁴, the hybrid below ~160 and ~55 (see
-//! `tests/accuracy.rs`, `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
-//! was measured before: it spent most steps on the light directions' velocity
+//! capped by `max_step`. Steps end exactly on communication points (the
+//! remaining interval is split into equal steps), and after an input change
+//! the next step starts at `JUMP_STEP` (`JUMP_STEP_W6S4OS` when W6S4OS takes
+//! it), which resolves the boundary layer without rejected steps. With the
+//! default tolerance 10⁻³ ROS34PW2 alone takes ~260 steps per simulated
+//! second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
+//! ~5·10⁻⁴, the hybrid below ~160 and ~55 (see `tests/accuracy.rs`,
+//! `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm
+//! (1 cm of PMA length, 0.1 m/s) was measured before: it spent most steps on the light directions' velocity
 //! transient after each jump, which hardly moves the tips, and held the
 //! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
@@ -53,12 +54,12 @@
 //! our own, see [`RosenbrockW::w6s4os`]) at [`HYBRID_TOL_FACTOR`] (5×) the
 //! tolerance, and the rest of the hold with ROS34PW2. Measured on the paper
 //! input (docs/arm-profile.md, seeds 1, 2, 3, 7): in the first readout
-//! interval after a jump the hybrid takes about half the steps (9.3 instead
+//! interval after a jump the hybrid takes about half the steps (8.6 instead
 //! of 17.8 at τ = 0.125 s), while W6S4OS alone lets the error grow through a
 //! long hold at the step cap without its estimate noticing (worst-node
 //! 1.3·10⁻³ at τ = 1 s, seed 7, against 6.8·10⁻⁴). With the 30 ms cap the
-//! hybrid takes 9–19 % fewer evaluations than ROS34PW2 alone at every τ and
-//! seed (cc-arm 1054 → 877 per simulated second at τ = 0.125 s, 187 → 166
+//! hybrid takes 10–22 % fewer evaluations than ROS34PW2 alone at every τ and
+//! seed (cc-arm 1054 → 844 per simulated second at τ = 0.125 s, 187 → 164
 //! at τ = 4 s), every worst-node error staying under 10⁻³ where it was.
 //! Which tableau a step uses depends on the time since the last input
 //! change, so that time is part of the restorable state.
@@ -435,8 +436,12 @@ impl RosenbrockW {
 const Q_SCALE: f64 = 0.01;
 /// Velocity scale of the error norm (m/s).
 const V_SCALE: f64 = 0.1;
-/// First step after an input change (s): resolves the fast transient.
+/// First step after an input change (s) when ROS34PW2 takes it: resolves the
+/// fast transient (10⁻⁴ cost it rejected steps).
 pub const JUMP_STEP: f64 = 3e-5;
+/// First step after an input change (s) when W6S4OS takes it: 10⁻⁴ gives no
+/// more rejected steps than 3·10⁻⁵ and ~4 % fewer evaluations at τ = 0.125 s.
+pub const JUMP_STEP_W6S4OS: f64 = 1e-4;
 /// Below this step the controller gives up (s).
 const MIN_STEP: f64 = 1e-9;
 
@@ -477,6 +482,16 @@ pub const HYBRID_WINDOW: f64 = 0.05;
 /// scale than ROS34PW2's, so the same number would over-resolve).
 pub const HYBRID_TOL_FACTOR: f64 = 5.0;
 
+impl Method {
+    /// First step after an input change (s).
+    fn jump_step(self) -> f64 {
+        match self {
+            Method::Ros34pw2 => JUMP_STEP,
+            Method::W6s4os | Method::Hybrid => JUMP_STEP_W6S4OS,
+        }
+    }
+}
+
 /// Adaptive step-size driver around [`RosenbrockW`].
 #[derive(Clone)]
 pub struct Integrator {
@@ -508,7 +523,7 @@ impl Integrator {
             since_jump: 0.0,
             tolerance,
             max_step,
-            h: JUMP_STEP,
+            h: method.jump_step(),
             ws: Workspace::default(),
             stats: Stats::default(),
         }
@@ -546,10 +561,10 @@ impl Integrator {
         }
     }
 
-    /// Forgets the step size history (next step starts at `JUMP_STEP`, as
-    /// after an input change).
+    /// Forgets the step size history (the next step starts as after an
+    /// input change).
     pub fn reset(&mut self) {
-        self.h = JUMP_STEP;
+        self.h = self.method.jump_step();
         self.since_jump = 0.0;
         self.stats = Stats::default();
         self.ws.evals = 0;
@@ -592,7 +607,7 @@ impl Integrator {
     ) -> Result<(), (StepFailure, f64)> {
         let n = sys.dim();
         if input_changed {
-            self.h = self.h.min(JUMP_STEP);
+            self.h = self.h.min(self.method.jump_step());
             self.since_jump = 0.0;
         }
         let mut done = 0.0;
