@@ -201,10 +201,10 @@ impl RosenbrockW {
         Self::from_standard(4, &alpha, &gam, &b, &b_hat)
     }
 
-    /// W6S4OS (Rahunanthan & Stanescu 2010, "High-order W-methods", J. Comput. Appl. Math.):
-    /// 6 stages, order 4 for *any* Jacobian approximation, L-stable (R(∞) = 0
-    /// to round-off), γ = 1/4. Published in transformed form without an
-    /// embedded solution; ours (an error estimate scaling with h⁴) is the one
+    /// W6S4OS (Rahunanthan & Stanescu, "High-order W-methods", 2010): 6
+    /// stages, order 4 for *any* Jacobian approximation, L-stable (R(∞) = 0
+    /// to round-off), γ = 1/4, in transformed form. The coefficients come
+    /// without an embedded solution; ours (an error estimate scaling with h⁴) is the one
     /// free direction the W-order-3 conditions leave: those 8 conditions on the
     /// 6 standard weights b̂ have rank 5, so b̂ = b + t·n with n their unit null
     /// vector, and the transformed error weights are e = t·nΓ⁻¹ (t = 1; the
