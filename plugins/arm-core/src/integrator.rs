@@ -1,7 +1,8 @@
 //! Time integration of M(q) q̈ = g(q, q̇), g = F − C q̇ − D q̇ − G − K(q).
 //!
 //! # Scheme
-//! Linearly implicit Rosenbrock–W method **ROS34PW2** (Rang & Angermann 2005,
+//! Linearly implicit Rosenbrock–W methods (see the next section for which
+//! one steps when); the first is **ROS34PW2** (Rang & Angermann 2005,
 //! BIT 45:761): 4 stages, order 3, L-stable, stiffly accurate, with an
 //! embedded order-2 solution for error control. As a W-method it keeps order
 //! 3 for *any* approximation A of the Jacobian; we use the stiff linear part:
@@ -32,20 +33,40 @@
 //! ½(e_qᵀM e_q / (m·(tol·0.01 m)²) + e_vᵀM e_v / (m·(tol·0.1 m/s)²)) with m
 //! the arm's total mass: the mean squared displacement and velocity error of
 //! the arm's material (see [`Integrator::error_norm`]); the step follows the
-//! standard controller h ← h · clamp(0.9 · err^(−1/3), 0.2, 4), capped by
-//! `max_step`. Steps end exactly on communication points (the remaining
-//! interval is split into equal steps), and after an input change the next
-//! step starts at `JUMP_STEP`, which resolves the boundary layer without
-//! rejected steps. With the default tolerance 10⁻³ this takes ~260 steps per
-//! simulated second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
-//! ~5·10⁻⁴ (see `tests/accuracy.rs`, `examples/profile.rs` and
-//! docs/arm-profile.md). A per-coordinate RMS norm (1 cm of PMA length, 0.1 m/s)
-//! was measured before: it spent most steps on the light directions' velocity
+//! standard controller h ← h · clamp(0.9 · err^(−1/k), 0.2, 4), k = 3 for
+//! ROS34PW2 and 4 for W6S4OS (the power of h its estimate scales with),
+//! capped by `max_step`. Steps end exactly on communication points (the
+//! remaining interval is split into equal steps), and after an input change
+//! the next step starts at `JUMP_STEP` (`JUMP_STEP_W6S4OS` when W6S4OS takes
+//! it), which resolves the boundary layer without rejected steps. With the
+//! default tolerance 10⁻³ ROS34PW2 alone takes ~260 steps per simulated
+//! second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
+//! ~5·10⁻⁴, the hybrid below ~160 and ~55 (see `tests/accuracy.rs`,
+//! `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm
+//! (1 cm of PMA length, 0.1 m/s) was measured before: it spent most steps on the light directions' velocity
 //! transient after each jump, which hardly moves the tips, and held the
 //! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
-//! Restoring (q, q̇, the next step size and the held input) restores the run
-//! exactly; results do not depend on wall-clock or thread count.
+//! # Two tableaus: W6S4OS after a jump, ROS34PW2 in the hold
+//! The default [`Method::Hybrid`] steps the first [`HYBRID_WINDOW`] (50 ms)
+//! after each input change with **W6S4OS** (Rahunanthan & Stanescu 2010: 6
+//! stages, order 4 for any A, L-stable; the embedded W-order-3 estimate is
+//! our own, see [`RosenbrockW::w6s4os`]) at [`HYBRID_TOL_FACTOR`] (5×) the
+//! tolerance, and the rest of the hold with ROS34PW2. Measured on the paper
+//! input (docs/arm-profile.md, seeds 1, 2, 3, 7): in the first readout
+//! interval after a jump the hybrid takes about half the steps (8.6 instead
+//! of 17.8 at τ = 0.125 s), while W6S4OS alone lets the error grow through a
+//! long hold at the step cap without its estimate noticing (worst-node
+//! 1.3·10⁻³ at τ = 1 s, seed 7, against 6.8·10⁻⁴). With the 30 ms cap the
+//! hybrid takes 10–22 % fewer evaluations than ROS34PW2 alone at every τ and
+//! seed (cc-arm 1054 → 844 per simulated second at τ = 0.125 s, 187 → 164
+//! at τ = 4 s), every worst-node error staying under 10⁻³ where it was.
+//! Which tableau a step uses depends on the time since the last input
+//! change, so that time is part of the restorable state.
+//!
+//! Restoring (q, q̇, the next step size, the held input and the time since
+//! it changed) restores the run exactly; results do not depend on
+//! wall-clock or thread count.
 
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
@@ -79,7 +100,7 @@ pub enum StepFailure {
     StepTooSmall,
 }
 
-const MAX_STAGES: usize = 4;
+const MAX_STAGES: usize = 6;
 
 /// Rosenbrock–W tableau in transformed form (Hairer & Wanner IV.7):
 /// (1/(hγ) − A) u_i = f(y + Σ a_ij u_j) + Σ (c_ij / h) u_j, y⁺ = y + Σ m_i u_i,
@@ -92,6 +113,9 @@ pub struct RosenbrockW {
     c: [[f64; MAX_STAGES]; MAX_STAGES],
     m: [f64; MAX_STAGES],
     e: [f64; MAX_STAGES],
+    /// Power of h the error estimate scales with (embedded order + 1): the
+    /// step controller's exponent is −1/`est_order`.
+    est_order: u32,
 }
 
 impl RosenbrockW {
@@ -135,6 +159,7 @@ impl RosenbrockW {
             c,
             m,
             e,
+            est_order: 3,
         }
     }
 
@@ -143,41 +168,117 @@ impl RosenbrockW {
     #[allow(clippy::excessive_precision)]
     pub fn ros34pw2() -> Self {
         let g = 4.358_665_215_084_590e-1;
-        let alpha = [
-            [0.0; 4],
-            [8.717_330_430_169_180e-1, 0.0, 0.0, 0.0],
-            [
-                8.445_706_001_536_942e-1,
-                -1.129_906_423_648_418e-1,
-                0.0,
-                0.0,
-            ],
-            [0.0, 0.0, 1.0, 0.0],
-        ];
-        let gam = [
-            [g, 0.0, 0.0, 0.0],
-            [-8.717_330_430_169_180e-1, g, 0.0, 0.0],
-            [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, g, 0.0],
-            [
-                2.421_238_070_609_535e-1,
-                -1.223_250_583_904_515,
-                5.452_602_553_351_021e-1,
-                g,
-            ],
-        ];
+        let mut alpha = [[0.0; MAX_STAGES]; MAX_STAGES];
+        alpha[1][0] = 8.717_330_430_169_180e-1;
+        alpha[2][..2].copy_from_slice(&[8.445_706_001_536_942e-1, -1.129_906_423_648_418e-1]);
+        alpha[3][2] = 1.0;
+        let mut gam = [[0.0; MAX_STAGES]; MAX_STAGES];
+        gam[0][0] = g;
+        gam[1][..2].copy_from_slice(&[-8.717_330_430_169_180e-1, g]);
+        gam[2][..3].copy_from_slice(&[-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, g]);
+        gam[3][..4].copy_from_slice(&[
+            2.421_238_070_609_535e-1,
+            -1.223_250_583_904_515,
+            5.452_602_553_351_021e-1,
+            g,
+        ]);
         let b = [
             2.421_238_070_609_535e-1,
             -1.223_250_583_904_515,
             1.545_260_255_335_102,
             g,
+            0.0,
+            0.0,
         ];
         let b_hat = [
             3.781_090_314_581_937e-1,
             -9.604_229_221_242_318e-2,
             0.5,
             2.179_332_607_542_295e-1,
+            0.0,
+            0.0,
         ];
         Self::from_standard(4, &alpha, &gam, &b, &b_hat)
+    }
+
+    /// W6S4OS (Rahunanthan & Stanescu, "High-order W-methods", 2010): 6
+    /// stages, order 4 for *any* Jacobian approximation, L-stable (R(∞) = 0
+    /// to round-off), γ = 1/4, in transformed form. The coefficients come
+    /// without an embedded solution; ours (an error estimate scaling with h⁴) is the one
+    /// free direction the W-order-3 conditions leave: those 8 conditions on the
+    /// 6 standard weights b̂ have rank 5, so b̂ = b + t·n with n their unit null
+    /// vector, and the transformed error weights are e = t·nΓ⁻¹ (t = 1; the
+    /// scale of t only rescales the tolerance). The tests check the orders with
+    /// a wrong Jacobian: 4 for the solution, h⁴ for the estimate.
+    #[allow(clippy::excessive_precision)]
+    pub fn w6s4os() -> Self {
+        let mut a = [[0.0; MAX_STAGES]; MAX_STAGES];
+        a[1][0] = 0.581_238_340_711_500_8;
+        a[2][..2].copy_from_slice(&[0.903_962_441_371_467_0, 1.861_519_155_534_501_0]);
+        a[3][..3].copy_from_slice(&[
+            2.076_579_719_675_000_0,
+            0.188_425_538_141_479_6,
+            1.870_158_967_491_032_0,
+        ]);
+        a[4][..4].copy_from_slice(&[
+            4.435_550_638_484_312_0,
+            5.457_181_798_610_189_0,
+            4.616_350_788_068_930_0,
+            3.118_111_952_402_361_0,
+        ]);
+        a[5][..5].copy_from_slice(&[
+            10.791_701_698_483_26,
+            -10.056_915_225_841_31,
+            14.995_644_854_284_19,
+            5.274_339_954_390_943_0,
+            1.429_730_871_261_190_0,
+        ]);
+        let mut c = [[0.0; MAX_STAGES]; MAX_STAGES];
+        c[1][0] = -2.661_294_105_131_369;
+        c[2][0] = -3.128_450_202_373_838;
+        c[3][..3].copy_from_slice(&[
+            -6.920_335_474_535_658,
+            -1.202_675_288_266_817,
+            -9.733_561_811_413_620,
+        ]);
+        c[4][..4].copy_from_slice(&[
+            -28.095_306_291_026_95,
+            20.371_262_954_793_77,
+            -41.043_752_753_028_69,
+            -19.663_731_756_208_95,
+        ]);
+        c[5][..5].copy_from_slice(&[
+            9.799_818_678_097_400_0,
+            11.935_792_886_603_18,
+            3.673_874_929_013_201_0,
+            14.807_828_541_095_50,
+            0.831_858_399_869_068_0,
+        ]);
+        let m = [
+            6.456_217_074_653_235_0,
+            -4.853_141_317_768_053,
+            9.765_318_334_069_260_0,
+            2.081_084_177_278_723_0,
+            0.660_393_686_635_241_7,
+            0.6,
+        ];
+        let e = [
+            0.077_094_866_062_258_8,
+            0.332_417_643_362_937,
+            0.489_861_983_834_413_7,
+            0.183_153_135_862_551,
+            0.325_058_096_464_795_66,
+            0.248_397_480_985_932_48,
+        ];
+        Self {
+            stages: 6,
+            gamma: 0.25,
+            a,
+            c,
+            m,
+            e,
+            est_order: 4,
+        }
     }
 
     /// Number of stages (= evaluations of f per step).
@@ -335,8 +436,12 @@ impl RosenbrockW {
 const Q_SCALE: f64 = 0.01;
 /// Velocity scale of the error norm (m/s).
 const V_SCALE: f64 = 0.1;
-/// First step after an input change (s): resolves the fast transient.
+/// First step after an input change (s) when ROS34PW2 takes it: resolves the
+/// fast transient (10⁻⁴ cost it rejected steps).
 pub const JUMP_STEP: f64 = 3e-5;
+/// First step after an input change (s) when W6S4OS takes it: 10⁻⁴ gives no
+/// more rejected steps than 3·10⁻⁵ and ~4 % fewer evaluations at τ = 0.125 s.
+pub const JUMP_STEP_W6S4OS: f64 = 1e-4;
 /// Below this step the controller gives up (s).
 const MIN_STEP: f64 = 1e-9;
 
@@ -353,10 +458,48 @@ pub struct Stats {
     pub factorizations: u64,
 }
 
+/// Which W-method the driver uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// ROS34PW2 throughout: 4 stages, order 3, embedded order 2 (the scheme
+    /// before the hybrid; kept for comparisons).
+    Ros34pw2,
+    /// W6S4OS throughout: 6 stages, order 4, embedded order 3. Alone it is
+    /// not a win on the arm (docs/arm-profile.md): more accurate after a
+    /// jump, less accurate over a long hold at the step cap.
+    W6s4os,
+    /// W6S4OS for the first [`HYBRID_WINDOW`] after each input change at
+    /// [`HYBRID_TOL_FACTOR`] times the tolerance, ROS34PW2 after it (the
+    /// default: fewer evaluations at every hold time, see the module comment).
+    #[default]
+    Hybrid,
+}
+
+/// Time after an input change that [`Method::Hybrid`] steps with W6S4OS (s).
+pub const HYBRID_WINDOW: f64 = 0.05;
+/// Tolerance of the W6S4OS steps of [`Method::Hybrid`], relative to the
+/// driver's tolerance (its embedded estimate is of higher order and larger
+/// scale than ROS34PW2's, so the same number would over-resolve).
+pub const HYBRID_TOL_FACTOR: f64 = 5.0;
+
+impl Method {
+    /// First step after an input change (s).
+    fn jump_step(self) -> f64 {
+        match self {
+            Method::Ros34pw2 => JUMP_STEP,
+            Method::W6s4os | Method::Hybrid => JUMP_STEP_W6S4OS,
+        }
+    }
+}
+
 /// Adaptive step-size driver around [`RosenbrockW`].
 #[derive(Clone)]
 pub struct Integrator {
-    method: RosenbrockW,
+    method: Method,
+    ros34pw2: RosenbrockW,
+    w6s4os: RosenbrockW,
+    /// Time since the last input change (s); part of the restorable state.
+    since_jump: f64,
     tolerance: f64,
     max_step: f64,
     h: f64,
@@ -366,13 +509,21 @@ pub struct Integrator {
 }
 
 impl Integrator {
-    /// Driver with the given error tolerance and step cap.
+    /// Driver with the default method, error tolerance and step cap.
     pub fn new(tolerance: f64, max_step: f64) -> Self {
+        Self::with_method(Method::default(), tolerance, max_step)
+    }
+
+    /// Driver with the given method, error tolerance and step cap.
+    pub fn with_method(method: Method, tolerance: f64, max_step: f64) -> Self {
         Self {
-            method: RosenbrockW::ros34pw2(),
+            method,
+            ros34pw2: RosenbrockW::ros34pw2(),
+            w6s4os: RosenbrockW::w6s4os(),
+            since_jump: 0.0,
             tolerance,
             max_step,
-            h: JUMP_STEP,
+            h: method.jump_step(),
             ws: Workspace::default(),
             stats: Stats::default(),
         }
@@ -388,9 +539,33 @@ impl Integrator {
         self.h = h;
     }
 
-    /// Forgets the step size history (next step starts at `JUMP_STEP`).
+    /// Time since the last input change (s), as far as the driver has seen.
+    pub fn since_jump(&self) -> f64 {
+        self.since_jump
+    }
+
+    /// Sets the time since the last input change (checkpoint restore).
+    pub fn set_since_jump(&mut self, t: f64) {
+        self.since_jump = t;
+    }
+
+    /// Tableau and tolerance of the next step.
+    fn pick(&self) -> (&RosenbrockW, f64) {
+        match self.method {
+            Method::Ros34pw2 => (&self.ros34pw2, self.tolerance),
+            Method::W6s4os => (&self.w6s4os, self.tolerance),
+            Method::Hybrid if self.since_jump < HYBRID_WINDOW => {
+                (&self.w6s4os, self.tolerance * HYBRID_TOL_FACTOR)
+            }
+            Method::Hybrid => (&self.ros34pw2, self.tolerance),
+        }
+    }
+
+    /// Forgets the step size history (the next step starts as after an
+    /// input change).
     pub fn reset(&mut self) {
-        self.h = JUMP_STEP;
+        self.h = self.method.jump_step();
+        self.since_jump = 0.0;
         self.stats = Stats::default();
         self.ws.evals = 0;
         self.ws.factorizations = 0;
@@ -404,7 +579,7 @@ impl Integrator {
     /// directions, ~30× lever to the tip) are held tight, while the light
     /// directions' fast, overdamped velocity transients after a jump (which
     /// barely move the tips) no longer force tiny steps.
-    fn error_norm(&self, mass: f64, n: usize) -> f64 {
+    fn error_norm(&self, mass: f64, n: usize, tolerance: f64) -> f64 {
         let ws = &self.ws;
         let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         mat_vec(&ws.mass_n, n, &ws.err_q, &mut mq);
@@ -414,8 +589,8 @@ impl Integrator {
             dq += ws.err_q[k] * mq[k];
             dv += ws.err_v[k] * mv[k];
         }
-        let tq = self.tolerance * Q_SCALE;
-        let tv = self.tolerance * V_SCALE;
+        let tq = tolerance * Q_SCALE;
+        let tv = tolerance * V_SCALE;
         (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
     }
 
@@ -432,7 +607,8 @@ impl Integrator {
     ) -> Result<(), (StepFailure, f64)> {
         let n = sys.dim();
         if input_changed {
-            self.h = self.h.min(JUMP_STEP);
+            self.h = self.h.min(self.method.jump_step());
+            self.since_jump = 0.0;
         }
         let mut done = 0.0;
         let (mut q1, mut v1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
@@ -442,9 +618,9 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            let result = self
-                .method
-                .step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
+            let (method, tolerance) = self.pick();
+            let (method, est_order) = (*method, method.est_order);
+            let result = method.step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
             match result {
@@ -459,9 +635,9 @@ impl Integrator {
                 }
                 Err(e) => return Err((e, done)),
             }
-            let err = self.error_norm(sys.reference_mass(), n);
+            let err = self.error_norm(sys.reference_mass(), n, tolerance);
             let fac = if err > 0.0 {
-                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 4.0)
+                (0.9 * err.powf(-1.0 / est_order as f64)).clamp(0.2, 4.0)
             } else {
                 4.0
             };
@@ -474,6 +650,7 @@ impl Integrator {
                     done + h
                 };
                 self.stats.accepted += 1;
+                self.since_jump += h;
                 // Do not let the forced shortening at the interval end shrink the history.
                 self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
             } else {
@@ -523,7 +700,10 @@ mod tests {
     }
 
     fn run(h: f64, k_guess: f64) -> f64 {
-        let rw = RosenbrockW::ros34pw2();
+        run_with(RosenbrockW::ros34pw2(), h, k_guess)
+    }
+
+    fn run_with(rw: RosenbrockW, h: f64, k_guess: f64) -> f64 {
         let mut sys = Toy { k_guess };
         let mut ws = Workspace::default();
         let mut q = [0.0; MAX_DOF];
@@ -551,6 +731,56 @@ mod tests {
                 order > 2.6 && order < 3.6,
                 "k_guess {k_guess}: errors {e1:e} {e2:e}, order {order}"
             );
+        }
+    }
+
+    #[test]
+    fn w6s4os_is_fourth_order_even_with_a_wrong_jacobian() {
+        for &k_guess in &[1.0, 3.0, 0.0] {
+            let rw = RosenbrockW::w6s4os();
+            let reference = run_with(rw, 1e-4, k_guess);
+            let e1 = (run_with(rw, 0.04, k_guess) - reference).abs();
+            let e2 = (run_with(rw, 0.02, k_guess) - reference).abs();
+            let order = (e1 / e2).log2();
+            assert!(
+                order > 3.6 && order < 4.6,
+                "k_guess {k_guess}: errors {e1:e} {e2:e}, order {order}"
+            );
+        }
+    }
+
+    /// Size of the error estimate of one step of length h from a fixed state.
+    fn estimate(rw: &RosenbrockW, h: f64, k_guess: f64) -> f64 {
+        let mut sys = Toy { k_guess };
+        let mut ws = Workspace::default();
+        let mut q = [0.0; MAX_DOF];
+        q[0] = 1.0;
+        q[1] = 0.1;
+        let v = [0.0; MAX_DOF];
+        let (mut q1, mut v1) = (q, v);
+        rw.step(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+            .unwrap();
+        (0..2)
+            .map(|k| ws.err_q[k].powi(2) + ws.err_v[k].powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn error_estimates_scale_with_the_controller_power() {
+        // The embedded solutions are W-methods of orders 2 and 3: the local
+        // error estimate falls as h³ and h⁴ for any Jacobian approximation,
+        // the powers the step controller assumes (`est_order`).
+        for rw in [RosenbrockW::ros34pw2(), RosenbrockW::w6s4os()] {
+            for &k_guess in &[1.0, 0.0] {
+                let (e1, e2) = (estimate(&rw, 0.02, k_guess), estimate(&rw, 0.01, k_guess));
+                let power = (e1 / e2).log2();
+                assert!(
+                    (power - rw.est_order as f64).abs() < 0.4,
+                    "{} stages, k_guess {k_guess}: {e1:e} {e2:e}, power {power}",
+                    rw.stages
+                );
+            }
         }
     }
 

@@ -3,6 +3,7 @@
 //! validation.
 
 use crate::error::ArmError;
+use crate::integrator::Method;
 
 /// Largest number of sections the fixed-size workspaces are sized for.
 pub const MAX_SECTIONS: usize = 4;
@@ -75,6 +76,9 @@ pub struct ArmParams {
     pub tolerance: f64,
     /// Largest internal step of the integrator (s).
     pub max_step: f64,
+    /// The integrator's W-method (not a plugin parameter: the old scheme stays
+    /// selectable for comparisons, see docs/arm-profile.md).
+    pub method: Method,
 }
 
 impl Default for ArmParams {
@@ -99,12 +103,14 @@ impl Default for ArmParams {
             cog_beta: 1.0,
             tolerance: DEFAULT_TOLERANCE,
             max_step: DEFAULT_MAX_STEP,
+            method: Method::default(),
         }
     }
 }
 
-/// Default step cap (s).
-pub const DEFAULT_MAX_STEP: f64 = 0.025;
+/// Default step cap (s): 0.025 before the hybrid method; 0.03 saves 5–10 %
+/// of the evaluations at τ ≥ 2 s within the accuracy bound (docs/arm-profile.md).
+pub const DEFAULT_MAX_STEP: f64 = 0.03;
 /// Default local error tolerance (integral model): see the `accuracy` test
 /// for what it buys.
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;
