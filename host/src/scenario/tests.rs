@@ -406,3 +406,60 @@ fn fuzz_regressions() {
     ));
     assert!(grid_refused, "a grid of 1000^8 points was expanded");
 }
+
+/// The trial count a scenario's header comment promises (the first
+/// "(840 trials"), if it names one.
+fn promised_trials(text: &str) -> Option<usize> {
+    let header: String = text
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .map(|l| l.trim_start_matches('#').trim())
+        .collect::<Vec<_>>()
+        .join(" ");
+    header.match_indices('(').find_map(|(start, _)| {
+        let rest = &header[start + 1..];
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        let follows = rest[digits.len()..].trim_start().starts_with("trials");
+        (follows && !digits.is_empty())
+            .then(|| digits.parse().ok())
+            .flatten()
+    })
+}
+
+#[test]
+fn every_shipped_scenario_expands_to_the_trials_its_header_promises() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let trials =
+            s.points().unwrap_or_else(|e| panic!("{e}")).len() * s.base.sweep.trials as usize;
+        let text = std::fs::read_to_string(&path).unwrap();
+        if let Some(promised) = promised_trials(&text) {
+            assert_eq!(
+                trials,
+                promised,
+                "{}: header says {promised} trials",
+                path.display()
+            );
+            checked += 1;
+        }
+    }
+    // The paper, calibration and follow-up scenarios all state their size.
+    assert!(checked >= 8, "only {checked} headers name a trial count");
+}
+
+#[test]
+fn promised_trials_reads_the_first_parenthesised_trial_count() {
+    assert_eq!(
+        promised_trials("# a (840 trials, about\n# b\nname = 1"),
+        Some(840)
+    );
+    assert_eq!(promised_trials("# a (60\n# trials) b"), Some(60));
+    assert_eq!(promised_trials("# (README) 2 trials (3 trials)"), Some(3));
+    assert_eq!(promised_trials("# 2 trials each\nname = 1"), None);
+}
