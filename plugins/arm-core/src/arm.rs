@@ -290,19 +290,16 @@ impl Arm {
 
     /// Sets q and q̇ directly (t unchanged); for tests and initial conditions.
     pub fn set_q_qdot(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ArmError> {
-        let mut s = vec![0.0; self.state_len()];
         let n = self.dof();
         if q.len() != n || qd.len() != n {
             return Err(ArmError::InvalidInput(format!(
                 "q and q̇ need {n} values each"
             )));
         }
+        // The current snapshot with q and q̇ replaced: one place knows the layout.
+        let mut s = self.state_vec();
         s[..n].copy_from_slice(q);
         s[n..2 * n].copy_from_slice(qd);
-        s[2 * n] = self.t;
-        s[2 * n + 1] = self.integrator.next_step();
-        s[2 * n + 2..3 * n + 2].copy_from_slice(&self.force[..n]);
-        s[3 * n + 2] = self.integrator.since_jump();
         self.set_state(&s)
     }
 

@@ -549,15 +549,17 @@ impl Integrator {
         self.since_jump = t;
     }
 
-    /// Tableau and tolerance of the next step.
-    fn pick(&self) -> (&RosenbrockW, f64) {
+    /// Whether the next step uses W6S4OS (else ROS34PW2), and its tolerance.
+    /// A flag, not a reference, so the step can borrow the tableau and the
+    /// workspace side by side without copying the tableau every step.
+    fn pick(&self) -> (bool, f64) {
         match self.method {
-            Method::Ros34pw2 => (&self.ros34pw2, self.tolerance),
-            Method::W6s4os => (&self.w6s4os, self.tolerance),
+            Method::Ros34pw2 => (false, self.tolerance),
+            Method::W6s4os => (true, self.tolerance),
             Method::Hybrid if self.since_jump < HYBRID_WINDOW => {
-                (&self.w6s4os, self.tolerance * HYBRID_TOL_FACTOR)
+                (true, self.tolerance * HYBRID_TOL_FACTOR)
             }
-            Method::Hybrid => (&self.ros34pw2, self.tolerance),
+            Method::Hybrid => (false, self.tolerance),
         }
     }
 
@@ -618,8 +620,9 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            let (method, tolerance) = self.pick();
-            let (method, est_order) = (*method, method.est_order);
+            let (w6, tolerance) = self.pick();
+            let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
+            let est_order = method.est_order;
             let result = method.step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
