@@ -34,7 +34,8 @@
 //! the arm's total mass: the mean squared displacement and velocity error of
 //! the arm's material (see [`Integrator::error_norm`]); the step follows the
 //! standard controller h ← h · clamp(0.9 · err^(−1/k), 0.2, 4), k = 3 for
-//! ROS34PW2 and 4 for W6S4OS (the power of h its estimate scales with),
+//! ROS34PW2 and 4 for W6S4OS (the power of h its estimate scales with; 2
+//! for the hybrid's W6S4OS steps after a jump, [`HYBRID_WINDOW_EXPONENT`]),
 //! capped by `max_step`. Steps end exactly on communication points (the
 //! remaining interval is split into equal steps), and after an input change
 //! the next step starts at `JUMP_STEP` (`JUMP_STEP_W6S4OS` when W6S4OS takes
@@ -114,7 +115,8 @@ pub struct RosenbrockW {
     m: [f64; MAX_STAGES],
     e: [f64; MAX_STAGES],
     /// Power of h the error estimate scales with (embedded order + 1): the
-    /// step controller's exponent is −1/`est_order`.
+    /// step controller's exponent is −1/`est_order`, except in the hybrid's
+    /// window after a jump ([`HYBRID_WINDOW_EXPONENT`]).
     est_order: u32,
 }
 
@@ -341,7 +343,45 @@ impl RosenbrockW {
         q1: &mut Vect,
         v1: &mut Vect,
     ) -> Result<(), StepFailure> {
-        let n = sys.dim();
+        // One copy per arm size, so every loop below has a constant trip
+        // count the compiler can unroll.
+        match sys.dim() {
+            9 => self.step_dim::<9, S>(sys, q, v, h, ws, q1, v1),
+            6 => self.step_dim::<6, S>(sys, q, v, h, ws, q1, v1),
+            3 => self.step_dim::<3, S>(sys, q, v, h, ws, q1, v1),
+            12 => self.step_dim::<12, S>(sys, q, v, h, ws, q1, v1),
+            n => self.step_n(n, sys, q, v, h, ws, q1, v1),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn step_dim<const N: usize, S: SecondOrderSystem>(
+        &self,
+        sys: &mut S,
+        q: &Vect,
+        v: &Vect,
+        h: f64,
+        ws: &mut Workspace,
+        q1: &mut Vect,
+        v1: &mut Vect,
+    ) -> Result<(), StepFailure> {
+        self.step_n(N, sys, q, v, h, ws, q1, v1)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn step_n<S: SecondOrderSystem>(
+        &self,
+        n: usize,
+        sys: &mut S,
+        q: &Vect,
+        v: &Vect,
+        h: f64,
+        ws: &mut Workspace,
+        q1: &mut Vect,
+        v1: &mut Vect,
+    ) -> Result<(), StepFailure> {
         let sg = h * self.gamma;
         let inv_h = 1.0 / h;
         sys.damping(&mut ws.ddiag);
@@ -481,6 +521,14 @@ pub const HYBRID_WINDOW: f64 = 0.05;
 /// driver's tolerance (its embedded estimate is of higher order and larger
 /// scale than ROS34PW2's, so the same number would over-resolve).
 pub const HYBRID_TOL_FACTOR: f64 = 5.0;
+/// Step controller exponent of the W6S4OS steps of [`Method::Hybrid`] (h ←
+/// h·0.9·err^(−1/k)), lower than the h⁴ its estimate scales with: while the
+/// steps grow after a jump the transient decays, so from one step to the
+/// next the estimate stays at 0.05–0.2 instead of growing like h⁴, and
+/// k = 4 grew the step by only ~1.6–1.9× per step. With k = 2, 15 % fewer
+/// evaluations at τ = 0.125 s (docs/arm-profile.md); k = 1.5 or 1 buy a
+/// little more at more rejected steps.
+pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
 
 impl Method {
     /// First step after an input change (s).
@@ -549,17 +597,21 @@ impl Integrator {
         self.since_jump = t;
     }
 
-    /// Whether the next step uses W6S4OS (else ROS34PW2), and its tolerance.
-    /// A flag, not a reference, so the step can borrow the tableau and the
-    /// workspace side by side without copying the tableau every step.
-    fn pick(&self) -> (bool, f64) {
+    /// Whether the next step uses W6S4OS (else ROS34PW2), its tolerance and
+    /// the step controller's exponent k (h ← h·0.9·err^(−1/k)). A flag, not a
+    /// reference, so the step can borrow the tableau and the workspace side
+    /// by side without copying the tableau every step.
+    fn pick(&self) -> (bool, f64, f64) {
+        let w6 = self.w6s4os.est_order as f64;
         match self.method {
-            Method::Ros34pw2 => (false, self.tolerance),
-            Method::W6s4os => (true, self.tolerance),
-            Method::Hybrid if self.since_jump < HYBRID_WINDOW => {
-                (true, self.tolerance * HYBRID_TOL_FACTOR)
-            }
-            Method::Hybrid => (false, self.tolerance),
+            Method::Ros34pw2 => (false, self.tolerance, self.ros34pw2.est_order as f64),
+            Method::W6s4os => (true, self.tolerance, w6),
+            Method::Hybrid if self.since_jump < HYBRID_WINDOW => (
+                true,
+                self.tolerance * HYBRID_TOL_FACTOR,
+                HYBRID_WINDOW_EXPONENT,
+            ),
+            Method::Hybrid => (false, self.tolerance, self.ros34pw2.est_order as f64),
         }
     }
 
@@ -620,9 +672,8 @@ impl Integrator {
             // Equal steps to the end of the interval; the tolerance avoids a sliver step.
             let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
             let h = rem / steps_left;
-            let (w6, tolerance) = self.pick();
+            let (w6, tolerance, exponent) = self.pick();
             let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
-            let est_order = method.est_order;
             let result = method.step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
@@ -640,7 +691,7 @@ impl Integrator {
             }
             let err = self.error_norm(sys.reference_mass(), n, tolerance);
             let fac = if err > 0.0 {
-                (0.9 * err.powf(-1.0 / est_order as f64)).clamp(0.2, 4.0)
+                (0.9 * err.powf(-1.0 / exponent)).clamp(0.2, 4.0)
             } else {
                 4.0
             };

@@ -14,7 +14,7 @@ pub const ZERO_MAT: Mat = [[0.0; MAX_DOF]; MAX_DOF];
 /// Cholesky factor L (lower, A = L Lᵀ) of the leading n×n block of `a`.
 /// Reads only the lower triangle of `a`. Stores 1/L_ii on the diagonal of `l`
 /// (the solves multiply instead of dividing). Fails if `a` is not positive definite.
-#[inline]
+#[inline(always)]
 pub fn cholesky(a: &Mat, n: usize, l: &mut Mat) -> Result<(), usize> {
     for j in 0..n {
         let mut d = a[j][j];
@@ -38,7 +38,7 @@ pub fn cholesky(a: &Mat, n: usize, l: &mut Mat) -> Result<(), usize> {
 }
 
 /// Solves (L Lᵀ) x = b in place, with `l` from [`cholesky`].
-#[inline]
+#[inline(always)]
 pub fn chol_solve(l: &Mat, n: usize, b: &mut Vect) {
     for i in 0..n {
         let mut s = b[i];
@@ -57,7 +57,7 @@ pub fn chol_solve(l: &Mat, n: usize, b: &mut Vect) {
 }
 
 /// y = A x for a full (both triangles filled) matrix.
-#[inline]
+#[inline(always)]
 pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
     for i in 0..n {
         let mut s = 0.0;
