@@ -529,6 +529,12 @@ pub const HYBRID_TOL_FACTOR: f64 = 5.0;
 /// evaluations at τ = 0.125 s (docs/arm-profile.md); k = 1.5 or 1 buy a
 /// little more at more rejected steps.
 pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
+/// Factor on the step size when ROS34PW2 takes over from W6S4OS at the end
+/// of the window: W6S4OS's last step (12.5–25 ms at τ ≤ 0.25 s) was rejected
+/// by ROS34PW2's estimate in almost every interval (err 1.1–5); starting it
+/// at about a third avoids that rejection (1–2 % fewer evaluations at every τ,
+/// docs/arm-profile.md).
+pub const HYBRID_HANDOVER_FACTOR: f64 = 0.35;
 
 impl Method {
     /// First step after an input change (s).
@@ -707,6 +713,10 @@ impl Integrator {
                 self.since_jump += h;
                 // Do not let the forced shortening at the interval end shrink the history.
                 self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
+                if w6 && self.method == Method::Hybrid && self.since_jump >= HYBRID_WINDOW {
+                    // ROS34PW2 takes over: W6S4OS's step is too long for it.
+                    self.h *= HYBRID_HANDOVER_FACTOR;
+                }
             } else {
                 self.stats.rejected += 1;
                 self.h = h * fac;
