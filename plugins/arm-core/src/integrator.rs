@@ -343,30 +343,14 @@ impl RosenbrockW {
         q1: &mut Vect,
         v1: &mut Vect,
     ) -> Result<(), StepFailure> {
-        // One copy per arm size, so every loop below has a constant trip
-        // count the compiler can unroll.
+        // One inlined copy per arm size, so every loop below has a constant
+        // trip count the compiler can unroll.
         match sys.dim() {
-            9 => self.step_dim::<9, S>(sys, q, v, h, ws, q1, v1),
-            6 => self.step_dim::<6, S>(sys, q, v, h, ws, q1, v1),
-            3 => self.step_dim::<3, S>(sys, q, v, h, ws, q1, v1),
-            12 => self.step_dim::<12, S>(sys, q, v, h, ws, q1, v1),
+            9 => self.step_n(9, sys, q, v, h, ws, q1, v1),
+            6 => self.step_n(6, sys, q, v, h, ws, q1, v1),
+            3 => self.step_n(3, sys, q, v, h, ws, q1, v1),
             n => self.step_n(n, sys, q, v, h, ws, q1, v1),
         }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn step_dim<const N: usize, S: SecondOrderSystem>(
-        &self,
-        sys: &mut S,
-        q: &Vect,
-        v: &Vect,
-        h: f64,
-        ws: &mut Workspace,
-        q1: &mut Vect,
-        v1: &mut Vect,
-    ) -> Result<(), StepFailure> {
-        self.step_n(N, sys, q, v, h, ws, q1, v1)
     }
 
     #[allow(clippy::too_many_arguments)]
