@@ -21,6 +21,10 @@ pub struct Arm {
     springs: Springs,
     integrator: Integrator,
     terms: Terms,
+    /// M, C q̇, G and V_g at the current (q, q̇), kept up to date by every
+    /// change of the state: the energy outputs read them, and the first
+    /// stage of the next step starts from them, so one evaluation serves both.
+    here: Terms,
     q: Vect,
     qd: Vect,
     t: f64,
@@ -36,6 +40,9 @@ struct ArmSystem<'a> {
     damping: f64,
     force: &'a Vect,
     terms: &'a mut Terms,
+    /// The state the step starts from and its terms (the first stage's
+    /// evaluation, already done).
+    start: (&'a Vect, &'a Vect, &'a Terms),
     /// Total mass of the arm (normalizes the integrator's error norm).
     mass_total: f64,
 }
@@ -47,15 +54,22 @@ impl SecondOrderSystem for ArmSystem<'_> {
 
     #[inline]
     fn eval(&mut self, q: &Vect, v: &Vect, mass: &mut Mat, rhs: &mut Vect) {
-        let t = &mut *self.terms;
-        self.dynamics.eval_into(
-            q,
-            v,
-            mass,
-            &mut t.coriolis,
-            &mut t.gravity,
-            &mut t.v_gravity,
-        );
+        let (q0, v0, here) = self.start;
+        let t: &Terms = if q[..self.n] == q0[..self.n] && v[..self.n] == v0[..self.n] {
+            *mass = here.mass;
+            here
+        } else {
+            let t = &mut *self.terms;
+            self.dynamics.eval_into(
+                q,
+                v,
+                mass,
+                &mut t.coriolis,
+                &mut t.gravity,
+                &mut t.v_gravity,
+            );
+            t
+        };
         for i in 0..self.n {
             rhs[i] = self.force[i]
                 - t.coriolis[i]
@@ -92,6 +106,7 @@ impl Arm {
             springs,
             integrator: Integrator::with_method(params.method, params.tolerance, params.max_step),
             terms: Terms::default(),
+            here: Terms::default(),
             q: [0.0; MAX_DOF],
             qd: [0.0; MAX_DOF],
             t: 0.0,
@@ -198,7 +213,7 @@ impl Arm {
     /// (what the plugin writes after every communication step).
     pub fn energies(&self) -> (f64, f64) {
         let (q, qd) = (self.q(), self.qdot());
-        let t = self.dynamics.terms(q, qd);
+        let t = &self.here;
         let mut kinetic = 0.0;
         for i in 0..q.len() {
             for j in 0..q.len() {
@@ -344,6 +359,7 @@ impl Arm {
             damping: self.params.damping,
             force: &self.force,
             terms: &mut self.terms,
+            start: (&self.q, &self.qd, &self.here),
             mass_total: self.params.mass * n as f64 / 3.0,
         };
         let t0 = self.t;
@@ -391,8 +407,16 @@ impl Arm {
         }
     }
 
+    /// Tips and the terms at the current state, after any change of it.
     fn update_tips(&mut self) {
         let n = self.dof();
         tip_positions(&self.params, &self.q[..n], &mut self.tips[..n]);
+        self.refresh_terms();
+    }
+
+    fn refresh_terms(&mut self) {
+        let n = self.dof();
+        self.dynamics
+            .eval(&self.q[..n], &self.qd[..n], &mut self.here);
     }
 }

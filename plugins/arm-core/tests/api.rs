@@ -257,3 +257,65 @@ fn restore_inside_the_method_window_is_exact() {
     assert_eq!(arm.tips(), b.tips());
     assert_ne!(arm.q(), c.q(), "the time since the input change matters");
 }
+
+/// Kinetic and potential energy evaluated from scratch at the arm's state.
+fn fresh_energies(arm: &Arm) -> (f64, f64) {
+    let (q, qd) = (arm.q(), arm.qdot());
+    let t = arm.dynamics().terms(q, qd);
+    let mut kinetic = 0.0;
+    for i in 0..q.len() {
+        for j in 0..q.len() {
+            kinetic += qd[i] * t.mass[i][j] * qd[j];
+        }
+    }
+    let p = arm.params();
+    // Off the walls the elastic energy is that of the linear springs.
+    assert!(q.iter().all(|&l| (p.l_min..=p.l_max).contains(&l)), "{q:?}");
+    let k = p.stiffness;
+    let elastic: f64 = q.iter().map(|&l| 0.5 * k * l * l).sum();
+    (0.5 * kinetic, t.v_gravity + elastic)
+}
+
+#[test]
+fn energies_follow_every_change_of_the_state() {
+    // The energy outputs read terms kept from the last change of the state
+    // (and the next step starts from them): they must never be stale.
+    for model in [Model::Integral, Model::Cog] {
+        let mut arm = Arm::new(ArmParams::for_model(model), model).unwrap();
+        assert_eq!(arm.energies(), fresh_energies(&arm), "{model:?} at rest");
+        let mut saved = None;
+        for k in 0..12 {
+            let p: Vec<f64> = (0..9)
+                .map(|i| 1e5 + 4e4 * ((k * 9 + i) % 7) as f64)
+                .collect();
+            arm.step(&p, 0.05).unwrap();
+            assert_eq!(
+                arm.energies(),
+                fresh_energies(&arm),
+                "{model:?} after step {k}"
+            );
+            if k == 4 {
+                saved = Some(arm.state_vec());
+            }
+        }
+        arm.set_state(saved.as_ref().unwrap()).unwrap();
+        assert_eq!(
+            arm.energies(),
+            fresh_energies(&arm),
+            "{model:?} after a restore"
+        );
+        let (q, qd) = (arm.q().to_vec(), vec![0.1; 9]);
+        arm.set_q_qdot(&q, &qd).unwrap();
+        assert_eq!(
+            arm.energies(),
+            fresh_energies(&arm),
+            "{model:?} after set_q_qdot"
+        );
+        arm.reset();
+        assert_eq!(
+            arm.energies(),
+            fresh_energies(&arm),
+            "{model:?} after reset"
+        );
+    }
+}
