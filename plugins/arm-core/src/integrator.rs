@@ -42,7 +42,7 @@
 //! it), which resolves the boundary layer without rejected steps. With the
 //! default tolerance 10⁻³ ROS34PW2 alone takes ~260 steps per simulated
 //! second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
-//! ~5·10⁻⁴, the hybrid below ~160 and ~55 (see `tests/accuracy.rs`,
+//! ~5·10⁻⁴, the hybrid below ~140 and ~55 (see `tests/accuracy.rs`,
 //! `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm
 //! (1 cm of PMA length, 0.1 m/s) was measured before: it spent most steps on the light directions' velocity
 //! transient after each jump, which hardly moves the tips, and held the
@@ -62,6 +62,10 @@
 //! hybrid takes 10–22 % fewer evaluations than ROS34PW2 alone at every τ and
 //! seed (cc-arm 1054 → 844 per simulated second at τ = 0.125 s, 187 → 164
 //! at τ = 4 s), every worst-node error staying under 10⁻³ where it was.
+//! Its W6S4OS steps grow with exponent [`HYBRID_WINDOW_EXPONENT`] (6.7
+//! instead of 8.6 steps in the first readout tenth, 844 → 719 evaluations
+//! per simulated second at τ = 0.125 s), and ROS34PW2 takes over at
+//! [`HYBRID_HANDOVER_FACTOR`] of W6S4OS's last step.
 //! Which tableau a step uses depends on the time since the last input
 //! change, so that time is part of the restorable state.
 //!
