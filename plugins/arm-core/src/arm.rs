@@ -209,8 +209,8 @@ impl Arm {
         self.energies().1
     }
 
-    /// Kinetic and potential energy from one evaluation of the dynamics
-    /// (what the plugin writes after every communication step).
+    /// Kinetic and potential energy from the terms kept at the current state
+    /// (no evaluation; what the plugin writes after every communication step).
     pub fn energies(&self) -> (f64, f64) {
         let (q, qd) = (self.q(), self.qdot());
         let t = &self.here;

@@ -63,9 +63,9 @@
 //! seed (cc-arm 1054 → 844 per simulated second at τ = 0.125 s, 187 → 164
 //! at τ = 4 s), every worst-node error staying under 10⁻³ where it was.
 //! Its W6S4OS steps grow with exponent [`HYBRID_WINDOW_EXPONENT`] (6.7
-//! instead of 8.6 steps in the first readout tenth, 844 → 719 evaluations
-//! per simulated second at τ = 0.125 s), and ROS34PW2 takes over at
-//! [`HYBRID_HANDOVER_FACTOR`] of W6S4OS's last step.
+//! instead of 8.6 steps in the first readout tenth), and ROS34PW2 takes
+//! over at [`HYBRID_HANDOVER_FACTOR`] of W6S4OS's last step: together 844 →
+//! 719 evaluations per simulated second at τ = 0.125 s.
 //! Which tableau a step uses depends on the time since the last input
 //! change, so that time is part of the restorable state.
 //!
@@ -347,12 +347,13 @@ impl RosenbrockW {
         q1: &mut Vect,
         v1: &mut Vect,
     ) -> Result<(), StepFailure> {
-        // One inlined copy per arm size, so every loop below has a constant
-        // trip count the compiler can unroll.
+        // One inlined copy per arm size (1–4 sections), so every loop below
+        // has a constant trip count the compiler can unroll.
         match sys.dim() {
             9 => self.step_n(9, sys, q, v, h, ws, q1, v1),
             6 => self.step_n(6, sys, q, v, h, ws, q1, v1),
             3 => self.step_n(3, sys, q, v, h, ws, q1, v1),
+            12 => self.step_n(12, sys, q, v, h, ws, q1, v1),
             n => self.step_n(n, sys, q, v, h, ws, q1, v1),
         }
     }
@@ -467,8 +468,9 @@ const V_SCALE: f64 = 0.1;
 /// First step after an input change (s) when ROS34PW2 takes it: resolves the
 /// fast transient (10⁻⁴ cost it rejected steps).
 pub const JUMP_STEP: f64 = 3e-5;
-/// First step after an input change (s) when W6S4OS takes it: 10⁻⁴ gives no
-/// more rejected steps than 3·10⁻⁵ and ~4 % fewer evaluations at τ = 0.125 s.
+/// First step after an input change (s) when W6S4OS takes it: 10⁻⁴ gave no
+/// more rejected steps than 3·10⁻⁵ and ~4 % fewer evaluations at τ = 0.125 s
+/// (measured with exponent 4; with exponent 2, 3·10⁻⁴ gave 2 % more).
 pub const JUMP_STEP_W6S4OS: f64 = 1e-4;
 /// Below this step the controller gives up (s).
 const MIN_STEP: f64 = 1e-9;
@@ -480,7 +482,10 @@ pub struct Stats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Evaluations of M, C q̇ and G (one per stage, accepted or not).
+    /// Evaluations of M, C q̇ and G, one per stage, accepted or not. (The arm
+    /// serves a communication step's first stage from the terms it keeps at
+    /// its state and evaluates once at the step's end instead, so through
+    /// the arm this is also the number of evaluations done.)
     pub evals: u64,
     /// Cholesky factorizations (of M at a stage or of the iteration matrix).
     pub factorizations: u64,
@@ -596,10 +601,10 @@ impl Integrator {
     /// reference, so the step can borrow the tableau and the workspace side
     /// by side without copying the tableau every step.
     fn pick(&self) -> (bool, f64, f64) {
-        let w6 = self.w6s4os.est_order as f64;
+        let w6_order = self.w6s4os.est_order as f64;
         match self.method {
             Method::Ros34pw2 => (false, self.tolerance, self.ros34pw2.est_order as f64),
-            Method::W6s4os => (true, self.tolerance, w6),
+            Method::W6s4os => (true, self.tolerance, w6_order),
             Method::Hybrid if self.since_jump < HYBRID_WINDOW => (
                 true,
                 self.tolerance * HYBRID_TOL_FACTOR,
