@@ -335,34 +335,13 @@ impl Default for Workspace {
 
 impl RosenbrockW {
     /// One step of size h from (q, v): writes the new state into (q1, v1) and
-    /// the local error estimate into `ws.err_q`, `ws.err_v`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step<S: SecondOrderSystem>(
-        &self,
-        sys: &mut S,
-        q: &Vect,
-        v: &Vect,
-        h: f64,
-        ws: &mut Workspace,
-        q1: &mut Vect,
-        v1: &mut Vect,
-    ) -> Result<(), StepFailure> {
-        // One inlined copy per arm size (1–4 sections), so every loop below
-        // has a constant trip count the compiler can unroll.
-        match sys.dim() {
-            9 => self.step_n(9, sys, q, v, h, ws, q1, v1),
-            6 => self.step_n(6, sys, q, v, h, ws, q1, v1),
-            3 => self.step_n(3, sys, q, v, h, ws, q1, v1),
-            12 => self.step_n(12, sys, q, v, h, ws, q1, v1),
-            n => self.step_n(n, sys, q, v, h, ws, q1, v1),
-        }
-    }
-
+    /// the local error estimate into `ws.err_q`, `ws.err_v`. `N` is the
+    /// system's dimension when the caller knows it (0: ask `sys`); with a
+    /// constant every loop below has a fixed trip count the compiler unrolls.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn step_n<S: SecondOrderSystem>(
+    pub fn step<const N: usize, S: SecondOrderSystem>(
         &self,
-        n: usize,
         sys: &mut S,
         q: &Vect,
         v: &Vect,
@@ -371,6 +350,8 @@ impl RosenbrockW {
         q1: &mut Vect,
         v1: &mut Vect,
     ) -> Result<(), StepFailure> {
+        let n = if N == 0 { sys.dim() } else { N };
+        debug_assert_eq!(n, sys.dim());
         let sg = h * self.gamma;
         let inv_h = 1.0 / h;
         sys.damping(&mut ws.ddiag);
@@ -673,7 +654,15 @@ impl Integrator {
             let h = rem / steps_left;
             let (w6, tolerance, exponent) = self.pick();
             let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
-            let result = method.step(sys, q, v, h, &mut self.ws, &mut q1, &mut v1);
+            // One inlined copy of the step per arm size (1–4 sections).
+            let ws = &mut self.ws;
+            let result = match n {
+                9 => method.step::<9, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+                6 => method.step::<6, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+                3 => method.step::<3, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+                12 => method.step::<12, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+                _ => method.step::<0, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+            };
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
             match result {
@@ -769,7 +758,7 @@ mod tests {
         q[1] = 0.1;
         let (mut q1, mut v1) = (q, v);
         for _ in 0..(2.0 / h).round() as usize {
-            rw.step(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+            rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
                 .unwrap();
             q = q1;
             v = v1;
@@ -815,7 +804,7 @@ mod tests {
         q[1] = 0.1;
         let v = [0.0; MAX_DOF];
         let (mut q1, mut v1) = (q, v);
-        rw.step(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+        rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
             .unwrap();
         (0..2)
             .map(|k| ws.err_q[k].powi(2) + ws.err_v[k].powi(2))
