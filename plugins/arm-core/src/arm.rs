@@ -135,7 +135,7 @@ impl Arm {
         self.t = 0.0;
         self.force = [0.0; MAX_DOF];
         self.integrator.reset();
-        self.update_tips();
+        self.after_state_change();
     }
 
     /// The parameters this arm was built with.
@@ -299,7 +299,7 @@ impl Arm {
         self.integrator.set_next_step(s[2 * n + 1]);
         self.force[..n].copy_from_slice(&s[2 * n + 2..3 * n + 2]);
         self.integrator.set_since_jump(s[3 * n + 2]);
-        self.update_tips();
+        self.after_state_change();
         Ok(())
     }
 
@@ -389,7 +389,7 @@ impl Arm {
         self.q = q;
         self.qd = qd;
         self.t = t0 + h;
-        self.update_tips();
+        self.after_state_change();
         Ok(())
     }
 
@@ -407,15 +407,11 @@ impl Arm {
         }
     }
 
-    /// Tips and the terms at the current state, after any change of it.
-    fn update_tips(&mut self) {
+    /// Tips and the kept terms at the current state: every change of the
+    /// state ends here.
+    fn after_state_change(&mut self) {
         let n = self.dof();
         tip_positions(&self.params, &self.q[..n], &mut self.tips[..n]);
-        self.refresh_terms();
-    }
-
-    fn refresh_terms(&mut self) {
-        let n = self.dof();
         self.dynamics
             .eval(&self.q[..n], &self.qd[..n], &mut self.here);
     }

@@ -582,10 +582,9 @@ impl Integrator {
     /// reference, so the step can borrow the tableau and the workspace side
     /// by side without copying the tableau every step.
     fn pick(&self) -> (bool, f64, f64) {
-        let w6_order = self.w6s4os.est_order as f64;
         match self.method {
             Method::Ros34pw2 => (false, self.tolerance, self.ros34pw2.est_order as f64),
-            Method::W6s4os => (true, self.tolerance, w6_order),
+            Method::W6s4os => (true, self.tolerance, self.w6s4os.est_order as f64),
             Method::Hybrid if self.since_jump < HYBRID_WINDOW => (
                 true,
                 self.tolerance * HYBRID_TOL_FACTOR,
@@ -695,7 +694,7 @@ impl Integrator {
                 self.since_jump += h;
                 // Do not let the forced shortening at the interval end shrink the history.
                 self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
-                if w6 && self.method == Method::Hybrid && self.since_jump >= HYBRID_WINDOW {
+                if w6 && !self.pick().0 {
                     // ROS34PW2 takes over: W6S4OS's step is too long for it.
                     self.h *= HYBRID_HANDOVER_FACTOR;
                 }
