@@ -212,16 +212,9 @@ impl Arm {
     /// Kinetic and potential energy from the terms kept at the current state
     /// (no evaluation; what the plugin writes after every communication step).
     pub fn energies(&self) -> (f64, f64) {
-        let (q, qd) = (self.q(), self.qdot());
         let t = &self.here;
-        let mut kinetic = 0.0;
-        for i in 0..q.len() {
-            for j in 0..q.len() {
-                kinetic += qd[i] * t.mass[i][j] * qd[j];
-            }
-        }
-        let elastic: f64 = q.iter().map(|&l| self.springs.energy(l)).sum();
-        (0.5 * kinetic, t.v_gravity + elastic)
+        let elastic: f64 = self.q().iter().map(|&l| self.springs.energy(l)).sum();
+        (t.kinetic_energy(self.qdot()), t.v_gravity + elastic)
     }
 
     /// Wall part of the potential energy (J): nonzero only outside [l_min, l_max].

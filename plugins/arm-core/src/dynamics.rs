@@ -54,6 +54,20 @@ pub struct Terms {
     pub v_gravity: f64,
 }
 
+impl Terms {
+    /// Kinetic energy ½ q̇ᵀ M q̇ (J) with the M of these terms; `qd` holds
+    /// the velocities of the coordinates M is evaluated for.
+    pub fn kinetic_energy(&self, qd: &[f64]) -> f64 {
+        let mut e = 0.0;
+        for (i, &vi) in qd.iter().enumerate() {
+            for (j, &vj) in qd.iter().enumerate() {
+                e += vi * self.mass[i][j] * vj;
+            }
+        }
+        0.5 * e
+    }
+}
+
 impl Default for Terms {
     fn default() -> Self {
         Self {
@@ -183,15 +197,7 @@ impl Dynamics {
 
     /// Kinetic energy ½ q̇ᵀ M(q) q̇ (J).
     pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
-        let t = self.terms(q, qd);
-        let n = self.dof();
-        let mut e = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                e += qd[i] * t.mass[i][j] * qd[j];
-            }
-        }
-        0.5 * e
+        self.terms(q, qd).kinetic_energy(&qd[..self.dof()])
     }
 
     /// A Z for the twist Z about z, column by column: the products and sums of

@@ -258,22 +258,14 @@ fn restore_inside_the_method_window_is_exact() {
     assert_ne!(arm.q(), c.q(), "the time since the input change matters");
 }
 
-/// Kinetic and potential energy evaluated from scratch at the arm's state.
+/// Kinetic and potential energy with the dynamics evaluated afresh at the
+/// arm's state (the springs' and walls' part depends on q alone).
 fn fresh_energies(arm: &Arm) -> (f64, f64) {
     let (q, qd) = (arm.q(), arm.qdot());
-    let t = arm.dynamics().terms(q, qd);
-    let mut kinetic = 0.0;
-    for i in 0..q.len() {
-        for j in 0..q.len() {
-            kinetic += qd[i] * t.mass[i][j] * qd[j];
-        }
-    }
-    let p = arm.params();
-    // Off the walls the elastic energy is that of the linear springs.
-    assert!(q.iter().all(|&l| (p.l_min..=p.l_max).contains(&l)), "{q:?}");
-    let k = p.stiffness;
-    let elastic: f64 = q.iter().map(|&l| 0.5 * k * l * l).sum();
-    (0.5 * kinetic, t.v_gravity + elastic)
+    let d = arm.dynamics();
+    let k = arm.params().stiffness;
+    let springs: f64 = q.iter().map(|&l| 0.5 * k * l * l).sum::<f64>() + arm.wall_energy();
+    (d.kinetic_energy(q, qd), d.terms(q, qd).v_gravity + springs)
 }
 
 #[test]
