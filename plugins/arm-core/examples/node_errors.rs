@@ -41,7 +41,11 @@ fn main() {
     );
     println!("sample (t after the jump)  tip x, y, z of each section …  worst");
     for s in 0..samples {
-        let mut line = format!("{:>2} ({:>6.3} s)  ", s + 1, (s + 1) as f64 * tau / samples as f64);
+        let mut line = format!(
+            "{:>2} ({:>6.3} s)  ",
+            s + 1,
+            (s + 1) as f64 * tau / samples as f64
+        );
         let mut worst: f64 = 0.0;
         for c in 0..coords {
             let j = s * coords + c;
