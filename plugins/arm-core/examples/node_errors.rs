@@ -7,6 +7,7 @@
 //! (defaults 4, 200, 3); `TOL` and `MAXSTEP` override the tolerance and the
 //! step cap. Results in docs/arm-profile.md.
 
+use physrc_arm::accuracy::node_errors;
 use physrc_arm::drive::run_paper_input;
 use physrc_arm::{Arm, ArmParams, Model};
 
@@ -33,30 +34,16 @@ fn main() {
     let mut reference = Arm::new(fine, model).expect("valid");
     let r = run_paper_input(&mut reference, 6.0, tau, steps, samples, seed).expect("no divergence");
     let coords = arm.dof();
-    let nodes = coords * samples;
-    let rows = x.len() / nodes;
+    let errors = node_errors(&x, &r, coords * samples);
     println!(
         "cc-arm, paper input A = 6 (seed {seed}), tau = {tau} s, {sim} s simulated, {:.0} evaluations/s",
         arm.stats().evals as f64 / sim
     );
     println!("sample (t after the jump)  tip x, y, z of each section …  worst");
-    for s in 0..samples {
-        let mut line = format!(
-            "{:>2} ({:>6.3} s)  ",
-            s + 1,
-            (s + 1) as f64 * tau / samples as f64
-        );
-        let mut worst: f64 = 0.0;
-        for c in 0..coords {
-            let j = s * coords + c;
-            let at = |v: &[f64], t: usize| v[t * nodes + j];
-            let mean = (0..rows).map(|t| at(&r, t)).sum::<f64>() / rows as f64;
-            let num: f64 = (0..rows).map(|t| (at(&x, t) - at(&r, t)).powi(2)).sum();
-            let den: f64 = (0..rows).map(|t| (at(&r, t) - mean).powi(2)).sum();
-            let e = (num / den).sqrt();
-            worst = worst.max(e);
-            line += &format!(" {e:.1e}");
-        }
-        println!("{line}  {worst:.2e}");
+    for (s, row) in errors.chunks(coords).enumerate() {
+        let t = (s + 1) as f64 * tau / samples as f64;
+        let cells: String = row.iter().map(|e| format!(" {e:.1e}")).collect();
+        let worst = row.iter().copied().fold(0.0, f64::max);
+        println!("{:>2} ({t:>6.3} s)  {cells}  {worst:.2e}", s + 1);
     }
 }

@@ -6,18 +6,26 @@
 /// Worst node of rms(x − x_ref) / std(x_ref); `x` and `reference` hold
 /// `nodes` values per sample, sample-major.
 pub fn worst_node_error(x: &[f64], reference: &[f64], nodes: usize) -> f64 {
+    node_errors(x, reference, nodes)
+        .into_iter()
+        .fold(0.0, f64::max)
+}
+
+/// rms(x − x_ref) / std(x_ref) of every node, in node order (the metric
+/// before the worst node is taken).
+pub fn node_errors(x: &[f64], reference: &[f64], nodes: usize) -> Vec<f64> {
     let k = x.len() / nodes;
     let at = |v: &[f64], t: usize, j: usize| v[t * nodes + j];
-    let mut worst: f64 = 0.0;
-    for j in 0..nodes {
-        let mean: f64 = (0..k).map(|t| at(reference, t, j)).sum::<f64>() / k as f64;
-        let num: f64 = (0..k)
-            .map(|t| (at(x, t, j) - at(reference, t, j)).powi(2))
-            .sum();
-        let den: f64 = (0..k).map(|t| (at(reference, t, j) - mean).powi(2)).sum();
-        worst = worst.max((num / den).sqrt());
-    }
-    worst
+    (0..nodes)
+        .map(|j| {
+            let mean: f64 = (0..k).map(|t| at(reference, t, j)).sum::<f64>() / k as f64;
+            let num: f64 = (0..k)
+                .map(|t| (at(x, t, j) - at(reference, t, j)).powi(2))
+                .sum();
+            let den: f64 = (0..k).map(|t| (at(reference, t, j) - mean).powi(2)).sum();
+            (num / den).sqrt()
+        })
+        .collect()
 }
 
 #[cfg(test)]
