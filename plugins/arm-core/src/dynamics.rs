@@ -103,7 +103,7 @@ struct FrameMotion {
 impl Moments {
     /// Adds a point of mass μ; `sigd` is σ̇ of the section.
     #[inline(always)]
-    fn add(&mut self, mu: f64, ap: &ArcPoint, sigd: &Vector3<f64>, fm: &FrameMotion) {
+    fn add(&mut self, mu: f64, ap: &ArcPoint, sigd: &Vector3<f64>, fm: Option<&FrameMotion>) {
         let p = ap.p;
         let j = &ap.jac;
         let (c0, c1, c2) = (
@@ -111,9 +111,18 @@ impl Moments {
             j.column(1).into_owned(),
             j.column(2).into_owned(),
         );
-        let pd = c0 * sigd.x + c1 * sigd.y + c2 * sigd.z;
-        let a =
-            fm.acc + fm.alpha.cross(&p) + fm.omega.cross(&(fm.omega.cross(&p) + pd * 2.0)) + ap.pdd;
+        // The first section's base frame does not move: its points
+        // accelerate by their own motion only (the sum below would add zeros).
+        let a = match fm {
+            Some(fm) => {
+                let pd = c0 * sigd.x + c1 * sigd.y + c2 * sigd.z;
+                fm.acc
+                    + fm.alpha.cross(&p)
+                    + fm.omega.cross(&(fm.omega.cross(&p) + pd * 2.0))
+                    + ap.pdd
+            }
+            None => ap.pdd,
+        };
         let f = a * mu;
         let mp = p * mu;
         self.m += mu;
@@ -295,6 +304,7 @@ impl Dynamics {
                 acc: wt * acc,
             };
             let g_l = wt * self.gvec;
+            let moving = (i > 0).then_some(&fm);
 
             let cog = cog_point(&sig, &sigd, &fam);
             let mut mo = Moments::default();
@@ -302,11 +312,11 @@ impl Dynamics {
                 Model::Integral => {
                     for g in 0..self.quad.n {
                         let ap = material_point(&sig, &sigd, self.quad.nodes[g]);
-                        mo.add(self.mass * self.quad.weights[g], &ap, &sigd, &fm);
+                        mo.add(self.mass * self.quad.weights[g], &ap, &sigd, moving);
                     }
                 }
                 Model::Cog => {
-                    mo.add(self.mass, &cog, &sigd, &fm);
+                    mo.add(self.mass, &cog, &sigd, moving);
                     // β scales the section's own (relative) inertia: an extra
                     // particle of mass (β−1)m at p̄ in a frame fixed to the base
                     // of the section, so M and C stay consistent (energy conserved).
