@@ -452,3 +452,43 @@ fn plot_reads_a_spreadsheet_csv_and_names_the_line_of_a_bad_cell() {
         out.stderr
     );
 }
+
+#[test]
+fn bench_repeats_each_timed_run_and_refuses_zero_repeats() {
+    let out = run_physrc([
+        "bench",
+        "cc-arm",
+        "--seconds",
+        "5",
+        "--no-accuracy",
+        "--repeat",
+        "2",
+    ]);
+    assert!(out.success(), "physrc bench failed: {out:?}");
+    assert!(
+        out.stdout.contains("fastest of 2 runs"),
+        "the header does not say how the time was taken:\n{}",
+        out.stdout
+    );
+    // One row per paper hold time, each with the fastest and the slowest factor.
+    let rows: Vec<Vec<&str>> = out
+        .stdout
+        .lines()
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .filter(|w| w.len() == 7 && w[0].parse::<f64>().is_ok())
+        .collect();
+    assert_eq!(rows.len(), 7, "expected 7 τ rows:\n{}", out.stdout);
+    for w in &rows {
+        let (fastest, slowest): (f64, f64) = (w[2].parse().unwrap(), w[3].parse().unwrap());
+        assert!(
+            fastest >= slowest && slowest > 0.0,
+            "τ = {}: fastest {fastest} below slowest {slowest}",
+            w[0]
+        );
+    }
+    let zero = run_physrc(["bench", "cc-arm", "--repeat", "0"]);
+    assert!(
+        !zero.success() && zero.stderr.contains("--repeat"),
+        "--repeat 0 was not refused by name: {zero:?}"
+    );
+}

@@ -34,6 +34,10 @@ pub struct Args {
     /// Skip the reference runs (no accuracy column; ~20× less time).
     #[arg(long)]
     no_accuracy: bool,
+    /// Timed runs per τ: the fastest is reported (the one least slowed by
+    /// whatever else shares the machine), the slowest beside it.
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
 }
 
 /// The paper's hold times and the sweep's trials per τ (6 amplitudes × 20).
@@ -146,12 +150,16 @@ pub fn run(args: Args) -> CliResult {
     if cores == 0 {
         bail!("--cores: must be at least 1, got 0");
     }
+    if args.repeat == 0 {
+        bail!("--repeat: must be at least 1, got 0");
+    }
     let search = SearchPath::standard(None);
     println!(
         "paper random input (A = 6, {SAMPLES} samples per τ), one core, {} simulated s per τ; \
-         × real time over wall time, and over this thread's CPU time (what counts on a shared machine); \
+         × real time over wall time, and over this thread's CPU time (what counts on a shared machine), \
+         fastest of {} runs, the slowest run's CPU-time factor beside it; \
          error: worst of the 90 tip nodes, rms(x − x_ref)/std(x_ref), reference at {REFERENCE_FACTOR:e}× the tolerance",
-        args.seconds
+        args.seconds, args.repeat
     );
     for model in &args.models {
         let component = search
@@ -170,8 +178,8 @@ pub fn run(args: Args) -> CliResult {
         };
         let per_sample = 9 + if counters { 2 } else { 0 };
         println!(
-            "{model:<10} {:>6} {:>12} {:>11} {:>9} {:>12} {:>12}",
-            "τ (s)", "× real time", "(CPU time)", "steps/s", "rhs evals/s", "worst error"
+            "{model:<10} {:>6} {:>12} {:>11} {:>9} {:>9} {:>12} {:>12}",
+            "τ (s)", "× real time", "(CPU time)", "(slowest)", "steps/s", "rhs evals/s", "worst error"
         );
         let mut projected = 0.0;
         for tau in TAUS {
@@ -191,10 +199,20 @@ pub fn run(args: Args) -> CliResult {
                     thread_cpu_seconds() - cpu,
                 ))
             };
-            let (data, wall, cpu) = run_with("")?;
+            let (data, mut wall, mut cpu) = run_with("")?;
+            let mut slowest = cpu;
+            for _ in 1..args.repeat {
+                let (again, w, c) = run_with("")?;
+                if again.nodes != data.nodes {
+                    bail!("{model} at τ = {tau}: a repeated run gave other results (not deterministic)");
+                }
+                (wall, cpu, slowest) = (wall.min(w), cpu.min(c), slowest.max(c));
+            }
             let rtf = simulated / wall;
             let rtf_cpu = simulated / cpu;
-            // Projected from CPU time (wall time where the platform has no thread clock).
+            let rtf_slowest = simulated / slowest;
+            // Projected from the fastest run's CPU time (wall time where the
+            // platform has no thread clock).
             let rate = if rtf_cpu.is_finite() { rtf_cpu } else { rtf };
             projected += TRIALS_PER_TAU * STEPS_PER_TRIAL * tau / rate;
             let last = data.nodes.ncols() - 1;
@@ -216,7 +234,7 @@ pub fn run(args: Args) -> CliResult {
                 _ => "n/a".into(),
             };
             println!(
-                "{:<10} {tau:>6} {rtf:>12.0} {rtf_cpu:>11.0} {steps_s:>9} {evals_s:>12} {error:>12}",
+                "{:<10} {tau:>6} {rtf:>12.0} {rtf_cpu:>11.0} {rtf_slowest:>9.0} {steps_s:>9} {evals_s:>12} {error:>12}",
                 ""
             );
         }
