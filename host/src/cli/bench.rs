@@ -179,7 +179,13 @@ pub fn run(args: Args) -> CliResult {
         let per_sample = 9 + if counters { 2 } else { 0 };
         println!(
             "{model:<10} {:>6} {:>12} {:>11} {:>9} {:>9} {:>12} {:>12}",
-            "τ (s)", "× real time", "(CPU time)", "(slowest)", "steps/s", "rhs evals/s", "worst error"
+            "τ (s)",
+            "× real time",
+            "(CPU time)",
+            "(slowest)",
+            "steps/s",
+            "rhs evals/s",
+            "worst error"
         );
         let mut projected = 0.0;
         for tau in TAUS {

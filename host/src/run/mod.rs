@@ -82,7 +82,7 @@ pub struct RunSummary {
 }
 
 /// One unit of work.
-#[derive(Clone)]
+#[derive(Clone, Debug, PartialEq)]
 struct Job {
     point: usize,
     trial: u32,
@@ -133,6 +133,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .filter(|j| !done.contains(&(points[j.point].label(), j.trial)))
         .collect();
     let skipped = in_shard - todo.len();
+    let todo = longest_first(todo, |p| {
+        let spec = &plans[p].spec;
+        spec.phases.total() as f64 * spec.timing.tau
+    });
 
     let interrupt = install_interrupt_flag();
     // Set when the run must stop for a reason of its own (a write error).
@@ -242,6 +246,17 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     })
 }
 
+/// The trials to run, those with the longest simulated time first (a stable
+/// sort: equal ones keep the grid order). With `--jobs` workers pulling from
+/// one queue, the last trials to start are then the short ones and the cores
+/// run out of work at about the same time, instead of one core finishing a
+/// long trial alone at the end.
+/// `simulated` gives a point's simulated seconds per trial.
+fn longest_first(mut todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
+    todo.sort_by(|a, b| simulated(b.point).total_cmp(&simulated(a.point)));
+    todo
+}
+
 /// Whether the dumps of `[dump]` cover this trial.
 pub fn wants_dump(point: &Point, trial: u32) -> bool {
     let dump = &point.spec.dump;
@@ -306,6 +321,29 @@ pub use crate::signals::describe_exit;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_queue_runs_the_longest_trials_first_and_keeps_grid_order_among_equals() {
+        let job = |point, trial| Job { point, trial };
+        // Points 0..4 with hold times 0.5, 4, 0.5, 1 s (5000 steps each).
+        let tau = [0.5, 4.0, 0.5, 1.0];
+        let todo: Vec<Job> = (0..4)
+            .flat_map(|p| (0..2).map(move |t| job(p, t)))
+            .collect();
+        let order = longest_first(todo, |p| 5000.0 * tau[p]);
+        let expect = [
+            (1, 0),
+            (1, 1),
+            (3, 0),
+            (3, 1),
+            (0, 0),
+            (0, 1),
+            (2, 0),
+            (2, 1),
+        ];
+        let got: Vec<(usize, u32)> = order.iter().map(|j| (j.point, j.trial)).collect();
+        assert_eq!(got, expect);
+    }
 
     #[test]
     fn shards_parse_and_refuse_nonsense() {
