@@ -121,3 +121,42 @@ fn rerun_resumes_and_skips_finished_trials() {
     run(&whole, &[]);
     assert_eq!(resumed, records(&whole.join("out")));
 }
+
+#[test]
+fn a_closed_stderr_neither_stops_nor_hangs_a_run() {
+    // `physrc run … 2>&1 | head -1`: the reader of the progress lines goes
+    // away; the run must still finish every trial and exit.
+    let dir = tempdir("sweep-closed-stderr");
+    let scenario = dir.join("sweep.toml");
+    std::fs::write(&scenario, sweep()).unwrap();
+    let (physrc, oracles) = common::build();
+    let mut child = std::process::Command::new(physrc)
+        .args([
+            OsStr::new("run"),
+            scenario.as_os_str(),
+            OsStr::new("--output"),
+        ])
+        .arg(dir.join("out"))
+        .args(["--jobs", "2"])
+        .env("PHYSRC_PLUGIN_PATH", oracles)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("physrc runs");
+    drop(child.stderr.take());
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("physrc run hung after its stderr was closed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    assert!(status.success(), "physrc run failed: {status}");
+    let got = records(&dir.join("out"));
+    assert_eq!(got.len(), 12);
+    assert!(got.iter().all(|r| r["status"] == "ok"));
+}

@@ -76,7 +76,7 @@ pub fn run_cmd(args: Args) -> CliResult {
         summary.output.display()
     );
     if summary.interrupted {
-        eprintln!(
+        crate::say!(
             "interrupted: {} trial(s) of this run are saved in {}; {} did not run. \
              Resume with the same command:\n  {}",
             summary.ran,
@@ -92,7 +92,7 @@ pub fn run_cmd(args: Args) -> CliResult {
         .filter(|r| r.status == TrialStatus::Failed)
         .count();
     if failed_total > 0 {
-        eprintln!("{failed_total} trial(s) failed; see the 'error' field of their records in trials.jsonl");
+        crate::say!("{failed_total} trial(s) failed; see the 'error' field of their records in trials.jsonl");
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)

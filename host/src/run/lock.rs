@@ -52,7 +52,7 @@ impl FolderLock {
             );
         }
         if !holder.is_empty() {
-            eprintln!(
+            crate::say!(
                 "note: took over the lock of {} left by {holder}, which is no longer running",
                 dir.display()
             );

@@ -133,21 +133,36 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .filter(|j| !done.contains(&(points[j.point].label(), j.trial)))
         .collect();
     let skipped = in_shard - todo.len();
-    let todo = longest_first(todo, |p| {
+    let size = |p: usize| {
         let spec = &plans[p].spec;
-        spec.phases.total() as f64 * spec.timing.tau
-    });
+        let intervals = spec.phases.total() as f64;
+        progress::Size {
+            intervals,
+            seconds: intervals * spec.timing.tau,
+        }
+    };
+    let todo = in_rounds(todo, |p| size(p).seconds);
 
     let interrupt = install_interrupt_flag();
     // Set when the run must stop for a reason of its own (a write error).
     let stop = AtomicBool::new(false);
-    let progress = progress::Progress::new(todo.len(), skipped, options.quiet);
+    let sizes: Vec<progress::Size> = todo.iter().map(|j| size(j.point)).collect();
+    let progress = progress::Progress::new(&sizes, skipped, options.quiet);
     let next = AtomicUsize::new(0);
     let in_flight = AtomicUsize::new(0);
     let workers_left = AtomicUsize::new(0);
     let shared = Mutex::new((&mut out, Vec::<TrialRecord>::new(), None::<anyhow::Error>));
     let jobs = options.jobs.max(1).min(todo.len().max(1));
     let worker = || {
+        // Counted down however the worker ends, a panic included, so the
+        // watcher below stops and the scope can end (and report the panic).
+        struct Leaving<'a>(&'a AtomicUsize);
+        impl Drop for Leaving<'_> {
+            fn drop(&mut self) {
+                self.0.fetch_sub(1, Ordering::SeqCst);
+            }
+        }
+        let _leaving = Leaving(&workers_left);
         loop {
             if interrupt.load(Ordering::SeqCst) || stop.load(Ordering::SeqCst) {
                 break;
@@ -155,6 +170,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             let i = next.fetch_add(1, Ordering::SeqCst);
             let Some(job) = todo.get(i) else { break };
             in_flight.fetch_add(1, Ordering::SeqCst);
+            let started = std::time::Instant::now();
             let point = &points[job.point];
             let result = if options.isolate || options.trial_timeout.is_some() {
                 isolated_trial(scenario, point, job.trial, &out_path, options.trial_timeout)
@@ -181,7 +197,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
                             ));
                         }
                     }
-                    progress.finished(&record);
+                    progress.finished(&record, size(job.point), started.elapsed().as_secs_f64());
                     records.push(*record);
                 }
                 JobResult::Interrupted => {
@@ -194,7 +210,6 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             }
             in_flight.fetch_sub(1, Ordering::SeqCst);
         }
-        workers_left.fetch_sub(1, Ordering::SeqCst);
     };
     std::thread::scope(|s| {
         workers_left.store(jobs, Ordering::SeqCst);
@@ -246,15 +261,35 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     })
 }
 
-/// The trials to run, those with the longest simulated time first (a stable
-/// sort: equal ones keep the grid order). With `--jobs` workers pulling from
-/// one queue, the last trials to start are then the short ones and the cores
-/// run out of work at about the same time, instead of one core finishing a
-/// long trial alone at the end.
-/// `simulated` gives a point's simulated seconds per trial.
-fn longest_first(mut todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
-    todo.sort_by(|a, b| simulated(b.point).total_cmp(&simulated(a.point)));
-    todo
+/// The order the trials run in: in rounds, each taking the next trial of
+/// every trial size (simulated seconds) in grid order, a round's trials from
+/// the longest to the shortest. With `--jobs` workers pulling from one
+/// queue the last trials are then short ones, so the cores run out of work
+/// together instead of one finishing a long trial alone; and every size is
+/// timed early, so the ETA knows what each costs (all longest first would
+/// time only the longest for a long while). `simulated` gives a point's
+/// simulated seconds per trial.
+fn in_rounds(todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
+    let mut seen: Vec<(f64, usize)> = Vec::new();
+    let mut keyed: Vec<(usize, f64, Job)> = todo
+        .into_iter()
+        .map(|j| {
+            let size = simulated(j.point);
+            let round = match seen.iter_mut().find(|(s, _)| *s == size) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n - 1
+                }
+                None => {
+                    seen.push((size, 1));
+                    0
+                }
+            };
+            (round, size, j)
+        })
+        .collect();
+    keyed.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    keyed.into_iter().map(|(_, _, j)| j).collect()
 }
 
 /// Whether the dumps of `[dump]` cover this trial.
@@ -278,7 +313,7 @@ pub fn run_in_process(
         if wants_dump(point, trial) {
             if let Some(data) = &outcome.data {
                 if let Err(e) = dump::write(out_path, &point.label(), trial, plan, data) {
-                    eprintln!(
+                    crate::say!(
                         "warning: cannot write the dump of trial {trial} at {}: {e}",
                         point.label()
                     );
@@ -323,25 +358,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_queue_runs_the_longest_trials_first_and_keeps_grid_order_among_equals() {
+    fn the_queue_runs_in_rounds_longest_first_ending_on_the_shortest() {
         let job = |point, trial| Job { point, trial };
-        // Points 0..4 with hold times 0.5, 4, 0.5, 1 s (5000 steps each).
+        // Points 0..4 with hold times 0.5, 4, 0.5, 1 s (5000 steps each), 2 trials.
         let tau = [0.5, 4.0, 0.5, 1.0];
         let todo: Vec<Job> = (0..4)
             .flat_map(|p| (0..2).map(move |t| job(p, t)))
             .collect();
-        let order = longest_first(todo, |p| 5000.0 * tau[p]);
+        let order = in_rounds(todo, |p| 5000.0 * tau[p]);
+        let got: Vec<(usize, u32)> = order.iter().map(|j| (j.point, j.trial)).collect();
+        // Round k holds the k-th trial of each size in grid order: sizes 4, 1,
+        // 0.5 s, where 0.5 s has four trials (points 0 and 2).
         let expect = [
             (1, 0),
-            (1, 1),
             (3, 0),
-            (3, 1),
             (0, 0),
+            (1, 1),
+            (3, 1),
             (0, 1),
             (2, 0),
             (2, 1),
         ];
-        let got: Vec<(usize, u32)> = order.iter().map(|j| (j.point, j.trial)).collect();
         assert_eq!(got, expect);
     }
 

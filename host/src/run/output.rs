@@ -56,7 +56,7 @@ impl OutputDir {
                     );
                 }
                 let moved = archive(path, &hash)?;
-                eprintln!(
+                crate::say!(
                     "--force: moved the results of '{name}' (hash {hash}) to {}",
                     moved.display()
                 );
@@ -197,7 +197,7 @@ fn repair_torn_tail(path: &Path) -> anyhow::Result<()> {
         file.write_all(b"\n")?;
     } else {
         file.set_len(start as u64)?;
-        eprintln!(
+        crate::say!(
             "note: dropped an incomplete last line of {} (left by a killed run)",
             path.display()
         );

@@ -56,7 +56,7 @@ pub fn serve(request: &Request) -> anyhow::Result<ExitCode> {
     let (scenario, point, plan) = match set_up(request) {
         Ok(set) => set,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            crate::say!("error: {e:#}");
             return Ok(ExitCode::from(WORKER_SETUP_FAILED));
         }
     };
