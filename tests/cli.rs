@@ -313,6 +313,25 @@ fn a_closed_stdout_ends_quietly_with_status_0() {
         assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{args:?}");
     }
 }
+#[test]
+fn an_error_with_stderr_closed_still_exits_with_the_error_status() {
+    use std::process::Stdio;
+    let mut child = physrc()
+        .args(["inspect", "no-such-plugin"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    // The error status of a failed command, not the 101 of a panic while
+    // printing the error.
+    assert!(
+        !status.success() && status.code() != Some(101),
+        "inspect of an unknown plugin with stderr closed: {status}"
+    );
+}
+
 /// The descriptor of `plugin` with `sets` applied, as `inspect --json` prints it.
 fn inspect_json(plugin: &str, sets: &[&str]) -> serde_json::Value {
     let mut args = vec!["inspect", plugin, "--json"];

@@ -51,7 +51,7 @@ fn export(args: ExportArgs) -> CliResult {
     let component = search.resolve(&args.component)?;
     let adapter = package::find_adapter(&search).map_err(|e| anyhow!(e))?;
     package::export(&component, &args.sets, v3, &adapter, &args.output).map_err(|e| anyhow!(e))?;
-    eprintln!(
+    crate::say!(
         "wrote {} (FMI {}.0 co-simulation, component '{}')",
         args.output.display(),
         args.fmi_version,

@@ -54,7 +54,7 @@ pub fn run(args: Args) -> CliResult {
     let out = &args.output;
     if out.exists() && !args.dirs.iter().any(|d| same(d, out)) {
         if out.join(crate::run::output::META).exists() {
-            eprintln!(
+            crate::say!(
                 "note: {} already holds an output folder; its records join the merge",
                 out.display()
             );
@@ -71,16 +71,16 @@ pub fn run(args: Args) -> CliResult {
     }
     let merged = merge::merge(&shards)?;
     for w in &merged.warnings {
-        eprintln!("warning: {w}");
+        crate::say!("warning: {w}");
     }
     if !merged.missing.is_empty() {
-        eprintln!("{} trial(s) of the grid are missing:", merged.missing.len());
+        crate::say!("{} trial(s) of the grid are missing:", merged.missing.len());
         if !args.quiet {
             for (label, trial) in merged.missing.iter().take(50) {
-                eprintln!("  {label} trial {trial}");
+                crate::say!("  {label} trial {trial}");
             }
             if merged.missing.len() > 50 {
-                eprintln!("  … and {} more", merged.missing.len() - 50);
+                crate::say!("  … and {} more", merged.missing.len() - 50);
             }
         }
         if args.strict {
@@ -101,7 +101,7 @@ pub fn run(args: Args) -> CliResult {
     );
     if !merged.missing.is_empty() || report.failed > 0 {
         if report.failed > 0 {
-            eprintln!(
+            crate::say!(
                 "{} trial(s) failed; see the 'error' field of their records in trials.jsonl",
                 report.failed
             );

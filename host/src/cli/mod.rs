@@ -118,7 +118,7 @@ fn dispatch() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            crate::say!("error: {e:#}");
             ExitCode::from(2)
         }
     }

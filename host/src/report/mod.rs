@@ -76,7 +76,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
         failed: table.failed(),
     };
     if verbose {
-        eprintln!(
+        crate::say!(
             "report: {} ({} trial(s) ok, {} failed; {} figure(s) in {}; {})",
             written.report.display(),
             written.ok,
