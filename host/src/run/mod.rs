@@ -82,7 +82,7 @@ pub struct RunSummary {
 }
 
 /// One unit of work.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone)]
 struct Job {
     point: usize,
     trial: u32,
@@ -147,12 +147,12 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     // Set when the run must stop for a reason of its own (a write error).
     let stop = AtomicBool::new(false);
     let sizes: Vec<progress::Size> = todo.iter().map(|j| size(j.point)).collect();
-    let progress = progress::Progress::new(&sizes, skipped, options.quiet);
+    let jobs = options.jobs.max(1).min(todo.len().max(1));
+    let progress = progress::Progress::new(&sizes, jobs, skipped, options.quiet);
     let next = AtomicUsize::new(0);
     let in_flight = AtomicUsize::new(0);
     let workers_left = AtomicUsize::new(0);
     let shared = Mutex::new((&mut out, Vec::<TrialRecord>::new(), None::<anyhow::Error>));
-    let jobs = options.jobs.max(1).min(todo.len().max(1));
     let worker = || {
         // Counted down however the worker ends, a panic included, so the
         // watcher below stops and the scope can end (and report the panic).

@@ -21,25 +21,27 @@ pub struct Size {
 /// fitted as a·intervals + b·seconds (least squares over the finished ones,
 /// a, b ≥ 0: a physical model pays per input change and per simulated second
 /// of hold, and short holds cost several times more per simulated second
-/// than long ones); the trials left are summed with it and divided by how
-/// many ran at once (the finished trials' summed time over the elapsed time).
+/// than long ones); the trials left are summed with it and divided by the
+/// number that run at once.
 #[derive(Clone, Debug, Default)]
 pub struct Estimate {
     /// Σ intervals and Σ seconds of the trials not finished.
     left: (f64, f64),
     /// Normal equations: Σ i², Σ i·s, Σ s², Σ i·t, Σ s·t.
     sums: [f64; 5],
-    took: f64,
     finished: usize,
+    at_once: f64,
 }
 
 impl Estimate {
-    pub fn new(sizes: &[Size]) -> Estimate {
+    /// `sizes`: the trials to run, `at_once` of them at a time.
+    pub fn new(sizes: &[Size], at_once: usize) -> Estimate {
         let left = sizes
             .iter()
             .fold((0.0, 0.0), |(i, s), z| (i + z.intervals, s + z.seconds));
         Estimate {
             left,
+            at_once: at_once.clamp(1, sizes.len().max(1)) as f64,
             ..Estimate::default()
         }
     }
@@ -54,7 +56,6 @@ impl Estimate {
         {
             self.sums[k] += v;
         }
-        self.took += took;
         self.finished += 1;
     }
 
@@ -75,16 +76,14 @@ impl Estimate {
         (if ii > 0.0 { (it / ii).max(0.0) } else { 0.0 }, 0.0)
     }
 
-    /// Seconds of wall time left, `elapsed` seconds into the run; `None`
-    /// before a trial finished.
-    pub fn eta(&self, elapsed: f64) -> Option<f64> {
-        if self.finished == 0 || elapsed <= 0.0 || self.took <= 0.0 {
+    /// Seconds of wall time left (the trials in flight counted whole);
+    /// `None` before a trial finished.
+    pub fn eta(&self) -> Option<f64> {
+        if self.finished == 0 {
             return None;
         }
         let (a, b) = self.coefficients();
-        let work = a * self.left.0 + b * self.left.1;
-        let at_once = (self.took / elapsed).max(1e-9);
-        Some(work / at_once)
+        Some((a * self.left.0 + b * self.left.1) / self.at_once)
     }
 }
 
@@ -118,8 +117,8 @@ struct State {
 }
 
 impl Progress {
-    /// `sizes`: the trials to run.
-    pub fn new(sizes: &[Size], skipped: usize, quiet: bool) -> Progress {
+    /// `sizes`: the trials to run, `jobs` of them at a time.
+    pub fn new(sizes: &[Size], jobs: usize, skipped: usize, quiet: bool) -> Progress {
         let total = sizes.len();
         if skipped > 0 && !quiet {
             crate::say!("resuming: {skipped} trial(s) already in the log, {total} to run");
@@ -156,7 +155,7 @@ impl Progress {
                 failed: 0,
                 started: now,
                 last_line: now,
-                estimate: Estimate::new(sizes),
+                estimate: Estimate::new(sizes, jobs),
             }),
             eta,
             quiet,
@@ -168,7 +167,7 @@ impl Progress {
         let mut s = self.state.lock().expect("progress lock");
         s.done += 1;
         s.estimate.finished(size, took);
-        let eta = s.estimate.eta(s.started.elapsed().as_secs_f64());
+        let eta = s.estimate.eta();
         *self.eta.lock().unwrap_or_else(|e| e.into_inner()) = eta.map(|e| (e, Instant::now()));
         if record.status == TrialStatus::Failed {
             s.failed += 1;
@@ -247,15 +246,14 @@ mod tests {
     fn the_eta_weighs_the_trials_left_by_their_fitted_cost() {
         let taus = [4.0, 1.0, 0.125, 4.0, 1.0, 0.125, 0.125, 0.125];
         let sizes: Vec<Size> = taus.iter().map(|&t| size(t)).collect();
-        let mut e = Estimate::new(&sizes);
-        assert_eq!(e.eta(1.0), None);
-        // The first three, run two at a time: elapsed = half their time.
+        let mut e = Estimate::new(&sizes, 2);
+        assert_eq!(e.eta(), None);
         let done: f64 = taus[..3].iter().map(|&t| cost(t)).sum();
         for &t in &taus[..3] {
             e.finished(size(t), cost(t));
         }
         let left: f64 = taus[3..].iter().map(|&t| cost(t)).sum();
-        let eta = e.eta(done / 2.0).unwrap();
+        let eta = e.eta().unwrap();
         assert!(
             (eta - left / 2.0).abs() < 1e-9,
             "eta {eta} against {}",
@@ -268,9 +266,9 @@ mod tests {
 
     #[test]
     fn one_trial_size_so_far_is_priced_per_interval() {
-        let mut e = Estimate::new(&[size(2.0), size(2.0), size(2.0)]);
+        let mut e = Estimate::new(&[size(2.0), size(2.0), size(2.0)], 1);
         e.finished(size(2.0), 3.0);
-        assert!((e.eta(3.0).unwrap() - 6.0).abs() < 1e-12);
+        assert!((e.eta().unwrap() - 6.0).abs() < 1e-12);
         assert_eq!(clock(3725.4), "1:02:05");
         assert_eq!(clock(65.0), "1:05");
     }
