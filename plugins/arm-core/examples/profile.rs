@@ -43,6 +43,8 @@ fn method(name: &str) -> Method {
         "ros34pw2" => Method::Ros34pw2,
         "w6s4os" => Method::W6s4os,
         "hybrid" => Method::Hybrid,
+        "lift34" => Method::LiftRos34pw2,
+        "lifthybrid" => Method::LiftHybrid,
         _ => panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os or hybrid)"),
     }
 }
@@ -73,6 +75,9 @@ fn main() {
         }
         if let Ok(m) = std::env::var("METHOD") {
             params.method = method(&m);
+        }
+        if let Some(t) = std::env::var("LMIN").ok().and_then(|s| s.parse().ok()) {
+            params.l_min = t;
         }
         if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
             params.max_step = t;

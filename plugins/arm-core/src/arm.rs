@@ -340,9 +340,11 @@ impl Arm {
             )));
         }
         let mut changed = false;
+        let mut df = [0.0; MAX_DOF];
         for i in 0..n {
             let f = actuation_force(&self.params, pressures[i]);
             changed |= f != self.force[i];
+            df[i] = f - self.force[i];
             self.force[i] = f;
         }
         let mut sys = ArmSystem {
@@ -359,7 +361,7 @@ impl Arm {
         let (mut q, mut qd) = (self.q, self.qd);
         let result = self
             .integrator
-            .advance(&mut sys, &mut q, &mut qd, h, changed);
+            .advance(&mut sys, &mut q, &mut qd, h, changed.then_some(&df));
         if let Err((failure, reached)) = result {
             let reason = match failure {
                 StepFailure::NonFinite => "state became non-finite",

@@ -73,6 +73,7 @@
 //! it changed) restores the run exactly; results do not depend on
 //! wall-clock or thread count.
 
+use crate::lift::Lift;
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
 
@@ -118,6 +119,10 @@ pub struct RosenbrockW {
     c: [[f64; MAX_STAGES]; MAX_STAGES],
     m: [f64; MAX_STAGES],
     e: [f64; MAX_STAGES],
+    /// Stage times as fractions of h (Y_i is the state at t + θ_i h): what
+    /// the method gives time as a component with derivative 1 and a zero
+    /// Jacobian column, which a W-method allows.
+    theta: [f64; MAX_STAGES],
     /// Power of h the error estimate scales with (embedded order + 1): the
     /// step controller's exponent is −1/`est_order`, except in the hybrid's
     /// window after a jump ([`HYBRID_WINDOW_EXPONENT`]).
@@ -165,8 +170,21 @@ impl RosenbrockW {
             c,
             m,
             e,
+            theta: [0.0; MAX_STAGES],
             est_order: 3,
         }
+        .with_stage_times()
+    }
+
+    /// Fills in θ from the transformed coefficients: u_i of the time
+    /// component is hγ(1 + Σ (c_ij/h) u_j), and θ_i h = Σ a_ij u_j.
+    fn with_stage_times(mut self) -> Self {
+        let mut u = [0.0; MAX_STAGES];
+        for i in 0..self.stages {
+            self.theta[i] = (0..i).map(|j| self.a[i][j] * u[j]).sum();
+            u[i] = self.gamma * (1.0 + (0..i).map(|j| self.c[i][j] * u[j]).sum::<f64>());
+        }
+        self
     }
 
     /// ROS34PW2 (Rang & Angermann 2005): order 3 (also as W-method), L-stable,
@@ -283,8 +301,10 @@ impl RosenbrockW {
             c,
             m,
             e,
+            theta: [0.0; MAX_STAGES],
             est_order: 4,
         }
+        .with_stage_times()
     }
 
     /// Number of stages (= evaluations of f per step).
@@ -338,6 +358,8 @@ impl RosenbrockW {
     /// the local error estimate into `ws.err_q`, `ws.err_v`. `N` is the
     /// system's dimension when the caller knows it (0: ask `sys`); with a
     /// constant every loop below has a fixed trip count the compiler unrolls.
+    /// With `lift = Some((x, s))` the step integrates the difference between
+    /// the system and the linear response x, s the time since its jump.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn step<const N: usize, S: SecondOrderSystem>(
@@ -349,6 +371,7 @@ impl RosenbrockW {
         ws: &mut Workspace,
         q1: &mut Vect,
         v1: &mut Vect,
+        lift: Option<(&Lift, f64)>,
     ) -> Result<(), StepFailure> {
         let n = if N == 0 { sys.dim() } else { N };
         debug_assert_eq!(n, sys.dim());
@@ -357,6 +380,11 @@ impl RosenbrockW {
         sys.damping(&mut ws.ddiag);
         sys.stiffness(q, &mut ws.kdiag);
 
+        // The lift at the step's start: (x, ẋ, ẍ)(s).
+        let (mut x0, mut xd0, mut xdd) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
+        if let Some((l, s0)) = lift {
+            l.at(s0, &mut x0, &mut xd0, &mut xdd);
+        }
         let mut g = [0.0; MAX_DOF];
         let mut yq = *q;
         let mut yv = *v;
@@ -385,17 +413,48 @@ impl RosenbrockW {
                 cholesky(&ws.mass_s, n, &mut ws.chol_w)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
+                if lift.is_some() {
+                    let mut mx = [0.0; MAX_DOF];
+                    mat_vec(&ws.mass_n, n, &xdd, &mut mx);
+                    for k in 0..n {
+                        mz[k] -= mx[k];
+                    }
+                }
             } else {
-                sys.eval(&yq, &yv, &mut ws.mass_s, &mut g);
+                if let Some((l, s0)) = lift {
+                    // The system's state at the stage: the difference's stage
+                    // state plus the lift's change since the step's start.
+                    let (mut x, mut xd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                    l.at(s0 + self.theta[i] * h, &mut x, &mut xd, &mut xdd);
+                    let (mut sq, mut sv) = (yq, yv);
+                    for k in 0..n {
+                        sq[k] += x[k] - x0[k];
+                        sv[k] += xd[k] - xd0[k];
+                    }
+                    sys.eval(&sq, &sv, &mut ws.mass_s, &mut g);
+                } else {
+                    sys.eval(&yq, &yv, &mut ws.mass_s, &mut g);
+                }
                 ws.evals += 1;
                 ws.factorizations += 1;
                 cholesky(&ws.mass_s, n, &mut ws.chol_s)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 chol_solve(&ws.chol_s, n, &mut g);
+                if lift.is_some() {
+                    for k in 0..n {
+                        g[k] -= xdd[k];
+                    }
+                }
                 mat_vec(&ws.mass_n, n, &g, &mut mz);
             }
-            // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts.
+            // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts
+            // (the difference's velocity is the stage's minus the lift's).
             let mut rq = yv;
+            if lift.is_some() {
+                for k in 0..n {
+                    rq[k] -= xd0[k];
+                }
+            }
             let mut cv = [0.0; MAX_DOF];
             for j in 0..i {
                 let cij = self.c[i][j] * inv_h;
@@ -419,6 +478,11 @@ impl RosenbrockW {
                 ws.uq[i][k] = sg * (rq[k] + rhs[k]);
             }
         }
+        // The lift's change over the step.
+        let (mut x1, mut xd1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        if let Some((l, s0)) = lift {
+            l.at(s0 + h, &mut x1, &mut xd1, &mut xdd);
+        }
         let mut finite = true;
         for k in 0..n {
             let (mut dq, mut dv, mut eq, mut ev) = (0.0, 0.0, 0.0, 0.0);
@@ -427,6 +491,10 @@ impl RosenbrockW {
                 dv += self.m[i] * ws.uv[i][k];
                 eq += self.e[i] * ws.uq[i][k];
                 ev += self.e[i] * ws.uv[i][k];
+            }
+            if lift.is_some() {
+                dq += x1[k] - x0[k];
+                dv += xd1[k] - xd0[k];
             }
             q1[k] = q[k] + dq;
             v1[k] = v[k] + dv;
@@ -487,6 +555,10 @@ pub enum Method {
     /// default: fewer evaluations at every hold time, see the module comment).
     #[default]
     Hybrid,
+    /// ROS34PW2 on the difference from the exact linear response to each jump.
+    LiftRos34pw2,
+    /// The hybrid on the difference from the exact linear response.
+    LiftHybrid,
 }
 
 /// Time after an input change that [`Method::Hybrid`] steps with W6S4OS (s).
@@ -516,8 +588,21 @@ impl Method {
         match self {
             Method::Ros34pw2 => JUMP_STEP,
             Method::W6s4os | Method::Hybrid => JUMP_STEP_W6S4OS,
+            Method::LiftRos34pw2 | Method::LiftHybrid => env_f64("LIFT_H0", 1e-3),
         }
     }
+
+    fn lifted(self) -> bool {
+        matches!(self, Method::LiftRos34pw2 | Method::LiftHybrid)
+    }
+}
+
+/// Experiment knob.
+pub fn env_f64(name: &str, default: f64) -> f64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
 }
 
 /// Adaptive step-size driver around [`RosenbrockW`].
@@ -532,6 +617,11 @@ pub struct Integrator {
     max_step: f64,
     h: f64,
     ws: Workspace,
+    /// The linear response to the last jump, while it is used.
+    lift: Option<Lift>,
+    lift_window: f64,
+    trace: bool,
+    knobs: [f64; 3],
     /// Step counters since construction or [`Self::reset`].
     pub stats: Stats,
 }
@@ -553,6 +643,14 @@ impl Integrator {
             max_step,
             h: method.jump_step(),
             ws: Workspace::default(),
+            lift: None,
+            lift_window: env_f64("LIFT_WINDOW", 1e9),
+            trace: std::env::var("TRACE").is_ok() && method.lifted(),
+            knobs: [
+                env_f64("W6_WINDOW", HYBRID_WINDOW),
+                env_f64("W6_TOLF", HYBRID_TOL_FACTOR),
+                env_f64("W6_EXP", HYBRID_WINDOW_EXPONENT),
+            ],
             stats: Stats::default(),
         }
     }
@@ -590,7 +688,14 @@ impl Integrator {
                 self.tolerance * HYBRID_TOL_FACTOR,
                 HYBRID_WINDOW_EXPONENT,
             ),
-            Method::Hybrid => (false, self.tolerance, self.ros34pw2.est_order as f64),
+            Method::LiftHybrid if self.since_jump < self.knobs[0] => (
+                true,
+                self.tolerance * self.knobs[1],
+                self.knobs[2],
+            ),
+            Method::Hybrid | Method::LiftHybrid | Method::LiftRos34pw2 => {
+                (false, self.tolerance, self.ros34pw2.est_order as f64)
+            }
         }
     }
 
@@ -599,6 +704,7 @@ impl Integrator {
     pub fn reset(&mut self) {
         self.h = self.method.jump_step();
         self.since_jump = 0.0;
+        self.lift = None;
         self.stats = Stats::default();
         self.ws.evals = 0;
         self.ws.factorizations = 0;
@@ -627,8 +733,8 @@ impl Integrator {
         (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
     }
 
-    /// Advances (q, v) by `duration`. `input_changed` says the forcing changed
-    /// at the start of this interval (so the step restarts small). On error
+    /// Advances (q, v) by `duration`. `jump` is the change of the forcing at
+    /// the start of this interval, if it changed (the step restarts small). On error
     /// (q, v) hold the last accepted state and the time reached is returned.
     pub fn advance<S: SecondOrderSystem>(
         &mut self,
@@ -636,12 +742,25 @@ impl Integrator {
         q: &mut Vect,
         v: &mut Vect,
         duration: f64,
-        input_changed: bool,
+        jump: Option<&Vect>,
     ) -> Result<(), (StepFailure, f64)> {
         let n = sys.dim();
-        if input_changed {
+        if let Some(df) = jump {
             self.h = self.h.min(self.method.jump_step());
             self.since_jump = 0.0;
+            self.lift = None;
+            if self.method.lifted() {
+                let (mut d, mut k) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                sys.damping(&mut d);
+                sys.stiffness(q, &mut k);
+                if d[..n].iter().all(|&x| x == d[0]) && k[..n].iter().all(|&x| x == k[0]) {
+                    let (mut mass, mut g) = (ZERO_MAT, [0.0; MAX_DOF]);
+                    sys.eval(q, v, &mut mass, &mut g);
+                    self.lift = Some(Lift::new(&mass, n, d[0], k[0], df));
+                } else {
+                    self.h = self.h.min(JUMP_STEP_W6S4OS);
+                }
+            }
         }
         let mut done = 0.0;
         let (mut q1, mut v1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
@@ -655,12 +774,23 @@ impl Integrator {
             let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
             // One inlined copy of the step per arm size (1–4 sections).
             let ws = &mut self.ws;
+            if self.since_jump >= self.lift_window {
+                self.lift = None;
+            }
+            if let Some(l) = &self.lift {
+                let mut k = [0.0; MAX_DOF];
+                sys.stiffness(q, &mut k);
+                if k[..n].iter().any(|&x| x != l.stiffness()) {
+                    self.lift = None;
+                }
+            }
+            let lift = self.lift.as_ref().map(|l| (l, self.since_jump));
             let result = match n {
-                9 => method.step::<9, S>(sys, q, v, h, ws, &mut q1, &mut v1),
-                6 => method.step::<6, S>(sys, q, v, h, ws, &mut q1, &mut v1),
-                3 => method.step::<3, S>(sys, q, v, h, ws, &mut q1, &mut v1),
-                12 => method.step::<12, S>(sys, q, v, h, ws, &mut q1, &mut v1),
-                _ => method.step::<0, S>(sys, q, v, h, ws, &mut q1, &mut v1),
+                9 => method.step::<9, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
+                6 => method.step::<6, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
+                3 => method.step::<3, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
+                12 => method.step::<12, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
+                _ => method.step::<0, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
             };
             self.stats.evals += std::mem::take(&mut self.ws.evals);
             self.stats.factorizations += std::mem::take(&mut self.ws.factorizations);
@@ -677,6 +807,9 @@ impl Integrator {
                 Err(e) => return Err((e, done)),
             }
             let err = self.error_norm(sys.reference_mass(), n, tolerance);
+            if self.trace {
+                eprintln!("TRACE s {:.5} h {:.2e} err {:.3} w6 {}", self.since_jump, h, err, w6);
+            }
             let fac = if err > 0.0 {
                 (0.9 * err.powf(-1.0 / exponent)).clamp(0.2, 4.0)
             } else {
@@ -757,7 +890,7 @@ mod tests {
         q[1] = 0.1;
         let (mut q1, mut v1) = (q, v);
         for _ in 0..(2.0 / h).round() as usize {
-            rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+            rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1, None)
                 .unwrap();
             q = q1;
             v = v1;
@@ -803,7 +936,7 @@ mod tests {
         q[1] = 0.1;
         let v = [0.0; MAX_DOF];
         let (mut q1, mut v1) = (q, v);
-        rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1)
+        rw.step::<0, _>(&mut sys, &q, &v, h, &mut ws, &mut q1, &mut v1, None)
             .unwrap();
         (0..2)
             .map(|k| ws.err_q[k].powi(2) + ws.err_v[k].powi(2))
@@ -848,7 +981,7 @@ mod tests {
         q[1] = 0.1;
         let mut int = Integrator::new(1e-4, 0.1);
         for _ in 0..20 {
-            int.advance(&mut sys, &mut q, &mut v, 0.1, false).unwrap();
+            int.advance(&mut sys, &mut q, &mut v, 0.1, None).unwrap();
         }
         let reference = run(1e-4, 1.0);
         assert!((q[0] - reference).abs() < 1e-4, "{} vs {reference}", q[0]);

@@ -22,6 +22,7 @@ pub mod error;
 pub mod forces;
 pub mod integrator;
 pub mod kinematics;
+pub mod lift;
 pub mod linalg;
 pub mod linearize;
 pub mod params;

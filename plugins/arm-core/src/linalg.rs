@@ -68,6 +68,60 @@ pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
     }
 }
 
+/// Eigen-decomposition of the leading n×n block of the symmetric `a` by
+/// cyclic Jacobi rotations: a = V diag(λ) Vᵀ with orthonormal columns of V.
+/// Deterministic (a fixed sweep order), so a restored run repeats it bit for bit.
+pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
+    let mut a = *a;
+    *vectors = ZERO_MAT;
+    for i in 0..n {
+        vectors[i][i] = 1.0;
+    }
+    let scale: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>().max(f64::MIN_POSITIVE);
+    for _sweep in 0..30 {
+        let mut off = 0.0;
+        for p in 0..n {
+            for q in p + 1..n {
+                off += a[p][q] * a[p][q];
+            }
+        }
+        if off <= 1e-32 * scale {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // Rotation in the (p, q) plane that zeroes a_pq (the smaller root of
+                // t² + 2θt − 1 = 0 keeps the rotation under 45°).
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (kp, kq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * kp - s * kq;
+                    a[k][q] = s * kp + c * kq;
+                }
+                for k in 0..n {
+                    let (pk, qk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * pk - s * qk;
+                    a[q][k] = s * pk + c * qk;
+                }
+                for k in 0..n {
+                    let (kp, kq) = (vectors[k][p], vectors[k][q]);
+                    vectors[k][p] = c * kp - s * kq;
+                    vectors[k][q] = s * kp + c * kq;
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        values[i] = a[i][i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +146,26 @@ mod tests {
         }
         a[2][2] = -1.0;
         assert_eq!(cholesky(&a, n, &mut l), Err(2));
+    }
+
+    #[test]
+    fn jacobi_eigen_reconstructs_the_matrix() {
+        let n = 9;
+        let mut a = ZERO_MAT;
+        for i in 0..n {
+            for j in 0..n {
+                a[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { (i * i) as f64 } else { 0.0 };
+            }
+        }
+        let (mut lam, mut v) = ([0.0; MAX_DOF], ZERO_MAT);
+        sym_eigen(&a, n, &mut lam, &mut v);
+        for i in 0..n {
+            for j in 0..n {
+                let r: f64 = (0..n).map(|k| v[i][k] * lam[k] * v[j][k]).sum();
+                assert!((r - a[i][j]).abs() < 1e-12, "({i}, {j}): {r} vs {}", a[i][j]);
+                let o: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
+                assert!((o - if i == j { 1.0 } else { 0.0 }).abs() < 1e-13);
+            }
+        }
     }
 }
