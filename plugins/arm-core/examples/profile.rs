@@ -7,8 +7,8 @@
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
 //! step cap (for trying settings; the first-tenth column uses the defaults),
-//! `SEED` the input stream's seed (default 7), `METHOD` the integrator
-//! (`hybrid`, the default, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
+//! `LMIN` moves the compression wall (l_min, m), `SEED` the input stream's seed (default 7), `METHOD` the integrator
+//! (`lifted`, the default, `hybrid`, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
@@ -43,9 +43,10 @@ fn method(name: &str) -> Method {
         "ros34pw2" => Method::Ros34pw2,
         "w6s4os" => Method::W6s4os,
         "hybrid" => Method::Hybrid,
-        "lift34" => Method::LiftRos34pw2,
-        "lifthybrid" => Method::LiftHybrid,
-        _ => panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os or hybrid)"),
+        "lifted" => Method::Lifted,
+        _ => {
+            panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os, hybrid or lifted)")
+        }
     }
 }
 

@@ -6,6 +6,7 @@ use crate::error::ArmError;
 use crate::forces::{actuation_force, Springs};
 use crate::integrator::{Integrator, SecondOrderSystem, Stats, StepFailure};
 use crate::kinematics::tip_positions;
+use crate::lift::Lift;
 use crate::linalg::{Mat, Vect};
 use crate::params::{ArmParams, Model, MAX_DOF};
 
@@ -158,13 +159,15 @@ impl Arm {
         self.params.dof()
     }
 
-    /// Length of the flat state vector (9N + 3): q (3N), q̇ (3N), t, the
+    /// Length of the flat state vector (15N + 4): q (3N), q̇ (3N), t, the
     /// integrator's next step size, the PMA forces held over the last step
-    /// (3N; the next step restarts small only if its forces differ) and the
+    /// (3N; the next step restarts small only if its forces differ), the
     /// time since the forces last changed (it selects the integrator's
-    /// method). Restoring it continues a run bit-identically.
+    /// method), and the linear response the steps follow: 1 if there is one
+    /// (else 0), the q at its jump (3N) and its force change (3N; zeros
+    /// without one). Restoring it continues a run bit-identically.
     pub fn state_len(&self) -> usize {
-        3 * self.dof() + 3
+        5 * self.dof() + 4
     }
 
     /// Accepted and rejected internal steps since construction or reset.
@@ -223,7 +226,8 @@ impl Arm {
     }
 
     /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N), time since F
-    /// changed] into `out` (length [`Self::state_len`]).
+    /// changed, lift flag, lift q₀ (3N), lift ΔF (3N)] into `out` (length
+    /// [`Self::state_len`]).
     pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
         let n = self.dof();
         if out.len() != self.state_len() {
@@ -239,6 +243,15 @@ impl Arm {
         out[2 * n + 1] = self.integrator.next_step();
         out[2 * n + 2..3 * n + 2].copy_from_slice(&self.force[..n]);
         out[3 * n + 2] = self.integrator.since_jump();
+        match self.integrator.lift() {
+            Some(lift) => {
+                let (q0, df) = lift.origin();
+                out[3 * n + 3] = 1.0;
+                out[3 * n + 4..4 * n + 4].copy_from_slice(&q0[..n]);
+                out[4 * n + 4..5 * n + 4].copy_from_slice(&df[..n]);
+            }
+            None => out[3 * n + 3..].fill(0.0),
+        }
         Ok(())
     }
 
@@ -284,6 +297,21 @@ impl Arm {
                 s[3 * n + 2]
             )));
         }
+        let lift = match s[3 * n + 3] {
+            0.0 => None,
+            1.0 => {
+                let q0 = &s[3 * n + 4..4 * n + 4];
+                self.check_range(q0)
+                    .map_err(|e| ArmError::InvalidInput(format!("lift origin: {e}")))?;
+                Some(self.lift_at(q0, &s[4 * n + 4..5 * n + 4]))
+            }
+            other => {
+                return Err(ArmError::InvalidInput(format!(
+                    "lift flag (state value {}) must be 0 or 1, got {other}",
+                    3 * n + 3
+                )))
+            }
+        };
         // Everything is valid: only now commit, so a refused snapshot leaves
         // the arm as it was (the header's promise for an ERROR).
         self.q[..n].copy_from_slice(&s[..n]);
@@ -292,8 +320,28 @@ impl Arm {
         self.integrator.set_next_step(s[2 * n + 1]);
         self.force[..n].copy_from_slice(&s[2 * n + 2..3 * n + 2]);
         self.integrator.set_since_jump(s[3 * n + 2]);
+        self.integrator.set_lift(lift);
         self.after_state_change();
         Ok(())
+    }
+
+    /// The linear response to the force change `df` at `q0`, as the
+    /// integrator builds it at a jump (M depends on q alone).
+    fn lift_at(&self, q0: &[f64], df: &[f64]) -> Lift {
+        let n = self.dof();
+        let mut terms = Terms::default();
+        self.dynamics.eval(q0, &[0.0; MAX_DOF][..n], &mut terms);
+        let (mut q, mut f) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        q[..n].copy_from_slice(q0);
+        f[..n].copy_from_slice(df);
+        Lift::new(
+            &terms.mass,
+            n,
+            self.params.damping,
+            self.params.stiffness,
+            &q,
+            &f,
+        )
     }
 
     /// Sets q and q̇ directly (t unchanged); for tests and initial conditions.

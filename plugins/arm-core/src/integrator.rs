@@ -73,7 +73,7 @@
 //! it changed) restores the run exactly; results do not depend on
 //! wall-clock or thread count.
 
-use crate::lift::Lift;
+use crate::lift::{Lift, LiftPath, PATH_POINTS};
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
 
@@ -106,7 +106,8 @@ pub enum StepFailure {
     StepTooSmall,
 }
 
-const MAX_STAGES: usize = 6;
+/// Most stages of a tableau here.
+pub const MAX_STAGES: usize = 6;
 
 /// Rosenbrock–W tableau in transformed form (Hairer & Wanner IV.7):
 /// (1/(hγ) − A) u_i = f(y + Σ a_ij u_j) + Σ (c_ij / h) u_j, y⁺ = y + Σ m_i u_i,
@@ -358,8 +359,9 @@ impl RosenbrockW {
     /// the local error estimate into `ws.err_q`, `ws.err_v`. `N` is the
     /// system's dimension when the caller knows it (0: ask `sys`); with a
     /// constant every loop below has a fixed trip count the compiler unrolls.
-    /// With `lift = Some((x, s))` the step integrates the difference between
-    /// the system and the linear response x, s the time since its jump.
+    /// With `lift = Some(x)` the step integrates the difference between the
+    /// system and the linear response x, given at the stage times and the
+    /// step's end (see "The lift" above).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn step<const N: usize, S: SecondOrderSystem>(
@@ -371,7 +373,7 @@ impl RosenbrockW {
         ws: &mut Workspace,
         q1: &mut Vect,
         v1: &mut Vect,
-        lift: Option<(&Lift, f64)>,
+        lift: Option<&LiftPath>,
     ) -> Result<(), StepFailure> {
         let n = if N == 0 { sys.dim() } else { N };
         debug_assert_eq!(n, sys.dim());
@@ -380,11 +382,6 @@ impl RosenbrockW {
         sys.damping(&mut ws.ddiag);
         sys.stiffness(q, &mut ws.kdiag);
 
-        // The lift at the step's start: (x, ẋ, ẍ)(s).
-        let (mut x0, mut xd0, mut xdd) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
-        if let Some((l, s0)) = lift {
-            l.at(s0, &mut x0, &mut xd0, &mut xdd);
-        }
         let mut g = [0.0; MAX_DOF];
         let mut yq = *q;
         let mut yv = *v;
@@ -413,23 +410,21 @@ impl RosenbrockW {
                 cholesky(&ws.mass_s, n, &mut ws.chol_w)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
-                if lift.is_some() {
+                if let Some(l) = lift {
                     let mut mx = [0.0; MAX_DOF];
-                    mat_vec(&ws.mass_n, n, &xdd, &mut mx);
+                    mat_vec(&ws.mass_n, n, &l.xdd[0], &mut mx);
                     for k in 0..n {
                         mz[k] -= mx[k];
                     }
                 }
             } else {
-                if let Some((l, s0)) = lift {
+                if let Some(l) = lift {
                     // The system's state at the stage: the difference's stage
                     // state plus the lift's change since the step's start.
-                    let (mut x, mut xd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-                    l.at(s0 + self.theta[i] * h, &mut x, &mut xd, &mut xdd);
                     let (mut sq, mut sv) = (yq, yv);
                     for k in 0..n {
-                        sq[k] += x[k] - x0[k];
-                        sv[k] += xd[k] - xd0[k];
+                        sq[k] += l.x[i][k] - l.x[0][k];
+                        sv[k] += l.xd[i][k] - l.xd[0][k];
                     }
                     sys.eval(&sq, &sv, &mut ws.mass_s, &mut g);
                 } else {
@@ -440,9 +435,9 @@ impl RosenbrockW {
                 cholesky(&ws.mass_s, n, &mut ws.chol_s)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 chol_solve(&ws.chol_s, n, &mut g);
-                if lift.is_some() {
+                if let Some(l) = lift {
                     for k in 0..n {
-                        g[k] -= xdd[k];
+                        g[k] -= l.xdd[i][k];
                     }
                 }
                 mat_vec(&ws.mass_n, n, &g, &mut mz);
@@ -450,9 +445,9 @@ impl RosenbrockW {
             // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts
             // (the difference's velocity is the stage's minus the lift's).
             let mut rq = yv;
-            if lift.is_some() {
+            if let Some(l) = lift {
                 for k in 0..n {
-                    rq[k] -= xd0[k];
+                    rq[k] -= l.xd[0][k];
                 }
             }
             let mut cv = [0.0; MAX_DOF];
@@ -478,11 +473,6 @@ impl RosenbrockW {
                 ws.uq[i][k] = sg * (rq[k] + rhs[k]);
             }
         }
-        // The lift's change over the step.
-        let (mut x1, mut xd1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        if let Some((l, s0)) = lift {
-            l.at(s0 + h, &mut x1, &mut xd1, &mut xdd);
-        }
         let mut finite = true;
         for k in 0..n {
             let (mut dq, mut dv, mut eq, mut ev) = (0.0, 0.0, 0.0, 0.0);
@@ -492,9 +482,11 @@ impl RosenbrockW {
                 eq += self.e[i] * ws.uq[i][k];
                 ev += self.e[i] * ws.uv[i][k];
             }
-            if lift.is_some() {
-                dq += x1[k] - x0[k];
-                dv += xd1[k] - xd0[k];
+            if let Some(l) = lift {
+                // Plus the lift's change over the step.
+                let end = self.stages;
+                dq += l.x[end][k] - l.x[0][k];
+                dv += l.xd[end][k] - l.xd[0][k];
             }
             q1[k] = q[k] + dq;
             v1[k] = v[k] + dv;
@@ -521,6 +513,12 @@ pub const JUMP_STEP: f64 = 3e-5;
 /// more rejected steps than 3·10⁻⁵ and ~4 % fewer evaluations at τ = 0.125 s
 /// (measured with exponent 4; with exponent 2, 3·10⁻⁴ gave 2 % more).
 pub const JUMP_STEP_W6S4OS: f64 = 1e-4;
+/// First step after an input change (s) for [`Method::Lifted`]: the lift
+/// carries the boundary layer, so the step need not resolve it. Measured at
+/// τ = 0.125 s over four input streams (docs/arm-profile.md): 2·10⁻³ 3 % more
+/// evaluations, 8·10⁻³ and 1.25·10⁻² 2–4 % fewer but the worst τ = 4 s error
+/// at 0.98 and 1.13·10⁻³.
+pub const JUMP_STEP_LIFTED: f64 = 4e-3;
 /// Below this step the controller gives up (s).
 const MIN_STEP: f64 = 1e-9;
 
@@ -552,13 +550,13 @@ pub enum Method {
     W6s4os,
     /// W6S4OS for the first [`HYBRID_WINDOW`] after each input change at
     /// [`HYBRID_TOL_FACTOR`] times the tolerance, ROS34PW2 after it (the
-    /// default: fewer evaluations at every hold time, see the module comment).
-    #[default]
+    /// default before the lift; kept for comparisons).
     Hybrid,
-    /// ROS34PW2 on the difference from the exact linear response to each jump.
-    LiftRos34pw2,
-    /// The hybrid on the difference from the exact linear response.
-    LiftHybrid,
+    /// The hybrid, with its W6S4OS steps taking the difference from the
+    /// exact linear response to the input change (the default: fewer
+    /// evaluations at every hold time, see "The lift" in the module comment).
+    #[default]
+    Lifted,
 }
 
 /// Time after an input change that [`Method::Hybrid`] steps with W6S4OS (s).
@@ -588,21 +586,14 @@ impl Method {
         match self {
             Method::Ros34pw2 => JUMP_STEP,
             Method::W6s4os | Method::Hybrid => JUMP_STEP_W6S4OS,
-            Method::LiftRos34pw2 | Method::LiftHybrid => env_f64("LIFT_H0", 1e-3),
+            Method::Lifted => JUMP_STEP_LIFTED,
         }
     }
 
+    /// Whether the steps after an input change follow its linear response.
     fn lifted(self) -> bool {
-        matches!(self, Method::LiftRos34pw2 | Method::LiftHybrid)
+        self == Method::Lifted
     }
-}
-
-/// Experiment knob.
-pub fn env_f64(name: &str, default: f64) -> f64 {
-    std::env::var(name)
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
 }
 
 /// Adaptive step-size driver around [`RosenbrockW`].
@@ -619,9 +610,7 @@ pub struct Integrator {
     ws: Workspace,
     /// The linear response to the last jump, while it is used.
     lift: Option<Lift>,
-    lift_window: f64,
-    trace: bool,
-    knobs: [f64; 3],
+    path: LiftPath,
     /// Step counters since construction or [`Self::reset`].
     pub stats: Stats,
 }
@@ -644,13 +633,7 @@ impl Integrator {
             h: method.jump_step(),
             ws: Workspace::default(),
             lift: None,
-            lift_window: env_f64("LIFT_WINDOW", 1e9),
-            trace: std::env::var("TRACE").is_ok() && method.lifted(),
-            knobs: [
-                env_f64("W6_WINDOW", HYBRID_WINDOW),
-                env_f64("W6_TOLF", HYBRID_TOL_FACTOR),
-                env_f64("W6_EXP", HYBRID_WINDOW_EXPONENT),
-            ],
+            path: LiftPath::default(),
             stats: Stats::default(),
         }
     }
@@ -675,6 +658,16 @@ impl Integrator {
         self.since_jump = t;
     }
 
+    /// The linear response the steps follow, if any (part of the restorable state).
+    pub fn lift(&self) -> Option<&Lift> {
+        self.lift.as_ref()
+    }
+
+    /// Sets the linear response the steps follow (checkpoint restore).
+    pub fn set_lift(&mut self, lift: Option<Lift>) {
+        self.lift = lift;
+    }
+
     /// Whether the next step uses W6S4OS (else ROS34PW2), its tolerance and
     /// the step controller's exponent k (h ← h·0.9·err^(−1/k)). A flag, not a
     /// reference, so the step can borrow the tableau and the workspace side
@@ -683,17 +676,12 @@ impl Integrator {
         match self.method {
             Method::Ros34pw2 => (false, self.tolerance, self.ros34pw2.est_order as f64),
             Method::W6s4os => (true, self.tolerance, self.w6s4os.est_order as f64),
-            Method::Hybrid if self.since_jump < HYBRID_WINDOW => (
+            Method::Hybrid | Method::Lifted if self.since_jump < HYBRID_WINDOW => (
                 true,
                 self.tolerance * HYBRID_TOL_FACTOR,
                 HYBRID_WINDOW_EXPONENT,
             ),
-            Method::LiftHybrid if self.since_jump < self.knobs[0] => (
-                true,
-                self.tolerance * self.knobs[1],
-                self.knobs[2],
-            ),
-            Method::Hybrid | Method::LiftHybrid | Method::LiftRos34pw2 => {
+            Method::Hybrid | Method::Lifted => {
                 (false, self.tolerance, self.ros34pw2.est_order as f64)
             }
         }
@@ -756,7 +744,7 @@ impl Integrator {
                 if d[..n].iter().all(|&x| x == d[0]) && k[..n].iter().all(|&x| x == k[0]) {
                     let (mut mass, mut g) = (ZERO_MAT, [0.0; MAX_DOF]);
                     sys.eval(q, v, &mut mass, &mut g);
-                    self.lift = Some(Lift::new(&mass, n, d[0], k[0], df));
+                    self.lift = Some(Lift::new(&mass, n, d[0], k[0], q, df));
                 } else {
                     self.h = self.h.min(JUMP_STEP_W6S4OS);
                 }
@@ -774,17 +762,26 @@ impl Integrator {
             let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
             // One inlined copy of the step per arm size (1–4 sections).
             let ws = &mut self.ws;
-            if self.since_jump >= self.lift_window {
-                self.lift = None;
-            }
             if let Some(l) = &self.lift {
+                // The lift ends with the window, or when a PMA meets a wall
+                // (the response assumes k·I; measured: with it kept through
+                // wall contact, τ = 0.5 s seed 7 went from 2.7 to 5.3·10⁻³).
+                // Either is exact: the state is always the system's own.
                 let mut k = [0.0; MAX_DOF];
                 sys.stiffness(q, &mut k);
-                if k[..n].iter().any(|&x| x != l.stiffness()) {
+                if self.since_jump >= HYBRID_WINDOW || k[..n].iter().any(|&x| x != l.stiffness()) {
                     self.lift = None;
                 }
             }
-            let lift = self.lift.as_ref().map(|l| (l, self.since_jump));
+            let lift = match &mut self.lift {
+                Some(l) => {
+                    let mut theta = [1.0; PATH_POINTS];
+                    theta[..method.stages].copy_from_slice(&method.theta[..method.stages]);
+                    l.path(self.since_jump, h, &theta[..=method.stages], &mut self.path);
+                    Some(&self.path)
+                }
+                None => None,
+            };
             let result = match n {
                 9 => method.step::<9, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
                 6 => method.step::<6, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
@@ -807,9 +804,6 @@ impl Integrator {
                 Err(e) => return Err((e, done)),
             }
             let err = self.error_norm(sys.reference_mass(), n, tolerance);
-            if self.trace {
-                eprintln!("TRACE s {:.5} h {:.2e} err {:.3} w6 {}", self.since_jump, h, err, w6);
-            }
             let fac = if err > 0.0 {
                 (0.9 * err.powf(-1.0 / exponent)).clamp(0.2, 4.0)
             } else {
@@ -986,5 +980,74 @@ mod tests {
         let reference = run(1e-4, 1.0);
         assert!((q[0] - reference).abs() < 1e-4, "{} vs {reference}", q[0]);
         assert!(int.stats.accepted > 10);
+    }
+
+    /// M q̈ = F − d q̇ − k q with a constant, coupled M whose two modes
+    /// (5 g and 50 g) are overdamped: the part of the arm the lift is for.
+    struct Overdamped {
+        force: f64,
+    }
+
+    impl SecondOrderSystem for Overdamped {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn eval(&mut self, q: &Vect, v: &Vect, m: &mut Mat, g: &mut Vect) {
+            // Φ diag(0.005, 0.05) Φᵀ with Φ a rotation by 0.6 rad.
+            let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+            m[0][0] = 0.005 * c * c + 0.05 * s * s;
+            m[0][1] = (0.005 - 0.05) * c * s;
+            m[1][0] = m[0][1];
+            m[1][1] = 0.005 * s * s + 0.05 * c * c;
+            for i in 0..2 {
+                g[i] = [self.force, -0.5 * self.force][i] - 100.0 * v[i] - 1550.0 * q[i];
+            }
+        }
+        fn damping(&self, out: &mut Vect) {
+            out[..2].fill(100.0);
+        }
+        fn stiffness(&self, _q: &Vect, out: &mut Vect) {
+            out[..2].fill(1550.0);
+        }
+    }
+
+    /// From rest, a force jump on a linear overdamped system is all linear
+    /// response: the lifted method follows it to round-off in a few long
+    /// steps, where the hybrid needs many and is still off.
+    #[test]
+    fn the_lift_makes_a_linear_jump_exact() {
+        let force = 20.0;
+        let mut df = [0.0; MAX_DOF];
+        df[0] = force;
+        df[1] = -0.5 * force;
+        let run = |method: Method, tolerance: f64| {
+            let mut sys = Overdamped { force };
+            let (mut q, mut v) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+            let mut int = Integrator::with_method(method, tolerance, 0.03);
+            int.advance(&mut sys, &mut q, &mut v, 0.02, Some(&df))
+                .unwrap();
+            (q, int.stats)
+        };
+        let (exact, _) = run(Method::Ros34pw2, 1e-10);
+        let (lifted, lifted_stats) = run(Method::Lifted, 1e-3);
+        let (hybrid, hybrid_stats) = run(Method::Hybrid, 1e-3);
+        let off = |q: Vect| (0..2).map(|i| (q[i] - exact[i]).abs()).fold(0.0, f64::max);
+        assert!(
+            exact[0].abs() > 1e-3,
+            "the jump moves the system: {exact:?}"
+        );
+        assert!(off(lifted) < 1e-11, "lifted: {:e} off", off(lifted));
+        assert!(
+            off(hybrid) > 100.0 * off(lifted),
+            "hybrid {:e}, lifted {:e}",
+            off(hybrid),
+            off(lifted)
+        );
+        assert!(
+            lifted_stats.accepted <= 4 && hybrid_stats.accepted > 2 * lifted_stats.accepted,
+            "steps: lifted {}, hybrid {}",
+            lifted_stats.accepted,
+            hybrid_stats.accepted
+        );
     }
 }

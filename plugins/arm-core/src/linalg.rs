@@ -77,7 +77,10 @@ pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
     for i in 0..n {
         vectors[i][i] = 1.0;
     }
-    let scale: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>().max(f64::MIN_POSITIVE);
+    let scale: f64 = (0..n)
+        .map(|i| a[i][i] * a[i][i])
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
     for _sweep in 0..30 {
         let mut off = 0.0;
         for p in 0..n {
@@ -162,7 +165,11 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 let r: f64 = (0..n).map(|k| v[i][k] * lam[k] * v[j][k]).sum();
-                assert!((r - a[i][j]).abs() < 1e-12, "({i}, {j}): {r} vs {}", a[i][j]);
+                assert!(
+                    (r - a[i][j]).abs() < 1e-12,
+                    "({i}, {j}): {r} vs {}",
+                    a[i][j]
+                );
                 let o: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
                 assert!((o - if i == j { 1.0 } else { 0.0 }).abs() < 1e-13);
             }

@@ -189,7 +189,8 @@ fn divergence_is_an_error_not_a_panic() {
 }
 
 /// A snapshot refused for one of its last fields (a negative held force, a
-/// negative time since the last input change) leaves the arm exactly as it
+/// negative time since the last input change, a lift flag neither 0 nor 1,
+/// a lift origin far outside the PMA range) leaves the arm exactly as it
 /// was: everything is validated before anything is committed. (The arm once
 /// copied q and q̇ before checking the forces.)
 #[test]
@@ -200,13 +201,17 @@ fn a_refused_snapshot_changes_nothing() {
         moved.step(&p, 0.0125).unwrap();
     }
     let good = moved.state_vec();
-    for (from_end, message) in [
-        (2, "held PMA force"),
-        (1, "time since the last input change"),
+    // [q (9), q̇ (9), t, h, F (9), time since F changed, lift flag, lift q₀ (9), lift ΔF (9)]
+    for (changes, message) in [
+        (&[(28, -1.0)][..], "held PMA force"),
+        (&[(29, -1.0)], "time since the last input change"),
+        (&[(30, 0.5)], "lift flag"),
+        (&[(30, 1.0), (31, 1.0)], "lift origin"),
     ] {
         let mut bad = good.clone();
-        let i = bad.len() - from_end;
-        bad[i] = -1.0;
+        for &(index, value) in changes {
+            bad[index] = value;
+        }
         let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
         let before = arm.state_vec();
         assert_ne!(before[..9], bad[..9], "the bad snapshot has other q");
@@ -223,8 +228,10 @@ fn a_refused_snapshot_changes_nothing() {
 }
 
 /// The default method switches from W6S4OS to ROS34PW2 a fixed time after an
-/// input change, so that time is part of the state: a snapshot taken inside
-/// the window continues bit-identically across the switch.
+/// input change, and until then steps the difference from the linear
+/// response to the change, so that time and the response are part of the
+/// state: a snapshot taken inside the window continues bit-identically
+/// across the switch.
 #[test]
 fn restore_inside_the_method_window_is_exact() {
     let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
@@ -236,26 +243,34 @@ fn restore_inside_the_method_window_is_exact() {
     arm.step(&p2, 0.0125).unwrap();
     arm.step(&p2, 0.0125).unwrap();
     let snap = arm.state_vec();
-    let since = snap[snap.len() - 1];
+    let since = snap[29];
     assert!(
         since > 0.0 && since < physrc_arm::integrator::HYBRID_WINDOW,
         "snapshot inside the window: {since}"
     );
+    assert_eq!(snap[30], 1.0, "the linear response is in use");
     let mut b = Arm::new(ArmParams::default(), Model::Integral).unwrap();
     b.set_state(&snap).unwrap();
-    // The same snapshot with the window restarted: steps differently.
+    // The same snapshot with the window restarted, or without the response:
+    // both step differently.
     let mut restarted = snap.clone();
-    *restarted.last_mut().unwrap() = 0.0;
+    restarted[29] = 0.0;
     let mut c = Arm::new(ArmParams::default(), Model::Integral).unwrap();
     c.set_state(&restarted).unwrap();
+    let mut unlifted = snap.clone();
+    unlifted[30..].fill(0.0);
+    let mut d = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    d.set_state(&unlifted).unwrap();
     for _ in 0..10 {
         arm.step(&p2, 0.0125).unwrap();
         b.step(&p2, 0.0125).unwrap();
         c.step(&p2, 0.0125).unwrap();
+        d.step(&p2, 0.0125).unwrap();
     }
     assert_eq!(arm.state_vec(), b.state_vec());
     assert_eq!(arm.tips(), b.tips());
     assert_ne!(arm.q(), c.q(), "the time since the input change matters");
+    assert_ne!(arm.q(), d.q(), "the linear response matters");
 }
 
 /// Kinetic and potential energy with the dynamics evaluated afresh at the
