@@ -62,7 +62,7 @@ impl Mode {
 
     /// η and η̇ from the two exponentials e^{r_f s}, e^{r_s s}.
     #[inline(always)]
-    fn from_exps(&self, ef: f64, es: f64) -> (f64, f64) {
+    fn response(&self, ef: f64, es: f64) -> (f64, f64) {
         let resp = 1.0 + (self.r_slow * ef - self.r_fast * es) * self.inv_diff;
         (
             self.p_over_k * resp,
@@ -84,7 +84,7 @@ impl Mode {
     /// η(s) and η̇(s) (the path's arithmetic at one time).
     #[cfg(test)]
     fn at(&self, s: f64) -> (f64, f64) {
-        self.from_exps(self.fast_exp(s), (self.r_slow * s).exp())
+        self.response(self.fast_exp(s), (self.r_slow * s).exp())
     }
 }
 
@@ -231,7 +231,7 @@ impl Lift {
             let (ef0, es0) = (md.fast_exp(s0), (md.r_slow * s0).exp());
             for j in 0..points {
                 let (e, ed) =
-                    md.from_exps(ef0 * self.factors.fast[i][j], es0 * self.factors.slow[i][j]);
+                    md.response(ef0 * self.factors.fast[i][j], es0 * self.factors.slow[i][j]);
                 eta[j][i] = e;
                 etad[j][i] = ed;
                 etadd[j][i] = (md.p - self.damping * ed - self.stiffness * e) * md.inv_m;

@@ -68,60 +68,40 @@ pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
     }
 }
 
-/// Eigen-decomposition of the leading n×n block of the symmetric `a` by
-/// cyclic Jacobi rotations: a = V diag(λ) Vᵀ with orthonormal columns of V.
-/// Deterministic (a fixed sweep order), so a restored run repeats it bit for bit.
+/// Eigen-decomposition of the leading n×n block of the symmetric `a`:
+/// a = V diag(λ) Vᵀ with orthonormal columns of V. Householder
+/// tridiagonalization and implicit QR (nalgebra), on a fixed-size matrix for
+/// the arm's sizes: about a fifth of the work of cyclic Jacobi at n = 9, and
+/// deterministic, so a restored run repeats it bit for bit.
 pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
-    let mut a = *a;
-    *vectors = ZERO_MAT;
-    for i in 0..n {
-        vectors[i][i] = 1.0;
-    }
-    let scale: f64 = (0..n)
-        .map(|i| a[i][i] * a[i][i])
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE);
-    for _sweep in 0..30 {
-        let mut off = 0.0;
-        for p in 0..n {
-            for q in p + 1..n {
-                off += a[p][q] * a[p][q];
+    // nalgebra's decomposition needs a concrete size: one copy per arm size.
+    macro_rules! fixed {
+        ($n:literal) => {{
+            let m = nalgebra::SMatrix::<f64, $n, $n>::from_fn(|i, j| a[i][j]);
+            let e = nalgebra::SymmetricEigen::new(m);
+            for i in 0..$n {
+                values[i] = e.eigenvalues[i];
+                for j in 0..$n {
+                    vectors[i][j] = e.eigenvectors[(i, j)];
+                }
             }
-        }
-        if off <= 1e-32 * scale {
-            break;
-        }
-        for p in 0..n {
-            for q in p + 1..n {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                // Rotation in the (p, q) plane that zeroes a_pq (the smaller root of
-                // t² + 2θt − 1 = 0 keeps the rotation under 45°).
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (kp, kq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * kp - s * kq;
-                    a[k][q] = s * kp + c * kq;
-                }
-                for k in 0..n {
-                    let (pk, qk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * pk - s * qk;
-                    a[q][k] = s * pk + c * qk;
-                }
-                for k in 0..n {
-                    let (kp, kq) = (vectors[k][p], vectors[k][q]);
-                    vectors[k][p] = c * kp - s * kq;
-                    vectors[k][q] = s * kp + c * kq;
+        }};
+    }
+    match n {
+        9 => fixed!(9),
+        6 => fixed!(6),
+        3 => fixed!(3),
+        12 => fixed!(12),
+        _ => {
+            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]);
+            let e = nalgebra::SymmetricEigen::new(m);
+            for i in 0..n {
+                values[i] = e.eigenvalues[i];
+                for j in 0..n {
+                    vectors[i][j] = e.eigenvectors[(i, j)];
                 }
             }
         }
-    }
-    for i in 0..n {
-        values[i] = a[i][i];
     }
 }
 
