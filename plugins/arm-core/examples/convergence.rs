@@ -36,13 +36,15 @@ fn main() {
         ("wall moved to -0.05 m", -0.05),
     ] {
         let reference = run(1e-8, Method::Ros34pw2, l_min);
-        let check = run(1e-7, Method::Hybrid, l_min);
-        println!(
-            "{wall}: hybrid at 1e-7 against the reference {:.3e}",
-            worst_node_error(&check, &reference, 90)
-        );
+        for method in [Method::Lifted, Method::Hybrid] {
+            let check = run(1e-7, method, l_min);
+            println!(
+                "{wall}: {method:?} at 1e-7 against the reference {:.3e}",
+                worst_node_error(&check, &reference, 90)
+            );
+        }
         for tolerance in [1e-3, 3e-4, 1e-4, 3e-5] {
-            for method in [Method::Hybrid, Method::Ros34pw2] {
+            for method in [Method::Lifted, Method::Hybrid, Method::Ros34pw2] {
                 let x = run(tolerance, method, l_min);
                 println!(
                     "  tolerance {tolerance:e}, {method:?}: {:.3e}",

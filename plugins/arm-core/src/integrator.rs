@@ -49,7 +49,7 @@
 //! bending directions too loosely (5·10⁻³ worst-node error at τ = 0.5 s).
 //!
 //! # Two tableaus: W6S4OS after a jump, ROS34PW2 in the hold
-//! The default [`Method::Hybrid`] steps the first [`HYBRID_WINDOW`] (50 ms)
+//! [`Method::Hybrid`] (and [`Method::Lifted`], the default, built on it) steps the first [`HYBRID_WINDOW`] (50 ms)
 //! after each input change with **W6S4OS** (Rahunanthan & Stanescu 2010: 6
 //! stages, order 4 for any A, L-stable; the embedded W-order-3 estimate is
 //! our own, see [`RosenbrockW::w6s4os`]) at [`HYBRID_TOL_FACTOR`] (5×) the
@@ -69,9 +69,37 @@
 //! Which tableau a step uses depends on the time since the last input
 //! change, so that time is part of the restorable state.
 //!
-//! Restoring (q, q̇, the next step size, the held input and the time since
-//! it changed) restores the run exactly; results do not depend on
-//! wall-clock or thread count.
+//! # The lift: the linear response to a jump, exactly
+//! Even with the nonlinearity frozen (M constant, no Coriolis, constant
+//! gravity: a linear system whose Jacobian the stages have exactly), W6S4OS
+//! took as many steps after a jump as on the full arm: the steps were
+//! spent following the spring-and-damper transient through the method's
+//! rational stability function, where the light, overdamped directions of
+//! M have hλ between 1 and 10³. The default [`Method::Lifted`] therefore
+//! splits the state after each jump as y = x(s) + z, with x the exact
+//! response of M₀ ẍ + d ẋ + k x = ΔF (M₀ = M at the jump, x(0) = ẋ(0) = 0,
+//! s the time since the jump; see [`crate::lift`]) on the overdamped
+//! modes of M₀, and steps z' = f(x + z) − x'. The W-method sees the stage
+//! times through θ (the stage times a W-method gives a time component with
+//! a zero Jacobian column, so its order holds), and the step adds the
+//! lift's change over the step to its result, so the state kept between
+//! steps is always the arm's own and dropping the lift is exact. It is
+//! dropped when the W6S4OS window ends (kept for the whole hold it cost more
+//! time than it saved at τ ≥ 1 s) and when a PMA meets a wall (the response
+//! assumes k·I); with a PMA in a wall at the jump there is none. The first
+//! step after a jump is then [`JUMP_STEP_LIFTED`] instead of 10⁻⁴ s: what
+//! limits it now is the Coriolis force of the light directions' fast
+//! velocity change (with the Coriolis term removed, the first step's error
+//! estimate fell ~7×), which the lift, being linear, does not carry.
+//! Measured on the paper input over four streams (docs/arm-profile.md):
+//! 30 % fewer evaluations at τ = 0.125 s, 22 % at 0.25 s, 17 % at 0.5 s,
+//! 14 % at 1 s and 5 % at 4 s, with worst-node errors within the spread of
+//! the hybrid's. A jump costs one 9×9 symmetric eigen-decomposition.
+//!
+//! Restoring (q, q̇, the next step size, the held input, the time since it
+//! changed and the lift's origin: q and the force change at its jump)
+//! restores the run exactly; results do not depend on wall-clock or thread
+//! count.
 
 use crate::lift::{Lift, LiftPath, PATH_POINTS};
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
@@ -964,6 +992,30 @@ mod tests {
         let rw = RosenbrockW::ros34pw2();
         assert!((rw.m[3] - 1.0).abs() < 1e-12, "{:?}", rw.m);
         assert!(rw.e.iter().any(|&x| x.abs() > 1e-3));
+        // The stage times from the transformed form are the row sums of the
+        // published α: 0, α₂₁, α₃₁ + α₃₂, α₄₃.
+        let alpha = [
+            0.0,
+            0.871_733_043_016_918,
+            0.844_570_600_153_694_2 - 0.112_990_642_364_841_8,
+            1.0,
+        ];
+        for i in 0..4 {
+            assert!(
+                (rw.theta[i] - alpha[i]).abs() < 1e-14,
+                "stage {i}: {:?}",
+                rw.theta
+            );
+        }
+        // W6S4OS is given in transformed form only: its stage times (0, 0.145,
+        // 0.382, 0.637, 0.756, 0.927) lie in the step, in order.
+        let w6 = RosenbrockW::w6s4os();
+        assert!(w6.theta[0] == 0.0 && w6.theta[5] < 1.0, "{:?}", w6.theta);
+        assert!(
+            w6.theta[..6].windows(2).all(|p| p[0] < p[1]),
+            "{:?}",
+            w6.theta
+        );
     }
 
     #[test]
