@@ -117,6 +117,8 @@ impl Default for LiftPath {
 /// not, so most steps need two exponentials per mode instead of ~14.
 #[derive(Clone, Debug)]
 struct Factors {
+    /// The step length's bits and the number of points (which names the
+    /// tableau: 7 for W6S4OS, 5 for ROS34PW2).
     key: (u64, usize),
     fast: [[f64; PATH_POINTS]; MAX_DOF],
     slow: [[f64; PATH_POINTS]; MAX_DOF],

@@ -74,17 +74,20 @@ pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
 /// the arm's sizes: about a fifth of the work of cyclic Jacobi at n = 9, and
 /// deterministic, so a restored run repeats it bit for bit.
 pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
+    let mut write = |value: &dyn Fn(usize) -> f64, vector: &dyn Fn(usize, usize) -> f64| {
+        for i in 0..n {
+            values[i] = value(i);
+            for j in 0..n {
+                vectors[i][j] = vector(i, j);
+            }
+        }
+    };
     // nalgebra's decomposition needs a concrete size: one copy per arm size.
     macro_rules! fixed {
         ($n:literal) => {{
             let m = nalgebra::SMatrix::<f64, $n, $n>::from_fn(|i, j| a[i][j]);
             let e = nalgebra::SymmetricEigen::new(m);
-            for i in 0..$n {
-                values[i] = e.eigenvalues[i];
-                for j in 0..$n {
-                    vectors[i][j] = e.eigenvectors[(i, j)];
-                }
-            }
+            write(&|i| e.eigenvalues[i], &|i, j| e.eigenvectors[(i, j)]);
         }};
     }
     match n {
@@ -93,14 +96,8 @@ pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
         3 => fixed!(3),
         12 => fixed!(12),
         _ => {
-            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]);
-            let e = nalgebra::SymmetricEigen::new(m);
-            for i in 0..n {
-                values[i] = e.eigenvalues[i];
-                for j in 0..n {
-                    vectors[i][j] = e.eigenvectors[(i, j)];
-                }
-            }
+            let e = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]));
+            write(&|i| e.eigenvalues[i], &|i, j| e.eigenvectors[(i, j)]);
         }
     }
 }
@@ -109,15 +106,21 @@ pub fn sym_eigen(a: &Mat, n: usize, values: &mut Vect, vectors: &mut Mat) {
 mod tests {
     use super::*;
 
-    #[test]
-    fn cholesky_solves_spd_system_and_rejects_indefinite() {
-        let n = 5;
+    /// A Hilbert-like symmetric matrix plus `diag(i)` on the diagonal.
+    fn test_matrix(n: usize, diag: impl Fn(usize) -> f64) -> Mat {
         let mut a = ZERO_MAT;
         for i in 0..n {
             for j in 0..n {
-                a[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { 1.0 } else { 0.0 };
+                a[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { diag(i) } else { 0.0 };
             }
         }
+        a
+    }
+
+    #[test]
+    fn cholesky_solves_spd_system_and_rejects_indefinite() {
+        let n = 5;
+        let mut a = test_matrix(n, |_| 1.0);
         let mut l = ZERO_MAT;
         cholesky(&a, n, &mut l).unwrap();
         let x: Vect = std::array::from_fn(|i| (i as f64).sin());
@@ -132,26 +135,23 @@ mod tests {
     }
 
     #[test]
-    fn jacobi_eigen_reconstructs_the_matrix() {
-        let n = 9;
-        let mut a = ZERO_MAT;
-        for i in 0..n {
-            for j in 0..n {
-                a[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { (i * i) as f64 } else { 0.0 };
-            }
-        }
-        let (mut lam, mut v) = ([0.0; MAX_DOF], ZERO_MAT);
-        sym_eigen(&a, n, &mut lam, &mut v);
-        for i in 0..n {
-            for j in 0..n {
-                let r: f64 = (0..n).map(|k| v[i][k] * lam[k] * v[j][k]).sum();
-                assert!(
-                    (r - a[i][j]).abs() < 1e-12,
-                    "({i}, {j}): {r} vs {}",
-                    a[i][j]
-                );
-                let o: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
-                assert!((o - if i == j { 1.0 } else { 0.0 }).abs() < 1e-13);
+    fn sym_eigen_reconstructs_the_matrix() {
+        // Every fixed size and the general fallback (5).
+        for n in [3, 5, 6, 9, 12] {
+            let a = test_matrix(n, |i| (i * i) as f64);
+            let (mut lam, mut v) = ([0.0; MAX_DOF], ZERO_MAT);
+            sym_eigen(&a, n, &mut lam, &mut v);
+            for i in 0..n {
+                for j in 0..n {
+                    let r: f64 = (0..n).map(|k| v[i][k] * lam[k] * v[j][k]).sum();
+                    assert!(
+                        (r - a[i][j]).abs() < 1e-12,
+                        "n {n} ({i}, {j}): {r} vs {}",
+                        a[i][j]
+                    );
+                    let o: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
+                    assert!((o - if i == j { 1.0 } else { 0.0 }).abs() < 1e-13, "n {n}");
+                }
             }
         }
     }
