@@ -7,12 +7,13 @@
 //! `cargo run --release -p physrc-arm --example profile [seconds] [cc|cog] [tau…]`;
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
 //! step cap (for trying settings; the first-tenth column uses the defaults),
-//! `LMIN` moves the compression wall (l_min, m), `SEED` the input stream's seed (default 7), `METHOD` the integrator
+//! `LMIN` moves the compression wall (l_min, m), `DAMPING` sets d, `AMP` the
+//! input amplitude (default 6), `NODES=q` reads the PMA lengths instead of the tips, `SEED` the input stream's seed (default 7), `METHOD` the integrator
 //! (`lifted`, the default, `hybrid`, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
-use physrc_arm::drive::{run_paper_input, PaperInput};
+use physrc_arm::drive::{run_paper_input_reading, PaperInput};
 use physrc_arm::integrator::Method;
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
@@ -50,6 +51,15 @@ fn method(name: &str) -> Method {
     }
 }
 
+/// The paper input at `AMP` (default 6) read through `NODES` (`tips`, the
+/// default, or `q`, the PMA lengths), 10 samples per τ.
+fn run(arm: &mut Arm, tau: f64, steps: usize, seed: u64) -> Vec<f64> {
+    let amplitude = std::env::var("AMP").ok().and_then(|s| s.parse().ok()).unwrap_or(6.0);
+    let q_nodes = std::env::var("NODES").is_ok_and(|s| s == "q");
+    let read: fn(&Arm) -> &[f64] = if q_nodes { Arm::q } else { Arm::tips };
+    run_paper_input_reading(arm, amplitude, tau, steps, 10, seed, read).expect("no divergence")
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let sim: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100.0);
@@ -66,7 +76,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(7);
     println!(
-        "{model:?}, paper input A = 6 (seed {seed}), 10 samples per tau, {sim} s simulated per tau"
+        "{model:?}, paper input (AMP, NODES and DAMPING in the environment; seed {seed}), 10 samples per tau, {sim} s simulated per tau"
     );
     println!("tau      steps/s  rejected/s  evals/s  factor./s  steps/interval  (in 1st tenth)  worst-node err  x real time");
     for tau in taus {
@@ -79,6 +89,9 @@ fn main() {
         }
         if let Some(t) = std::env::var("LMIN").ok().and_then(|s| s.parse().ok()) {
             params.l_min = t;
+        }
+        if let Some(d) = std::env::var("DAMPING").ok().and_then(|s| s.parse().ok()) {
+            params.damping = d;
         }
         if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
             params.max_step = t;
@@ -93,10 +106,10 @@ fn main() {
         let steps = (sim / tau).round() as usize;
         let mut arm = Arm::new(params, model).expect("valid");
         let t0 = Instant::now();
-        let x = run_paper_input(&mut arm, 6.0, tau, steps, 10, seed).expect("no divergence");
+        let x = run(&mut arm, tau, steps, seed);
         let wall = t0.elapsed().as_secs_f64();
         let mut reference = Arm::new(fine, model).expect("valid");
-        let r = run_paper_input(&mut reference, 6.0, tau, steps, 10, seed).expect("no divergence");
+        let r = run(&mut reference, tau, steps, seed);
         let s = arm.stats();
         let per = |c: u64| c as f64 / sim;
         println!(

@@ -53,6 +53,20 @@ pub fn run_paper_input(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, ArmError> {
+    run_paper_input_reading(arm, amplitude, tau, steps, samples, seed, |a| a.tips())
+}
+
+/// [`run_paper_input`] with other nodes: `read` gives the 3N values sampled
+/// (e.g. `|a| a.q()` for the PMA lengths).
+pub fn run_paper_input_reading(
+    arm: &mut Arm,
+    amplitude: f64,
+    tau: f64,
+    steps: usize,
+    samples: usize,
+    seed: u64,
+    read: impl Fn(&Arm) -> &[f64],
+) -> Result<Vec<f64>, ArmError> {
     let n = arm.dof();
     let mut input = PaperInput::new(amplitude, seed, arm.params().p_deadzone);
     let mut p = vec![0.0; n];
@@ -62,7 +76,7 @@ pub fn run_paper_input(
         input.next(&mut p);
         for _ in 0..samples {
             arm.step(&p, h)?;
-            out.extend_from_slice(arm.tips());
+            out.extend_from_slice(read(arm));
         }
     }
     Ok(out)
