@@ -54,7 +54,10 @@ fn method(name: &str) -> Method {
 /// The paper input at `AMP` (default 6) read through `NODES` (`tips`, the
 /// default, or `q`, the PMA lengths), 10 samples per τ.
 fn run(arm: &mut Arm, tau: f64, steps: usize, seed: u64) -> Vec<f64> {
-    let amplitude = std::env::var("AMP").ok().and_then(|s| s.parse().ok()).unwrap_or(6.0);
+    let amplitude = std::env::var("AMP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(6.0);
     let q_nodes = std::env::var("NODES").is_ok_and(|s| s == "q");
     let read: fn(&Arm) -> &[f64] = if q_nodes { Arm::q } else { Arm::tips };
     run_paper_input_reading(arm, amplitude, tau, steps, 10, seed, read).expect("no divergence")
