@@ -54,7 +54,8 @@ fn main() {
         )
         .expect("valid");
         let t0 = Instant::now();
-        let x = run_paper_input(&mut arm, 6.0, tau, steps, 10, seed).expect("no divergence");
+        let x =
+            run_paper_input(&mut arm, 6.0, tau, steps, 10, seed, Arm::tips).expect("no divergence");
         (x, arm.stats(), t0.elapsed().as_secs_f64())
     };
     let (reference, rs, _) = run(1e-9);

@@ -22,8 +22,8 @@ fn main() {
                 Arm::new(ArmParams::for_model(model), model).expect("default parameters are valid");
             let steps = (sim_seconds / tau).round() as usize;
             let t0 = Instant::now();
-            let nodes =
-                run_paper_input(&mut arm, 6.0, tau, steps, 10, 42).expect("run does not diverge");
+            let nodes = run_paper_input(&mut arm, 6.0, tau, steps, 10, 42, Arm::tips)
+                .expect("run does not diverge");
             let wall = t0.elapsed().as_secs_f64();
             let checksum: f64 = nodes.iter().sum();
             println!(

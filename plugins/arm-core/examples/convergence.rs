@@ -26,7 +26,7 @@ fn main() {
             ..ArmParams::default()
         };
         let mut arm = Arm::new(params, Model::Integral).expect("valid parameters");
-        run_paper_input(&mut arm, 6.0, tau, steps, 10, seed).expect("no divergence")
+        run_paper_input(&mut arm, 6.0, tau, steps, 10, seed, Arm::tips).expect("no divergence")
     };
     println!(
         "tau = {tau} s, seed {seed}, 100 s: worst-node error against a ROS34PW2 reference at 1e-8"

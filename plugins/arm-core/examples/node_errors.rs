@@ -30,9 +30,11 @@ fn main() {
     let steps = (sim / tau).round() as usize;
     let samples = 10;
     let mut arm = Arm::new(params, model).expect("valid");
-    let x = run_paper_input(&mut arm, 6.0, tau, steps, samples, seed).expect("no divergence");
+    let x = run_paper_input(&mut arm, 6.0, tau, steps, samples, seed, Arm::tips)
+        .expect("no divergence");
     let mut reference = Arm::new(fine, model).expect("valid");
-    let r = run_paper_input(&mut reference, 6.0, tau, steps, samples, seed).expect("no divergence");
+    let r = run_paper_input(&mut reference, 6.0, tau, steps, samples, seed, Arm::tips)
+        .expect("no divergence");
     let coords = arm.dof();
     let errors = node_errors(&x, &r, coords * samples);
     println!(

@@ -13,7 +13,7 @@
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
-use physrc_arm::drive::{run_paper_input_reading, PaperInput};
+use physrc_arm::drive::{run_paper_input, PaperInput};
 use physrc_arm::integrator::Method;
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
@@ -60,7 +60,7 @@ fn run(arm: &mut Arm, tau: f64, steps: usize, seed: u64) -> Vec<f64> {
         .unwrap_or(6.0);
     let q_nodes = std::env::var("NODES").is_ok_and(|s| s == "q");
     let read: fn(&Arm) -> &[f64] = if q_nodes { Arm::q } else { Arm::tips };
-    run_paper_input_reading(arm, amplitude, tau, steps, 10, seed, read).expect("no divergence")
+    run_paper_input(arm, amplitude, tau, steps, 10, seed, read).expect("no divergence")
 }
 
 fn main() {

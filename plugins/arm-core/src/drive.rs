@@ -43,22 +43,10 @@ impl PaperInput {
 }
 
 /// Runs `steps` input timesteps of length τ on `arm` and returns the readout
-/// nodes: the 3N tip coordinates sampled at kτ + jτ/`samples`, j = 1..samples,
+/// nodes: the 3N values `read` gives (`Arm::tips`, the tip coordinates, or
+/// `Arm::q`, the PMA lengths) sampled at kτ + jτ/`samples`, j = 1..samples,
 /// flattened per timestep (steps × samples × 3N values).
 pub fn run_paper_input(
-    arm: &mut Arm,
-    amplitude: f64,
-    tau: f64,
-    steps: usize,
-    samples: usize,
-    seed: u64,
-) -> Result<Vec<f64>, ArmError> {
-    run_paper_input_reading(arm, amplitude, tau, steps, samples, seed, |a| a.tips())
-}
-
-/// [`run_paper_input`] with other nodes: `read` gives the 3N values sampled
-/// (e.g. `|a| a.q()` for the PMA lengths).
-pub fn run_paper_input_reading(
     arm: &mut Arm,
     amplitude: f64,
     tau: f64,

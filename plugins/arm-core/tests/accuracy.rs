@@ -18,8 +18,8 @@ fn compare(model: Model, params: ArmParams, tau: f64, seconds: f64, seed: u64) -
     };
     let mut a = Arm::new(params, model).unwrap();
     let mut b = Arm::new(fine, model).unwrap();
-    let x = run_paper_input(&mut a, 6.0, tau, steps, 10, seed).unwrap();
-    let r = run_paper_input(&mut b, 6.0, tau, steps, 10, seed).unwrap();
+    let x = run_paper_input(&mut a, 6.0, tau, steps, 10, seed, Arm::tips).unwrap();
+    let r = run_paper_input(&mut b, 6.0, tau, steps, 10, seed, Arm::tips).unwrap();
     (
         worst_node_error(&x, &r, 90),
         a.stats().accepted,
@@ -59,7 +59,7 @@ fn low_damping_runs_stay_stable() {
             ..ArmParams::default()
         };
         let mut arm = Arm::new(p, model).unwrap();
-        let x = run_paper_input(&mut arm, 6.0, 0.125, 160, 10, 3).unwrap();
+        let x = run_paper_input(&mut arm, 6.0, 0.125, 160, 10, 3, Arm::tips).unwrap();
         assert!(x.iter().all(|v| v.is_finite()));
     }
 }
