@@ -3,10 +3,11 @@
 //! Off the walls the springs and dampers are K = k·I and D = d·I, so with
 //! the mass matrix frozen at the jump, M₀ = Φ diag(m) Φᵀ, the linear part
 //! M₀ ẍ + d ẋ + k x = ΔF decouples into one damped oscillator per
-//! eigenvector of M₀ with a closed-form step response. The integrator steps
-//! the difference between the arm and this response (see `integrator.rs`,
-//! "The lift"), so the boundary layer and the spring-and-damper transient
-//! after a jump are carried by the formula, not by the steps.
+//! eigenvector of M₀ with a closed-form step response. Only the overdamped
+//! modes are kept (see `SEPARATION`). The integrator steps the difference
+//! between the arm and this response (see `integrator.rs`, "The lift"), so
+//! the boundary layer and the overdamped transient after a jump are carried
+//! by the formula, not by the steps.
 
 use crate::integrator::MAX_STAGES;
 use crate::linalg::{sym_eigen, Mat, Vect, ZERO_MAT};
