@@ -4,7 +4,7 @@
 use crate::dynamics::{Dynamics, Terms};
 use crate::error::ArmError;
 use crate::forces::{actuation_force, Springs};
-use crate::integrator::{Integrator, SecondOrderSystem, Stats, StepFailure};
+use crate::integrator::{HoldStage, Integrator, SecondOrderSystem, Stats, StepFailure};
 use crate::kinematics::tip_positions;
 use crate::lift::Lift;
 use crate::linalg::{Mat, Vect};
@@ -159,15 +159,18 @@ impl Arm {
         self.params.dof()
     }
 
-    /// Length of the flat state vector (15N + 4): q (3N), q̇ (3N), t, the
+    /// Length of the flat state vector (21N + 6): q (3N), q̇ (3N), t, the
     /// integrator's next step size, the PMA forces held over the last step
     /// (3N; the next step restarts small only if its forces differ), the
     /// time since the forces last changed (it selects the integrator's
-    /// method), and the linear response the steps follow: 1 if there is one
-    /// (else 0), the q at its jump (3N) and its force change (3N; zeros
-    /// without one). Restoring it continues a run bit-identically.
+    /// method), the linear response the steps follow after a jump: 1 if
+    /// there is one (else 0), the q at its jump (3N) and its force change
+    /// (3N; zeros without one), and the hold lift: its stage (0 pending,
+    /// 1 active, 2 done for this hold), the time since the jump it was built
+    /// at and the q and q̇ it was built from (3N each; zeros unless active).
+    /// Restoring it continues a run bit-identically.
     pub fn state_len(&self) -> usize {
-        5 * self.dof() + 4
+        7 * self.dof() + 6
     }
 
     /// Accepted and rejected internal steps since construction or reset.
@@ -226,8 +229,8 @@ impl Arm {
     }
 
     /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N), time since F
-    /// changed, lift flag, lift q₀ (3N), lift ΔF (3N)] into `out` (length
-    /// [`Self::state_len`]).
+    /// changed, lift flag, lift q₀ (3N), lift ΔF (3N), hold stage, hold s₀,
+    /// hold q₀ (3N), hold q̇₀ (3N)] into `out` (length [`Self::state_len`]).
     pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
         let n = self.dof();
         if out.len() != self.state_len() {
@@ -250,7 +253,19 @@ impl Arm {
                 out[3 * n + 4..4 * n + 4].copy_from_slice(&q0[..n]);
                 out[4 * n + 4..5 * n + 4].copy_from_slice(&df[..n]);
             }
-            None => out[3 * n + 3..].fill(0.0),
+            None => out[3 * n + 3..5 * n + 4].fill(0.0),
+        }
+        let hold = &mut out[5 * n + 4..];
+        hold.fill(0.0);
+        match self.integrator.hold_stage() {
+            HoldStage::Pending => {}
+            HoldStage::Active { s0, q0, v0 } => {
+                hold[0] = 1.0;
+                hold[1] = s0;
+                hold[2..n + 2].copy_from_slice(&q0[..n]);
+                hold[n + 2..2 * n + 2].copy_from_slice(&v0[..n]);
+            }
+            HoldStage::Done => hold[0] = 2.0,
         }
         Ok(())
     }
@@ -312,6 +327,38 @@ impl Arm {
                 )))
             }
         };
+        let hold = &s[5 * n + 4..];
+        let hold_stage = match hold[0] {
+            0.0 => HoldStage::Pending,
+            2.0 => HoldStage::Done,
+            1.0 => {
+                self.check_range(&hold[2..n + 2])
+                    .map_err(|e| ArmError::InvalidInput(format!("hold lift origin: {e}")))?;
+                if hold[1] < 0.0 || hold[1] > s[3 * n + 2] {
+                    return Err(ArmError::InvalidInput(format!(
+                        "hold lift start (state value {}) must lie in [0, {}] (the time \
+                         since the last input change), got {}",
+                        5 * n + 5,
+                        s[3 * n + 2],
+                        hold[1]
+                    )));
+                }
+                let (mut q0, mut v0) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                q0[..n].copy_from_slice(&hold[2..n + 2]);
+                v0[..n].copy_from_slice(&hold[n + 2..2 * n + 2]);
+                HoldStage::Active {
+                    s0: hold[1],
+                    q0,
+                    v0,
+                }
+            }
+            other => {
+                return Err(ArmError::InvalidInput(format!(
+                    "hold lift stage (state value {}) must be 0, 1 or 2, got {other}",
+                    5 * n + 4
+                )))
+            }
+        };
         // Everything is valid: only now commit, so a refused snapshot leaves
         // the arm as it was (the header's promise for an ERROR).
         self.q[..n].copy_from_slice(&s[..n]);
@@ -321,6 +368,7 @@ impl Arm {
         self.force[..n].copy_from_slice(&s[2 * n + 2..3 * n + 2]);
         self.integrator.set_since_jump(s[3 * n + 2]);
         self.integrator.set_lift(lift);
+        self.integrator.set_hold_stage(hold_stage);
         self.after_state_change();
         Ok(())
     }

@@ -101,6 +101,7 @@
 //! restores the run exactly; results do not depend on wall-clock or thread
 //! count.
 
+use crate::hold::HoldLift;
 use crate::lift::{Lift, LiftPath, PATH_POINTS};
 use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
@@ -607,6 +608,32 @@ pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
 /// at about a third avoids that rejection (1–2 % fewer evaluations at every τ,
 /// docs/arm-profile.md).
 pub const HYBRID_HANDOVER_FACTOR: f64 = 0.35;
+/// Tolerance of the steps that follow the hold lift, relative to the
+/// driver's: the difference they integrate is small, so the steps grow,
+/// and with the tolerance unchanged the error grew with them (τ = 4 s,
+/// seed 3: 1.2·10⁻³ at 0.5×, 5.8·10⁻⁴ at 0.2× against 6.7·10⁻⁴ without the
+/// lift; docs/arm-profile.md).
+pub const HOLD_TOL_FACTOR: f64 = 0.2;
+/// Time after a jump from which the hold lift is followed (s). Building it
+/// costs 2(n + 1) evaluations and a few Newton corrections (~27 for the
+/// arm), which a hold must win back: measured over seeds 1, 3, 7 (100 s),
+/// starting at 0.5 s took 5–16 % more evaluations at τ = 1 s for 8–13 %
+/// fewer at τ = 2 s, while from 1 s the holds of τ ≤ 1 s are untouched (bit
+/// for bit) and τ = 2 s still gains 0–18 %.
+pub const HOLD_START: f64 = 1.0;
+/// Step cap while the hold lift is followed, relative to `max_step`.
+pub const HOLD_STEP_FACTOR: f64 = 10.0 / 3.0;
+
+/// Where the hold lift stands in the current hold (restorable state).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HoldStage {
+    /// Not built yet in this hold.
+    Pending,
+    /// Built from the state at `s0` (time since the jump), q0, v0.
+    Active { s0: f64, q0: Vect, v0: Vect },
+    /// Dropped (wall contact) or not found; none until the next jump.
+    Done,
+}
 
 impl Method {
     /// First step after an input change (s).
@@ -639,6 +666,9 @@ pub struct Integrator {
     /// The linear response to the last jump, while it is used.
     lift: Option<Lift>,
     path: LiftPath,
+    /// The slow modes' response through the hold, and where it stands.
+    hold: Option<HoldLift>,
+    hold_stage: HoldStage,
     /// Step counters since construction or [`Self::reset`].
     pub stats: Stats,
 }
@@ -662,6 +692,8 @@ impl Integrator {
             ws: Workspace::default(),
             lift: None,
             path: LiftPath::default(),
+            hold: None,
+            hold_stage: HoldStage::Pending,
             stats: Stats::default(),
         }
     }
@@ -696,6 +728,18 @@ impl Integrator {
         self.lift = lift;
     }
 
+    /// Where the hold lift stands (part of the restorable state).
+    pub fn hold_stage(&self) -> HoldStage {
+        self.hold_stage
+    }
+
+    /// Sets where the hold lift stands (checkpoint restore); an active one
+    /// is rebuilt from its origin at the next step, bit for bit.
+    pub fn set_hold_stage(&mut self, stage: HoldStage) {
+        self.hold_stage = stage;
+        self.hold = None;
+    }
+
     /// Whether the next step uses W6S4OS (else ROS34PW2), its tolerance and
     /// the step controller's exponent k (h ← h·0.9·err^(−1/k)). A flag, not a
     /// reference, so the step can borrow the tableau and the workspace side
@@ -710,7 +754,16 @@ impl Integrator {
                 HYBRID_WINDOW_EXPONENT,
             ),
             Method::Hybrid | Method::Lifted => {
-                (false, self.tolerance, self.ros34pw2.est_order as f64)
+                let factor = if self.hold.is_some() {
+                    HOLD_TOL_FACTOR
+                } else {
+                    1.0
+                };
+                (
+                    false,
+                    self.tolerance * factor,
+                    self.ros34pw2.est_order as f64,
+                )
             }
         }
     }
@@ -721,6 +774,8 @@ impl Integrator {
         self.h = self.method.jump_step();
         self.since_jump = 0.0;
         self.lift = None;
+        self.hold = None;
+        self.hold_stage = HoldStage::Pending;
         self.stats = Stats::default();
         self.ws.evals = 0;
         self.ws.factorizations = 0;
@@ -749,6 +804,45 @@ impl Integrator {
         (0.5 * (dq / (mass * tq * tq) + dv / (mass * tv * tv))).sqrt()
     }
 
+    /// Builds, rebuilds (after a restore) or drops the hold lift before a
+    /// step: built once per hold when the window after the jump has ended
+    /// and no PMA is in a wall, dropped for the rest of the hold when one
+    /// meets a wall (the linearization holds off the walls only).
+    fn update_hold<S: SecondOrderSystem>(&mut self, sys: &mut S, n: usize, q: &Vect, v: &Vect) {
+        if !self.method.lifted() || self.lift.is_some() || self.since_jump < HOLD_START {
+            return;
+        }
+        let mut k = [0.0; MAX_DOF];
+        sys.stiffness(q, &mut k);
+        let off_walls = k[..n].iter().all(|&x| x == k[0]);
+        match self.hold_stage {
+            HoldStage::Done => {}
+            _ if !off_walls => {
+                self.hold = None;
+                self.hold_stage = HoldStage::Done;
+            }
+            HoldStage::Pending => {
+                self.hold = HoldLift::new(sys, n, self.since_jump, q, v, &mut self.stats.evals);
+                self.hold_stage = match &self.hold {
+                    Some(_) => HoldStage::Active {
+                        s0: self.since_jump,
+                        q0: *q,
+                        v0: *v,
+                    },
+                    None => HoldStage::Done,
+                };
+            }
+            HoldStage::Active { s0, q0, v0 } => {
+                if self.hold.is_none() {
+                    self.hold = HoldLift::new(sys, n, s0, &q0, &v0, &mut self.stats.evals);
+                    if self.hold.is_none() {
+                        self.hold_stage = HoldStage::Done;
+                    }
+                }
+            }
+        }
+    }
+
     /// Advances (q, v) by `duration`. `jump` is the change of the forcing at
     /// the start of this interval, if it changed (the step restarts small). On error
     /// (q, v) hold the last accepted state and the time reached is returned.
@@ -765,6 +859,8 @@ impl Integrator {
             self.h = self.h.min(self.method.jump_step());
             self.since_jump = 0.0;
             self.lift = None;
+            self.hold = None;
+            self.hold_stage = HoldStage::Pending;
             if self.method.lifted() {
                 let (mut d, mut k) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
                 sys.damping(&mut d);
@@ -781,15 +877,6 @@ impl Integrator {
         let mut done = 0.0;
         let (mut q1, mut v1) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         while done < duration {
-            let rem = duration - done;
-            let h_want = self.h.min(self.max_step);
-            // Equal steps to the end of the interval; the tolerance avoids a sliver step.
-            let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
-            let h = rem / steps_left;
-            let (w6, tolerance, exponent) = self.pick();
-            let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
-            // One inlined copy of the step per arm size (1–4 sections).
-            let ws = &mut self.ws;
             if let Some(l) = &self.lift {
                 // The lift ends with the window, or when a PMA meets a wall
                 // (the response assumes k·I; measured: with it kept through
@@ -801,14 +888,33 @@ impl Integrator {
                     self.lift = None;
                 }
             }
-            let lift = match &mut self.lift {
-                Some(l) => {
-                    let mut theta = [1.0; PATH_POINTS];
-                    theta[..method.stages].copy_from_slice(&method.theta[..method.stages]);
+            self.update_hold(sys, n, q, v);
+            let rem = duration - done;
+            let cap = if self.hold.is_some() {
+                self.max_step * HOLD_STEP_FACTOR
+            } else {
+                self.max_step
+            };
+            let h_want = self.h.min(cap);
+            // Equal steps to the end of the interval; the tolerance avoids a sliver step.
+            let steps_left = (rem / h_want * (1.0 - 1e-12)).ceil().max(1.0);
+            let h = rem / steps_left;
+            let (w6, tolerance, exponent) = self.pick();
+            let method = if w6 { &self.w6s4os } else { &self.ros34pw2 };
+            // One inlined copy of the step per arm size (1–4 sections).
+            let ws = &mut self.ws;
+            let mut theta = [1.0; PATH_POINTS];
+            theta[..method.stages].copy_from_slice(&method.theta[..method.stages]);
+            let lift = match (&mut self.lift, &mut self.hold) {
+                (Some(l), _) => {
                     l.path(self.since_jump, h, &theta[..=method.stages], &mut self.path);
                     Some(&self.path)
                 }
-                None => None,
+                (None, Some(hl)) => {
+                    hl.path(self.since_jump, h, &theta[..=method.stages], &mut self.path);
+                    Some(&self.path)
+                }
+                (None, None) => None,
             };
             let result = match n {
                 9 => method.step::<9, S>(sys, q, v, h, ws, &mut q1, &mut v1, lift),
@@ -1100,6 +1206,81 @@ mod tests {
             "steps: lifted {}, hybrid {}",
             lifted_stats.accepted,
             hybrid_stats.accepted
+        );
+    }
+
+    /// A lightly damped linear swing, M = I, D = 0.5·I, K with equal
+    /// diagonal (off the "walls"): its modes decouple, so the hold lift is
+    /// its exact free motion.
+    struct Swing;
+
+    impl SecondOrderSystem for Swing {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn eval(&mut self, q: &Vect, v: &Vect, m: &mut Mat, g: &mut Vect) {
+            m[0][0] = 1.0;
+            m[0][1] = 0.0;
+            m[1][0] = 0.0;
+            m[1][1] = 1.0;
+            g[0] = 2.0 - 0.5 * v[0] - 30.0 * q[0] - 10.0 * q[1];
+            g[1] = -1.0 - 0.5 * v[1] - 10.0 * q[0] - 30.0 * q[1];
+        }
+        fn damping(&self, out: &mut Vect) {
+            out[..2].fill(0.5);
+        }
+        fn stiffness(&self, _q: &Vect, out: &mut Vect) {
+            out[..2].fill(30.0);
+        }
+    }
+
+    /// After [`HOLD_START`] the steps follow the swing's exact free motion:
+    /// the difference they integrate is round-off, so they run at the hold's
+    /// step cap and add no error of their own; without the lift the same
+    /// hold takes the ordinary cap and adds error at every step.
+    #[test]
+    fn the_hold_lift_follows_a_slow_swing() {
+        let mut df = [0.0; MAX_DOF];
+        df[0] = 2.0;
+        df[1] = -1.0;
+        // States at the ends of 40 intervals of 0.1 s, the first with the jump.
+        let run = |method: Method, tolerance: f64, q: Vect, v: Vect, jump: bool| {
+            let mut sys = Swing;
+            let (mut q, mut v) = (q, v);
+            let mut int = Integrator::with_method(method, tolerance, 0.03);
+            let mut at = Vec::new();
+            for k in 0..40 {
+                let jump = (jump && k == 0).then_some(&df);
+                int.advance(&mut sys, &mut q, &mut v, 0.1, jump).unwrap();
+                at.push((q, v, int.stats, int.hold_stage()));
+            }
+            at
+        };
+        let zero = [0.0; MAX_DOF];
+        let lifted = run(Method::Lifted, 1e-3, zero, zero, true);
+        let hybrid = run(Method::Hybrid, 1e-3, zero, zero, true);
+        // 1.0 s is the end of interval 9: the lift starts with interval 10.
+        assert_eq!(lifted[9].3, HoldStage::Pending);
+        assert!(matches!(lifted[10].3, HoldStage::Active { .. }));
+        // The error each run adds over the last 3 s: against the exact motion
+        // from its own state at 1 s (forcing held, no jump).
+        let added = |r: &[(Vect, Vect, Stats, HoldStage)]| {
+            let exact = run(Method::Ros34pw2, 1e-10, r[9].0, r[9].1, false);
+            (0..2)
+                .map(|i| (r[39].0[i] - exact[29].0[i]).abs())
+                .fold(0.0, f64::max)
+        };
+        let (by_lifted, by_hybrid) = (added(&lifted), added(&hybrid));
+        assert!(
+            by_lifted < 1e-9 && by_hybrid > 1e-6,
+            "error added after 1 s: lifted {by_lifted:e}, hybrid {by_hybrid:e}"
+        );
+        let steps = |r: &[(Vect, Vect, Stats, HoldStage)]| r[39].2.accepted - r[9].2.accepted;
+        assert!(
+            steps(&lifted) <= 31 && steps(&hybrid) >= 100,
+            "steps over 3 s: lifted {}, hybrid {}",
+            steps(&lifted),
+            steps(&hybrid)
         );
     }
 }

@@ -20,6 +20,7 @@ pub mod drive;
 pub mod dynamics;
 pub mod error;
 pub mod forces;
+pub mod hold;
 pub mod integrator;
 pub mod kinematics;
 pub mod lift;

@@ -201,12 +201,16 @@ fn a_refused_snapshot_changes_nothing() {
         moved.step(&p, 0.0125).unwrap();
     }
     let good = moved.state_vec();
-    // [q (9), q̇ (9), t, h, F (9), time since F changed, lift flag, lift q₀ (9), lift ΔF (9)]
+    // [q (9), q̇ (9), t, h, F (9), time since F changed, lift flag, lift q₀ (9),
+    // lift ΔF (9), hold stage, hold s₀, hold q₀ (9), hold q̇₀ (9)]
     for (changes, message) in [
         (&[(28, -1.0)][..], "held PMA force"),
         (&[(29, -1.0)], "time since the last input change"),
         (&[(30, 0.5)], "lift flag"),
         (&[(30, 1.0), (31, 1.0)], "lift origin"),
+        (&[(49, 3.0)], "hold lift stage"),
+        (&[(49, 1.0), (50, 1e3)], "hold lift start"),
+        (&[(49, 1.0), (51, 1.0)], "hold lift origin"),
     ] {
         let mut bad = good.clone();
         for &(index, value) in changes {
@@ -271,6 +275,43 @@ fn restore_inside_the_method_window_is_exact() {
     assert_eq!(arm.tips(), b.tips());
     assert_ne!(arm.q(), c.q(), "the time since the input change matters");
     assert_ne!(arm.q(), d.q(), "the linear response matters");
+}
+
+/// In a long hold the default method follows the slow modes' response
+/// about the static pose, built once from the state some time into the
+/// hold: where it was built is part of the state, and a snapshot taken
+/// while it is followed continues bit-identically.
+#[test]
+fn restore_while_the_hold_lift_is_followed_is_exact() {
+    let mut arm = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    let p = [500e3, 150e3, 300e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..12 {
+        arm.step(&p, 0.1).unwrap();
+    }
+    let snap = arm.state_vec();
+    let (since, stage, start) = (snap[29], snap[49], snap[50]);
+    assert!(
+        since > physrc_arm::integrator::HOLD_START && stage == 1.0 && start < since,
+        "the hold lift is followed: {since} {stage} {start}"
+    );
+    let mut b = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    b.set_state(&snap).unwrap();
+    // The same snapshot with the hold lift to be built afresh (at this
+    // state, not where it was built): it steps differently.
+    let mut pending = snap.clone();
+    pending[49..].fill(0.0);
+    let mut c = Arm::new(ArmParams::default(), Model::Integral).unwrap();
+    c.set_state(&pending).unwrap();
+    let p2 = [200e3, 400e3, 100e3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for k in 0..15 {
+        let p = if k < 10 { p } else { p2 };
+        arm.step(&p, 0.1).unwrap();
+        b.step(&p, 0.1).unwrap();
+        c.step(&p, 0.1).unwrap();
+    }
+    assert_eq!(arm.state_vec(), b.state_vec());
+    assert_eq!(arm.tips(), b.tips());
+    assert_ne!(arm.q(), c.q(), "where the hold lift was built matters");
 }
 
 /// Kinetic and potential energy with the dynamics evaluated afresh at the
