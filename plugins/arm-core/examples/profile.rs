@@ -9,7 +9,7 @@
 //! step cap (for trying settings; the first-tenth column uses the defaults),
 //! `LMIN` moves the compression wall (l_min, m), `DAMPING` sets d, `AMP` the
 //! input amplitude (default 6), `NODES=q` reads the PMA lengths instead of the tips, `SEED` the input stream's seed (default 7), `METHOD` the integrator
-//! (`lifted`, the default, `hybrid`, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
+//! (`lifted`, the default, `jumplifted` (without the hold lift), `hybrid`, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
@@ -45,8 +45,9 @@ fn method(name: &str) -> Method {
         "w6s4os" => Method::W6s4os,
         "hybrid" => Method::Hybrid,
         "lifted" => Method::Lifted,
+        "jumplifted" => Method::JumpLifted,
         _ => {
-            panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os, hybrid or lifted)")
+            panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os, hybrid, jumplifted or lifted)")
         }
     }
 }

@@ -96,8 +96,25 @@
 //! 14 % at 1 s and 5 % at 4 s, with worst-node errors within the spread of
 //! the hybrid's. A jump costs one 9×9 symmetric eigen-decomposition.
 //!
+//! # The hold lift: the slow modes through a long hold
+//! A long hold carries one thing after its first few hundred milliseconds:
+//! the lightly damped pendulum pair (1.17 Hz, amplitude decay 0.64 s⁻¹),
+//! swinging about the static pose, which the steps followed at the 30 ms
+//! cap (ωh ≈ 0.21) while their phase error accumulated. From
+//! [`HOLD_START`] (1 s) after a jump the default method steps the
+//! difference from the closed-form response of those modes about the
+//! static pose (see [`crate::hold`]: the pose by Newton, the modes of
+//! the linearization there, each with its diagonal damping), with the same
+//! machinery as the lift, at [`HOLD_TOL_FACTOR`] of the tolerance and a
+//! cap of [`HOLD_STEP_FACTOR`] × `max_step`. It is built once per hold
+//! (~27 evaluations, counted) and dropped for the rest of the hold when a
+//! PMA meets a wall. Measured over seeds 1, 3 and 7 (docs/arm-profile.md):
+//! 8–44 % fewer evaluations at τ = 2–4 s at equal or lower worst-node error;
+//! holds of τ ≤ 1 s never reach it and are stepped bit for bit as before.
+//!
 //! Restoring (q, q̇, the next step size, the held input, the time since it
-//! changed and the lift's origin: q and the force change at its jump)
+//! changed, the lift's origin: q and the force change at its jump, and the
+//! hold lift's: where in the hold it was built and the state there)
 //! restores the run exactly; results do not depend on wall-clock or thread
 //! count.
 
@@ -582,8 +599,12 @@ pub enum Method {
     /// default before the lift; kept for comparisons).
     Hybrid,
     /// The hybrid, with its W6S4OS steps taking the difference from the
-    /// exact linear response to the input change (the default: fewer
-    /// evaluations at every hold time, see "The lift" in the module comment).
+    /// exact linear response to the input change (see "The lift" in the
+    /// module comment; the default before the hold lift, kept for comparisons).
+    JumpLifted,
+    /// [`Method::JumpLifted`], and from [`HOLD_START`] into a hold the steps
+    /// take the difference from the slow modes' response (the default; see
+    /// "The hold lift" in the module comment).
     #[default]
     Lifted,
 }
@@ -641,13 +662,13 @@ impl Method {
         match self {
             Method::Ros34pw2 => JUMP_STEP,
             Method::W6s4os | Method::Hybrid => JUMP_STEP_W6S4OS,
-            Method::Lifted => JUMP_STEP_LIFTED,
+            Method::JumpLifted | Method::Lifted => JUMP_STEP_LIFTED,
         }
     }
 
     /// Whether the steps after an input change follow its linear response.
     fn lifted(self) -> bool {
-        self == Method::Lifted
+        matches!(self, Method::JumpLifted | Method::Lifted)
     }
 }
 
@@ -748,12 +769,16 @@ impl Integrator {
         match self.method {
             Method::Ros34pw2 => (false, self.tolerance, self.ros34pw2.est_order as f64),
             Method::W6s4os => (true, self.tolerance, self.w6s4os.est_order as f64),
-            Method::Hybrid | Method::Lifted if self.since_jump < HYBRID_WINDOW => (
-                true,
-                self.tolerance * HYBRID_TOL_FACTOR,
-                HYBRID_WINDOW_EXPONENT,
-            ),
-            Method::Hybrid | Method::Lifted => {
+            Method::Hybrid | Method::JumpLifted | Method::Lifted
+                if self.since_jump < HYBRID_WINDOW =>
+            {
+                (
+                    true,
+                    self.tolerance * HYBRID_TOL_FACTOR,
+                    HYBRID_WINDOW_EXPONENT,
+                )
+            }
+            Method::Hybrid | Method::JumpLifted | Method::Lifted => {
                 let factor = if self.hold.is_some() {
                     HOLD_TOL_FACTOR
                 } else {
@@ -809,7 +834,7 @@ impl Integrator {
     /// and no PMA is in a wall, dropped for the rest of the hold when one
     /// meets a wall (the linearization holds off the walls only).
     fn update_hold<S: SecondOrderSystem>(&mut self, sys: &mut S, n: usize, q: &Vect, v: &Vect) {
-        if !self.method.lifted() || self.lift.is_some() || self.since_jump < HOLD_START {
+        if self.method != Method::Lifted || self.lift.is_some() || self.since_jump < HOLD_START {
             return;
         }
         let mut k = [0.0; MAX_DOF];
