@@ -5,9 +5,12 @@
 //! docs/arm-profile.md, "Why a long hold does not settle").
 //!
 //! `cargo run --release -p physrc-arm --example holdtrace [tau] [holds]`
-//! (defaults 4 s and 4 holds; `SEED` the input stream, default 7, amplitude 6).
+//! (defaults 4 s and 4 holds; `SEED` the input stream, default 7, amplitude 6;
+//! `METHOD=jumplifted` steps without the hold lift, as the first table in
+//! that section was taken).
 
 use physrc_arm::drive::PaperInput;
+use physrc_arm::integrator::Method;
 use physrc_arm::statics::static_equilibrium;
 use physrc_arm::{Arm, ArmParams, Model};
 
@@ -22,7 +25,11 @@ fn main() {
     let holds = arg(2, 4.0) as usize;
     let seed = std::env::var("SEED").map_or(7, |s| s.parse().expect("SEED is an integer"));
     let model = Model::Integral;
-    let mut arm = Arm::new(ArmParams::for_model(model), model).expect("valid");
+    let mut params = ArmParams::for_model(model);
+    if std::env::var("METHOD").is_ok_and(|m| m == "jumplifted") {
+        params.method = Method::JumpLifted;
+    }
+    let mut arm = Arm::new(params, model).expect("valid");
     let mut input = PaperInput::new(6.0, seed, arm.params().p_deadzone);
     let mut p = vec![0.0; arm.dof()];
     println!("hold  t (s)  steps  rejected  evals  max|q̇| (m/s)  max|q − q_static| (m)");

@@ -108,9 +108,11 @@
 //! machinery as the lift, at [`HOLD_TOL_FACTOR`] of the tolerance and a
 //! cap of [`HOLD_STEP_FACTOR`] × `max_step`. It is built once per hold
 //! (~27 evaluations, counted) and dropped for the rest of the hold when a
-//! PMA meets a wall. Measured over seeds 1, 3 and 7 (docs/arm-profile.md):
-//! 8–44 % fewer evaluations at τ = 2–4 s at equal or lower worst-node error;
-//! holds of τ ≤ 1 s never reach it and are stepped bit for bit as before.
+//! PMA meets a wall. On `physrc bench`'s input: 11 %, 18 % and 27 % fewer
+//! evaluations at τ = 2, 3 and 4 s at lower worst-node error, and the
+//! paper sweep's capacities and NARMA errors as close to a converged run
+//! as before within about one standard error (docs/arm-profile.md); holds
+//! of τ ≤ 1 s never reach it and are stepped bit for bit as before.
 //!
 //! Restoring (q, q̇, the next step size, the held input, the time since it
 //! changed, the lift's origin: q and the force change at its jump, and the
@@ -632,8 +634,10 @@ pub const HYBRID_HANDOVER_FACTOR: f64 = 0.35;
 /// Tolerance of the steps that follow the hold lift, relative to the
 /// driver's: the difference they integrate is small, so the steps grow,
 /// and with the tolerance unchanged the error grew with them (τ = 4 s,
-/// seed 3: 1.2·10⁻³ at 0.5×, 5.8·10⁻⁴ at 0.2× against 6.7·10⁻⁴ without the
-/// lift; docs/arm-profile.md).
+/// seed 3, at a 0.1 s cap: 1.2·10⁻³ at 0.5×, 5.8·10⁻⁴ at 0.2× against
+/// 6.7·10⁻⁴ without the lift; docs/arm-profile.md). Under the 50 ms cap
+/// of [`HOLD_STEP_FACTOR`] the default tolerance's steps sit on the cap
+/// (0.2× and 1× give the same counts), so this guards looser tolerances.
 pub const HOLD_TOL_FACTOR: f64 = 0.2;
 /// Time after a jump from which the hold lift is followed (s). Building it
 /// costs 2(n + 1) evaluations and a few Newton corrections (~27 for the
@@ -642,8 +646,14 @@ pub const HOLD_TOL_FACTOR: f64 = 0.2;
 /// fewer at τ = 2 s, while from 1 s the holds of τ ≤ 1 s are untouched (bit
 /// for bit) and τ = 2 s still gains 0–18 %.
 pub const HOLD_START: f64 = 1.0;
-/// Step cap while the hold lift is followed, relative to `max_step`.
-pub const HOLD_STEP_FACTOR: f64 = 10.0 / 3.0;
+/// Step cap while the hold lift is followed, relative to `max_step` (50 ms
+/// at the default 30 ms). What the readout sees at A = 1 limits it, not
+/// the worst-node error: against the paper sweep's points at A = 1 and 6,
+/// τ = 2 and 4 s run at 100× tighter tolerance, a 100 ms cap moved C_1 at
+/// A = 1, τ = 4 s by 14 standard errors (4 without the hold lift), 50 ms
+/// by 5 and 40 ms by 4, for 46 %, 27 % and 11 % fewer evaluations at τ = 4 s
+/// than without the hold lift (docs/arm-profile.md, "The hold lift").
+pub const HOLD_STEP_FACTOR: f64 = 5.0 / 3.0;
 
 /// Where the hold lift stands in the current hold (restorable state).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -1301,8 +1311,11 @@ mod tests {
             "error added after 1 s: lifted {by_lifted:e}, hybrid {by_hybrid:e}"
         );
         let steps = |r: &[(Vect, Vect, Stats, HoldStage)]| r[39].2.accepted - r[9].2.accepted;
+        // At the hold's cap: 3 s in steps of 0.03 s × HOLD_STEP_FACTOR, and
+        // one more where the build's interval ends.
+        let at_cap = (3.0 / (0.03 * HOLD_STEP_FACTOR)).round() as u64 + 1;
         assert!(
-            steps(&lifted) <= 31 && steps(&hybrid) >= 100,
+            steps(&lifted) <= at_cap && steps(&hybrid) >= 100,
             "steps over 3 s: lifted {}, hybrid {}",
             steps(&lifted),
             steps(&hybrid)
