@@ -636,8 +636,8 @@ pub const HYBRID_HANDOVER_FACTOR: f64 = 0.35;
 /// and with the tolerance unchanged the error grew with them (τ = 4 s,
 /// seed 3, at a 0.1 s cap: 1.2·10⁻³ at 0.5×, 5.8·10⁻⁴ at 0.2× against
 /// 6.7·10⁻⁴ without the lift; docs/arm-profile.md). Under the 50 ms cap
-/// of [`HOLD_STEP_FACTOR`] the default tolerance's steps sit on the cap
-/// (0.2× and 1× give the same counts), so this guards looser tolerances.
+/// of [`HOLD_STEP_FACTOR`] it still matters on some inputs (seed 3, τ = 4 s:
+/// 9.3·10⁻⁴ at 1× against 5.6·10⁻⁴ at 0.2×).
 pub const HOLD_TOL_FACTOR: f64 = 0.2;
 /// Time after a jump from which the hold lift is followed (s). Building it
 /// costs 2(n + 1) evaluations and a few Newton corrections (~27 for the
