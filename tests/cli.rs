@@ -511,3 +511,91 @@ fn bench_repeats_each_timed_run_and_refuses_zero_repeats() {
         "--repeat 0 was not refused by name: {zero:?}"
     );
 }
+
+/// `compare` on the paper run's own summary: identical against itself; one
+/// capacity moved by 6 of its standard errors is found, listed first and
+/// fails `--max-z 5`; a folder without a summary is an error naming it.
+#[test]
+fn compare_finds_a_moved_mean_in_standard_errors() {
+    let root = physrc_tests::workspace_root();
+    let reference = root.join("docs/paper-run/summary.csv");
+    let text = std::fs::read_to_string(&reference).expect("docs/paper-run/summary.csv");
+    let out = run_physrc([
+        "compare".as_ref(),
+        reference.as_os_str(),
+        reference.as_os_str(),
+        "--max-z".as_ref(),
+        "0".as_ref(),
+    ]);
+    assert!(out.success(), "{out:?}");
+    assert!(out.stdout.contains("rms 0.00, max 0.00"), "{}", out.stdout);
+    let rows = text.lines().count() - 1;
+    let compared: usize = out
+        .stdout
+        .split(" value(s)")
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    assert!(
+        compared > 1000
+            && out
+                .stdout
+                .contains(&format!("; {compared} identical to the last bit")),
+        "{}",
+        out.stdout
+    );
+
+    // Move C_1 at A = 1, tau = 4 by 6 standard errors (std/sqrt(n)).
+    let dir = scratch("compare");
+    let mut moved = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let is_target = line.starts_with("\"drive.amplitude=1.0,timing.tau=4.0\"")
+            && line.contains(",legendre,C_1,C_n,");
+        if i > 0 && is_target {
+            let k = cells.len();
+            let (mean, std, n): (f64, f64, f64) = (
+                cells[k - 4].parse().unwrap(),
+                cells[k - 3].parse().unwrap(),
+                cells[k - 2].parse().unwrap(),
+            );
+            let shifted = (mean + 6.0 * std / n.sqrt()).to_string();
+            let mut c: Vec<String> = cells.iter().map(|s| s.to_string()).collect();
+            c[k - 4] = shifted;
+            moved += &c.join(",");
+        } else {
+            moved += line;
+        }
+        moved.push('\n');
+    }
+    assert_eq!(moved.lines().count() - 1, rows);
+    let run = dir.join("summary.csv");
+    std::fs::write(&run, &moved).unwrap();
+    let out = run_physrc([
+        "compare".as_ref(),
+        reference.as_os_str(),
+        dir.as_os_str(),
+        "--max-z".as_ref(),
+        "5".as_ref(),
+    ]);
+    assert_eq!(out.code, Some(1), "{out:?}");
+    let first = out
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with('+'))
+        .unwrap_or("");
+    assert!(
+        first.contains("+6.00") && first.contains("C_1") && first.contains("timing.tau=4.0"),
+        "the moved value is not listed first:\n{}",
+        out.stdout
+    );
+
+    let empty = scratch("compare-empty");
+    let out = run_physrc(["compare".as_ref(), reference.as_os_str(), empty.as_os_str()]);
+    assert_eq!(out.code, Some(2), "{out:?}");
+    assert!(
+        out.stderr.contains("cannot read") && out.stderr.contains("compare-empty"),
+        "{}",
+        out.stderr
+    );
+}

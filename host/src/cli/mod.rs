@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod check;
+mod compare;
 mod fmu;
 mod input_table;
 mod inspect;
@@ -53,6 +54,8 @@ enum Command {
     Report(report::Args),
     /// Join the output folders of a sharded run into one, checked for missing trials.
     Merge(merge::Args),
+    /// Compare a run's means with a reference run's, in standard errors of the reference.
+    Compare(compare::Args),
     /// Run one trial of a scenario and print its record (the worker of `run --isolate`).
     #[command(hide = true)]
     Trial(trial::Args),
@@ -107,6 +110,7 @@ fn dispatch() -> ExitCode {
         Command::Run(args) => run::run_cmd(args),
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Trial(args) => trial::run(args),
         Command::ProbeLibrary { library } => {
             Ok(ExitCode::from(crate::plugin::probe::child(&library) as u8))

@@ -4,6 +4,7 @@
 //! of shard folders (`physrc merge`).
 
 pub mod aggregate;
+pub mod compare;
 pub mod figures;
 pub mod findings;
 pub mod grid;

@@ -1,0 +1,315 @@
+//! Two runs' summaries side by side: how far each mean of a run lies from
+//! the same point, target and metric of a reference run, in standard errors
+//! of the reference mean. The check for a change that should not move the
+//! results (an integrator setting, a model's build, an FMU in place of a
+//! plugin): run the same scenario both ways, or a converged reference of
+//! some of its points, and compare.
+//!
+//! Trials with the same seeds give paired results, so a deviation of a few
+//! standard errors is already systematic; the standard error is the
+//! reference's own spread over its trials, which is what a reader of the
+//! reference would take as its precision.
+
+use anyhow::{bail, Context};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One row of `summary.csv` as compared: its mean, sample std and count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Value {
+    pub mean: f64,
+    pub std: f64,
+    pub n: usize,
+}
+
+/// (point label, task, target, metric).
+pub type Key = (String, String, String, String);
+
+/// A summary read back: every row by its key.
+pub type Summary = BTreeMap<Key, Value>;
+
+/// Where to read a summary: `summary.csv` inside a folder, or the file.
+pub fn summary_path(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.join(super::summary::FILE)
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// Parses the text of a `summary.csv` (`file` names it in errors).
+pub fn parse(file: &Path, text: &str) -> anyhow::Result<Summary> {
+    let mut reader = csv::ReaderBuilder::new().from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .with_context(|| format!("{}: cannot read the header", file.display()))?
+        .clone();
+    let column = |name: &str| {
+        header.iter().position(|h| h == name).ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: no column `{name}` in the header: not a physrc summary.csv",
+                file.display()
+            )
+        })
+    };
+    let [label, task, target, metric, mean, std, n] = [
+        "point_label",
+        "task",
+        "target",
+        "metric",
+        "mean",
+        "std",
+        "n",
+    ]
+    .map(column);
+    let (label, task, target, metric) = (label?, task?, target?, metric?);
+    let (mean, std, n) = (mean?, std?, n?);
+    let mut out = Summary::new();
+    for (i, row) in reader.records().enumerate() {
+        let line = i + 2;
+        let row = row.with_context(|| format!("{}:{line}: not a CSV row", file.display()))?;
+        let cell = |c: usize| row.get(c).unwrap_or("");
+        if cell(metric).is_empty() {
+            continue; // a point without scores (every trial failed)
+        }
+        let number = |c: usize, name: &str| -> anyhow::Result<f64> {
+            let s = cell(c);
+            if s.is_empty() {
+                return Ok(f64::NAN);
+            }
+            s.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{}:{line}: column `{name}`: {s:?} is not a number",
+                    file.display()
+                )
+            })
+        };
+        let count = cell(n).parse::<usize>().map_err(|_| {
+            anyhow::anyhow!(
+                "{}:{line}: column `n`: {:?} is not a count",
+                file.display(),
+                cell(n)
+            )
+        })?;
+        let key = (
+            cell(label).to_string(),
+            cell(task).to_string(),
+            cell(target).to_string(),
+            cell(metric).to_string(),
+        );
+        let value = Value {
+            mean: number(mean, "mean")?,
+            std: number(std, "std")?,
+            n: count,
+        };
+        if out.insert(key.clone(), value).is_some() {
+            bail!(
+                "{}:{line}: a second row for point {:?}, {} {} {}",
+                file.display(),
+                key.0,
+                key.1,
+                key.2,
+                key.3
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// Reads and parses a summary file.
+pub fn read(path: &Path) -> anyhow::Result<Summary> {
+    let file = summary_path(path);
+    let text = std::fs::read_to_string(&file)
+        .with_context(|| format!("cannot read {}", file.display()))?;
+    parse(&file, &text)
+}
+
+/// Which metrics are compared: the named ones, or by default every metric
+/// of the body's readout (the mean-only and input-only baselines do not
+/// depend on the body, so they only repeat the comparison of the inputs).
+pub fn selected(metric: &str, named: &[String]) -> bool {
+    if named.is_empty() {
+        !(metric.starts_with("mean_only_") || metric.starts_with("input_only_"))
+    } else {
+        named.iter().any(|m| m == metric)
+    }
+}
+
+/// One compared value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deviation {
+    pub key: Key,
+    pub reference: Value,
+    pub run: Value,
+    /// (run − reference) / (reference std / √n); None where the reference
+    /// has no spread (std 0 or a single trial) or a mean is not finite.
+    pub z: Option<f64>,
+}
+
+/// The comparison of a run with a reference.
+#[derive(Clone, Debug, Default)]
+pub struct Comparison {
+    /// Every key in both, selected, in key order.
+    pub values: Vec<Deviation>,
+    /// Selected keys in the reference only / in the run only.
+    pub reference_only: usize,
+    pub run_only: usize,
+}
+
+impl Comparison {
+    pub fn new(reference: &Summary, run: &Summary, metrics: &[String]) -> Self {
+        let mut out = Comparison::default();
+        for (key, r) in reference {
+            if !selected(&key.3, metrics) {
+                continue;
+            }
+            let Some(x) = run.get(key) else {
+                out.reference_only += 1;
+                continue;
+            };
+            let se = r.std / (r.n as f64).sqrt();
+            let z = (r.n >= 2 && se > 0.0 && r.mean.is_finite() && x.mean.is_finite())
+                .then(|| (x.mean - r.mean) / se);
+            out.values.push(Deviation {
+                key: key.clone(),
+                reference: *r,
+                run: *x,
+                z,
+            });
+        }
+        out.run_only = run
+            .keys()
+            .filter(|k| selected(&k.3, metrics) && !reference.contains_key(*k))
+            .count();
+        out
+    }
+
+    /// Values whose means are equal to the last bit.
+    pub fn identical(&self) -> usize {
+        self.values
+            .iter()
+            .filter(|d| d.run.mean.to_bits() == d.reference.mean.to_bits())
+            .count()
+    }
+
+    /// The deviations with a standard error.
+    fn zs(&self) -> impl Iterator<Item = f64> + '_ {
+        self.values.iter().filter_map(|d| d.z)
+    }
+
+    /// Root mean square of the deviations (in standard errors).
+    pub fn rms(&self) -> Option<f64> {
+        let (sum, n) = self
+            .zs()
+            .fold((0.0, 0usize), |(s, n), z| (s + z * z, n + 1));
+        (n > 0).then(|| (sum / n as f64).sqrt())
+    }
+
+    /// The largest |deviation| (in standard errors).
+    pub fn max_abs(&self) -> Option<f64> {
+        self.zs().map(f64::abs).reduce(f64::max)
+    }
+
+    /// The `count` largest deviations, largest first.
+    pub fn worst(&self, count: usize) -> Vec<&Deviation> {
+        let mut v: Vec<&Deviation> = self.values.iter().filter(|d| d.z.is_some()).collect();
+        v.sort_by(|a, b| b.z.unwrap().abs().total_cmp(&a.z.unwrap().abs()));
+        v.truncate(count);
+        v
+    }
+
+    /// Values that differ where the reference has no standard error.
+    pub fn differ_without_spread(&self) -> usize {
+        self.values
+            .iter()
+            .filter(|d| d.z.is_none() && d.run.mean.to_bits() != d.reference.mean.to_bits())
+            .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str =
+        "point_label,drive.amplitude,amplitude,tau,task,target,metric,mean,std,n,failed\n";
+
+    fn summary(rows: &[(&str, &str, f64, f64, usize)]) -> String {
+        let mut s = HEADER.to_string();
+        for (target, metric, mean, std, n) in rows {
+            s += &format!(
+                "\"drive.amplitude=1.0\",1.0,1,1,legendre,{target},{metric},{mean},{std},{n},0\n"
+            );
+        }
+        s
+    }
+
+    fn parsed(rows: &[(&str, &str, f64, f64, usize)]) -> Summary {
+        parse(Path::new("s.csv"), &summary(rows)).unwrap()
+    }
+
+    #[test]
+    fn a_run_against_itself_is_identical_with_no_deviation() {
+        let a = parsed(&[("C_1", "C_n", 3.9, 0.1, 20), ("C_2", "C_n", 2.5, 0.2, 20)]);
+        let c = Comparison::new(&a, &a, &[]);
+        assert_eq!(c.values.len(), 2);
+        assert_eq!(c.identical(), 2);
+        assert_eq!(c.rms(), Some(0.0));
+        assert_eq!(c.max_abs(), Some(0.0));
+    }
+
+    #[test]
+    fn a_shift_is_counted_in_standard_errors_of_the_reference() {
+        let r = parsed(&[("C_1", "C_n", 4.0, 0.2, 16), ("C_2", "C_n", 2.0, 0.4, 16)]);
+        // SE 0.05 and 0.1: shifts of −3 SE and +1 SE.
+        let x = parsed(&[("C_1", "C_n", 3.85, 1.0, 16), ("C_2", "C_n", 2.1, 0.0, 3)]);
+        let c = Comparison::new(&r, &x, &[]);
+        let worst = c.worst(5);
+        assert_eq!(worst[0].key.2, "C_1");
+        assert!((worst[0].z.unwrap() + 3.0).abs() < 1e-9);
+        assert!((worst[1].z.unwrap() - 1.0).abs() < 1e-9);
+        assert!((c.rms().unwrap() - 5f64.sqrt()).abs() < 1e-9);
+        assert_eq!(c.identical(), 0);
+    }
+
+    #[test]
+    fn baselines_are_left_out_unless_named_and_unmatched_keys_are_counted() {
+        let r = parsed(&[
+            ("C_1", "C_n", 4.0, 0.2, 16),
+            ("C_1", "input_only_C_n", 1.0, 0.0, 16),
+            ("C_9", "C_n", 0.0, 0.0, 16),
+        ]);
+        let x = parsed(&[
+            ("C_1", "C_n", 4.0, 0.2, 16),
+            ("C_1", "input_only_C_n", 1.0, 0.0, 16),
+            ("C_3", "C_n", 1.0, 0.1, 16),
+        ]);
+        let c = Comparison::new(&r, &x, &[]);
+        assert_eq!(c.values.len(), 1);
+        assert_eq!((c.reference_only, c.run_only), (1, 1));
+        let named = Comparison::new(&r, &x, &["input_only_C_n".to_string()]);
+        assert_eq!(named.values.len(), 1);
+        assert_eq!(named.values[0].key.3, "input_only_C_n");
+        // No spread in the reference: no z, and an equal mean is not a difference.
+        assert_eq!(named.values[0].z, None);
+        assert_eq!(named.differ_without_spread(), 0);
+    }
+
+    #[test]
+    fn bad_files_name_the_file_the_line_and_the_column() {
+        let e = parse(Path::new("x/summary.csv"), "point_label,task,target\n").unwrap_err();
+        assert!(
+            format!("{e:#}").contains("x/summary.csv: no column `metric`"),
+            "{e:#}"
+        );
+        let text = summary(&[("C_1", "C_n", 1.0, 0.1, 20)]).replace(",1,0.1,", ",one,0.1,");
+        let e = parse(Path::new("s.csv"), &text).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("s.csv:2: column `mean`: \"one\" is not a number"),
+            "{e:#}"
+        );
+        let twice = summary(&[("C_1", "C_n", 1.0, 0.1, 20), ("C_1", "C_n", 1.0, 0.1, 20)]);
+        let e = parse(Path::new("s.csv"), &twice).unwrap_err();
+        assert!(format!("{e:#}").contains("s.csv:3: a second row"), "{e:#}");
+    }
+}
