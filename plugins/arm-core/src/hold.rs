@@ -347,19 +347,7 @@ impl HoldLift {
                 }
             }
         }
-        for j in 0..points {
-            for k in 0..n {
-                let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-                for i in 0..used {
-                    a += self.phi[k][i] * eta[j][i];
-                    b += self.phi[k][i] * etad[j][i];
-                    c += self.phi[k][i] * etadd[j][i];
-                }
-                out.x[j][k] = a;
-                out.xd[j][k] = b;
-                out.xdd[j][k] = c;
-            }
-        }
+        out.from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
     }
 }
 

@@ -103,6 +103,35 @@ pub struct LiftPath {
     pub xdd: [Vect; PATH_POINTS],
 }
 
+impl LiftPath {
+    /// x = Φ η, ẋ = Φ η̇, ẍ = Φ η̈ at the first `points` points, from the
+    /// modal coordinates of the first `used` columns of Φ (`modal`: η, η̇, η̈).
+    #[inline(always)]
+    pub(crate) fn from_modes(
+        &mut self,
+        phi: &Mat,
+        n: usize,
+        used: usize,
+        points: usize,
+        modal: [&[Vect; PATH_POINTS]; 3],
+    ) {
+        let [eta, etad, etadd] = modal;
+        for j in 0..points {
+            for k in 0..n {
+                let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+                for i in 0..used {
+                    a += phi[k][i] * eta[j][i];
+                    b += phi[k][i] * etad[j][i];
+                    c += phi[k][i] * etadd[j][i];
+                }
+                self.x[j][k] = a;
+                self.xd[j][k] = b;
+                self.xdd[j][k] = c;
+            }
+        }
+    }
+}
+
 impl Default for LiftPath {
     fn default() -> Self {
         Self {
@@ -240,19 +269,7 @@ impl Lift {
                 etadd[j][i] = (md.p - self.damping * ed - self.stiffness * e) * md.inv_m;
             }
         }
-        for j in 0..points {
-            for k in 0..n {
-                let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-                for i in 0..used {
-                    a += self.phi[k][i] * eta[j][i];
-                    b += self.phi[k][i] * etad[j][i];
-                    c += self.phi[k][i] * etadd[j][i];
-                }
-                out.x[j][k] = a;
-                out.xd[j][k] = b;
-                out.xdd[j][k] = c;
-            }
-        }
+        out.from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
     }
 }
 
