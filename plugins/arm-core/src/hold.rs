@@ -347,7 +347,7 @@ impl HoldLift {
                 }
             }
         }
-        out.from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
+        out.set_from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
     }
 }
 

@@ -107,7 +107,7 @@ impl LiftPath {
     /// x = Φ η, ẋ = Φ η̇, ẍ = Φ η̈ at the first `points` points, from the
     /// modal coordinates of the first `used` columns of Φ (`modal`: η, η̇, η̈).
     #[inline(always)]
-    pub(crate) fn from_modes(
+    pub(crate) fn set_from_modes(
         &mut self,
         phi: &Mat,
         n: usize,
@@ -269,7 +269,7 @@ impl Lift {
                 etadd[j][i] = (md.p - self.damping * ed - self.stiffness * e) * md.inv_m;
             }
         }
-        out.from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
+        out.set_from_modes(&self.phi, n, used, points, [&eta, &etad, &etadd]);
     }
 }
 
