@@ -210,9 +210,13 @@ impl Comparison {
         self.zs().map(f64::abs).reduce(f64::max)
     }
 
-    /// The `count` largest deviations, largest first.
+    /// The `count` largest deviations, largest first (none of zero).
     pub fn worst(&self, count: usize) -> Vec<&Deviation> {
-        let mut v: Vec<&Deviation> = self.values.iter().filter(|d| d.z.is_some()).collect();
+        let mut v: Vec<&Deviation> = self
+            .values
+            .iter()
+            .filter(|d| d.z.is_some_and(|z| z != 0.0))
+            .collect();
         v.sort_by(|a, b| b.z.unwrap().abs().total_cmp(&a.z.unwrap().abs()));
         v.truncate(count);
         v
@@ -254,6 +258,7 @@ mod tests {
         let c = Comparison::new(&a, &a, &[]);
         assert_eq!(c.values.len(), 2);
         assert_eq!(c.identical(), 2);
+        assert!(c.worst(5).is_empty());
         assert_eq!(c.rms(), Some(0.0));
         assert_eq!(c.max_abs(), Some(0.0));
     }
