@@ -644,7 +644,8 @@ pub const HOLD_TOL_FACTOR: f64 = 0.2;
 /// arm), which a hold must win back: measured over seeds 1, 3, 7 (100 s),
 /// starting at 0.5 s took 5–16 % more evaluations at τ = 1 s for 8–13 %
 /// fewer at τ = 2 s, while from 1 s the holds of τ ≤ 1 s are untouched (bit
-/// for bit) and τ = 2 s still gains 0–18 %.
+/// for bit) and τ = 2 s still gains 0–18 % (at a 0.1 s cap; at the 50 ms
+/// cap a start at 0.5 s again cost evaluations at τ = 1 s and error).
 pub const HOLD_START: f64 = 1.0;
 /// Step cap while the hold lift is followed, relative to `max_step` (50 ms
 /// at the default 30 ms). What the readout sees at A = 1 limits it, not
