@@ -10,6 +10,7 @@
 //! reference's own spread over its trials, which is what a reader of the
 //! reference would take as its precision.
 
+use super::summary;
 use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -31,7 +32,7 @@ pub type Summary = BTreeMap<Key, Value>;
 /// Where to read a summary: `summary.csv` inside a folder, or the file.
 pub fn summary_path(path: &Path) -> PathBuf {
     if path.is_dir() {
-        path.join(super::summary::FILE)
+        path.join(summary::FILE)
     } else {
         path.to_path_buf()
     }
@@ -52,17 +53,9 @@ pub fn parse(file: &Path, text: &str) -> anyhow::Result<Summary> {
             )
         })
     };
-    let [label, task, target, metric, mean, std, n] = [
-        "point_label",
-        "task",
-        "target",
-        "metric",
-        "mean",
-        "std",
-        "n",
-    ]
-    .map(column);
-    let (label, task, target, metric) = (label?, task?, target?, metric?);
+    let label = column(summary::LABEL)?;
+    let [_, _, task, target, metric, mean, std, n, _] = summary::SCORE_COLUMNS.map(column);
+    let (task, target, metric) = (task?, target?, metric?);
     let (mean, std, n) = (mean?, std?, n?);
     let mut out = Summary::new();
     for (i, row) in reader.records().enumerate() {

@@ -7,26 +7,27 @@ use super::stats::Stat;
 use std::fmt::Write;
 
 pub const FILE: &str = "summary.csv";
+/// The first column: the grid point's label.
+pub const LABEL: &str = "point_label";
+/// The columns after the grid keys (read back by `compare`).
+pub const SCORE_COLUMNS: [&str; 9] = [
+    "amplitude",
+    "tau",
+    "task",
+    "target",
+    "metric",
+    "mean",
+    "std",
+    "n",
+    "failed",
+];
 
 /// The CSV text of `table`.
 pub fn csv(table: &Table) -> String {
     let mut out = String::new();
-    let mut header: Vec<String> = vec!["point_label".into()];
+    let mut header: Vec<String> = vec![LABEL.into()];
     header.extend(table.keys.iter().cloned());
-    header.extend(
-        [
-            "amplitude",
-            "tau",
-            "task",
-            "target",
-            "metric",
-            "mean",
-            "std",
-            "n",
-            "failed",
-        ]
-        .map(String::from),
-    );
+    header.extend(SCORE_COLUMNS.map(String::from));
     line(&mut out, &header);
     for p in &table.points {
         let mut prefix: Vec<String> = vec![p.label.clone()];
