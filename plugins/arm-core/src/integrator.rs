@@ -122,7 +122,7 @@
 
 use crate::hold::HoldLift;
 use crate::lift::{Lift, LiftPath, PATH_POINTS};
-use crate::linalg::{chol_solve, cholesky, mat_vec, Mat, Vect, ZERO_MAT};
+use crate::linalg::{chol_solve, cholesky, mat_vec, mat_vec2, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
 
 /// A second-order system M(q) q̈ = g(q, q̇) with a known stiff linear part.
@@ -445,8 +445,25 @@ impl RosenbrockW {
                     yv[k] = v[k] + dv;
                 }
             }
+            // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts
+            // (the difference's velocity is the stage's minus the lift's).
+            let mut rq = yv;
+            if let Some(l) = lift {
+                for k in 0..n {
+                    rq[k] -= l.xd[0][k];
+                }
+            }
+            let mut cv = [0.0; MAX_DOF];
+            for j in 0..i {
+                let cij = self.c[i][j] * inv_h;
+                for k in 0..n {
+                    rq[k] += cij * ws.uq[j][k];
+                    cv[k] += cij * ws.uv[j][k];
+                }
+            }
             // f at the stage: velocity part yv; M_n times the acceleration part M_s⁻¹ g_s.
             let mut mz = [0.0; MAX_DOF];
+            let mut mcv = [0.0; MAX_DOF];
             if i == 0 {
                 sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
                 ws.evals += 1;
@@ -488,29 +505,10 @@ impl RosenbrockW {
                         g[k] -= l.xdd[i][k];
                     }
                 }
-                mat_vec(&ws.mass_n, n, &g, &mut mz);
-            }
-            // r = f(Y_i) + Σ (c_ij/h) u_j, split into position and velocity parts
-            // (the difference's velocity is the stage's minus the lift's).
-            let mut rq = yv;
-            if let Some(l) = lift {
-                for k in 0..n {
-                    rq[k] -= l.xd[0][k];
-                }
-            }
-            let mut cv = [0.0; MAX_DOF];
-            for j in 0..i {
-                let cij = self.c[i][j] * inv_h;
-                for k in 0..n {
-                    rq[k] += cij * ws.uq[j][k];
-                    cv[k] += cij * ws.uv[j][k];
-                }
+                // One pass over M_n for both products (each summed as alone).
+                mat_vec2(&ws.mass_n, n, (&g, &cv), (&mut mz, &mut mcv));
             }
             // (M_n + sg D + sg² K) u_v = sg M_n r_v − sg² K r_q,  u_q = sg (r_q + u_v).
-            let mut mcv = [0.0; MAX_DOF];
-            if i > 0 {
-                mat_vec(&ws.mass_n, n, &cv, &mut mcv);
-            }
             let mut rhs = [0.0; MAX_DOF];
             for k in 0..n {
                 rhs[k] = sg * (mz[k] + mcv[k]) - sg * sg * ws.kdiag[k] * rq[k];
@@ -828,8 +826,7 @@ impl Integrator {
     fn error_norm(&self, mass: f64, n: usize, tolerance: f64) -> f64 {
         let ws = &self.ws;
         let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        mat_vec(&ws.mass_n, n, &ws.err_q, &mut mq);
-        mat_vec(&ws.mass_n, n, &ws.err_v, &mut mv);
+        mat_vec2(&ws.mass_n, n, (&ws.err_q, &ws.err_v), (&mut mq, &mut mv));
         let (mut dq, mut dv) = (0.0, 0.0);
         for k in 0..n {
             dq += ws.err_q[k] * mq[k];

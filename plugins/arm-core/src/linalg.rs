@@ -68,6 +68,21 @@ pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
     }
 }
 
+/// (y1, y2) = (A x1, A x2) in one pass over A, each sum in the order
+/// [`mat_vec`] takes (so the results are its results to the bit).
+#[inline(always)]
+pub fn mat_vec2(a: &Mat, n: usize, x: (&Vect, &Vect), y: (&mut Vect, &mut Vect)) {
+    for i in 0..n {
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for k in 0..n {
+            s1 += a[i][k] * x.0[k];
+            s2 += a[i][k] * x.1[k];
+        }
+        y.0[i] = s1;
+        y.1[i] = s2;
+    }
+}
+
 /// Eigen-decomposition of the leading n×n block of the symmetric `a`:
 /// a = V diag(λ) Vᵀ with orthonormal columns of V. Householder
 /// tridiagonalization and implicit QR (nalgebra), on a fixed-size matrix for
@@ -132,6 +147,27 @@ mod tests {
         }
         a[2][2] = -1.0;
         assert_eq!(cholesky(&a, n, &mut l), Err(2));
+    }
+
+    #[test]
+    fn mat_vec2_gives_mat_vec_s_results_to_the_bit() {
+        let n = 9;
+        let a = test_matrix(n, |i| 1.0 + i as f64);
+        let x1: Vect = std::array::from_fn(|i| (0.37 * i as f64).sin() * 1e3);
+        let x2: Vect = std::array::from_fn(|i| (1.3 * i as f64).cos() * 1e-4);
+        let (mut y1, mut y2, mut z1, mut z2) = (
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+        );
+        mat_vec(&a, n, &x1, &mut y1);
+        mat_vec(&a, n, &x2, &mut y2);
+        mat_vec2(&a, n, (&x1, &x2), (&mut z1, &mut z2));
+        for i in 0..n {
+            assert_eq!(y1[i].to_bits(), z1[i].to_bits(), "row {i}, first");
+            assert_eq!(y2[i].to_bits(), z2[i].to_bits(), "row {i}, second");
+        }
     }
 
     #[test]
