@@ -463,6 +463,7 @@ impl RosenbrockW {
             }
             // f at the stage: velocity part yv; M_n times the acceleration part M_s⁻¹ g_s.
             let mut mz = [0.0; MAX_DOF];
+            // M_n Σ (c_ij/h) u_j: zero at the first stage, which has no u_j.
             let mut mcv = [0.0; MAX_DOF];
             if i == 0 {
                 sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
