@@ -23,6 +23,12 @@ pub struct Slot {
     pub range: Option<(i64, i64)>,
 }
 
+/// Largest value reference for which [`Layout`] keeps a lookup table
+/// (a table of 4 bytes per reference up to it; sparser tables are searched).
+const DENSE_LIMIT: u32 = 1 << 16;
+/// Marks a value reference without a variable in the table.
+const NO_SLOT: u32 = u32::MAX;
+
 /// Values of the structural parameters: (value reference, value).
 pub type Structure = Vec<(u32, i64)>;
 
@@ -33,6 +39,10 @@ pub struct Layout {
     slots: Vec<Slot>,
     /// (value_ref, slot index), sorted by value_ref for binary search.
     by_ref: Vec<(u32, usize)>,
+    /// Slot index by value reference (`NO_SLOT` where none), when the
+    /// references are small enough for a table: a plugin looks its variables
+    /// up every communication step, and the search was ~1.5 % of the arm's time.
+    dense: Vec<u32>,
     f64_start: Vec<f64>,
     i64_start: Vec<i64>,
     structure: Structure,
@@ -95,9 +105,19 @@ impl Layout {
             });
         }
         by_ref.sort_unstable();
+        let mut dense = Vec::new();
+        if let Some(&(max, _)) = by_ref.last() {
+            if max < DENSE_LIMIT {
+                dense = vec![NO_SLOT; max as usize + 1];
+                for &(r, i) in &by_ref {
+                    dense[r as usize] = i as u32;
+                }
+            }
+        }
         Layout {
             slots,
             by_ref,
+            dense,
             f64_start,
             i64_start,
             structure,
@@ -108,7 +128,14 @@ impl Layout {
         &self.slots
     }
 
+    /// The slot of `value_ref` (the first variable with it), if any.
     pub fn slot(&self, value_ref: u32) -> Option<&Slot> {
+        if !self.dense.is_empty() {
+            return match self.dense.get(value_ref as usize) {
+                Some(&i) if i != NO_SLOT => Some(&self.slots[i as usize]),
+                _ => None,
+            };
+        }
         self.by_ref
             .binary_search_by_key(&value_ref, |&(r, _)| r)
             .ok()
@@ -271,5 +298,36 @@ fn slot_of(layout: &Layout, value_ref: u32, var_type: VarType) -> &Slot {
     match layout.slot(value_ref) {
         Some(s) if s.var_type == var_type => s,
         _ => panic!("plugin bug: value reference {value_ref} is not a {var_type} variable"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Variable;
+
+    fn layout(refs: &[u32]) -> Layout {
+        let vars: Vec<Variable> = refs
+            .iter()
+            .map(|&r| Variable::f64(&format!("v{r}"), r, Causality::Output, r as f64))
+            .collect();
+        Layout::new(&vars)
+    }
+
+    /// The table and the search find the same slot, the first of duplicates,
+    /// and nothing for references without a variable.
+    #[test]
+    fn lookup_by_table_and_by_search_agree() {
+        let refs = [7, 0, 3, 12, 3];
+        let sparse = [7, 0, 3, DENSE_LIMIT + 5, 3];
+        for (refs, table) in [(&refs, true), (&sparse, false)] {
+            let l = layout(refs);
+            assert_eq!(!l.dense.is_empty(), table);
+            for probe in [0, 1, 3, 7, 12, DENSE_LIMIT + 5, u32::MAX] {
+                let found = l.slot(probe).map(|s| s.offset);
+                let first = refs.iter().position(|&r| r == probe);
+                assert_eq!(found, first, "reference {probe}, table {table}");
+            }
+        }
     }
 }

@@ -5,7 +5,6 @@ use crate::dynamics::{Dynamics, Terms};
 use crate::error::ArmError;
 use crate::forces::{actuation_force, Springs};
 use crate::integrator::{HoldStage, Integrator, SecondOrderSystem, Stats, StepFailure};
-use crate::kinematics::tip_positions;
 use crate::lift::Lift;
 use crate::linalg::{Mat, Vect};
 use crate::params::{ArmParams, Model, MAX_DOF};
@@ -502,7 +501,8 @@ impl Arm {
     /// state ends here.
     fn after_state_change(&mut self) {
         let n = self.dof();
-        tip_positions(&self.params, &self.q[..n], &mut self.tips[..n]);
+        self.dynamics
+            .tip_positions(&self.q[..n], &mut self.tips[..n]);
         self.dynamics
             .eval(&self.q[..n], &self.qd[..n], &mut self.here);
     }

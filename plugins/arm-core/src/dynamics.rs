@@ -19,7 +19,7 @@
 //! * M, C q̇, G are finally mapped from σ to the PMA lengths q (dσ = L dq).
 
 use crate::kinematics::{
-    cog_point, material_point, rot_z, sigma, sigma_map, tip_frame, tip_point, ArcPoint,
+    chain_tips, cog_point, material_point, rot_z, sigma, sigma_map, tip_frame, tip_point, ArcPoint,
 };
 use crate::linalg::{Mat, Vect, ZERO_MAT};
 use crate::params::{ArmParams, Model, MAX_DOF};
@@ -175,6 +175,11 @@ impl Dynamics {
         }
     }
 
+    /// Tip positions of all sections (see [`crate::kinematics::tip_positions`]).
+    pub fn tip_positions(&self, q: &[f64], out: &mut [f64]) {
+        chain_tips(&self.map, &self.twist, self.length, self.n, q, out);
+    }
+
     /// Number of joint variables 3N.
     pub fn dof(&self) -> usize {
         3 * self.n
@@ -274,7 +279,13 @@ impl Dynamics {
         // The same twists in the current section's frame.
         let mut nul = [zero; MAX_DOF];
         let mut oml = [zero; MAX_DOF];
-        let mut ms = ZERO_MAT;
+        // M_σ is summed in `mass` itself (upper triangle) and mapped to M_q
+        // block by block in place at the end: no zeroed 12×12 scratch (its
+        // memset was ~1 % of the arm's time).
+        for row in mass.iter_mut().take(3 * n) {
+            row[..3 * n].fill(0.0);
+        }
+        let ms = &mut *mass;
         let mut qs = [0.0; MAX_DOF];
         let mut gs = [0.0; MAX_DOF];
         let mut vg = 0.0;
@@ -390,7 +401,7 @@ impl Dynamics {
                     for b in 0..3 {
                         // The upper triangle of M_σ holds all contributions.
                         let (r, c) = (3 * bi + a, 3 * bj + b);
-                        blk[(a, b)] = ms[r.min(c)][r.max(c)];
+                        blk[(a, b)] = mass[r.min(c)][r.max(c)];
                     }
                 }
                 let mq = self.sandwich(&blk);

@@ -122,7 +122,7 @@
 
 use crate::hold::HoldLift;
 use crate::lift::{Lift, LiftPath, PATH_POINTS};
-use crate::linalg::{chol_solve, cholesky, mat_vec, mat_vec2, Mat, Vect, ZERO_MAT};
+use crate::linalg::{ldlt, ldlt_solve, mat_vec, mat_vec2, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
 
 /// A second-order system M(q) q̈ = g(q, q̇) with a known stiff linear part.
@@ -473,7 +473,7 @@ impl RosenbrockW {
                     ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
                 }
                 ws.factorizations += 1;
-                cholesky(&ws.mass_s, n, &mut ws.chol_w)
+                ldlt(&ws.mass_s, n, &mut ws.chol_w)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
                 if let Some(l) = lift {
@@ -498,9 +498,9 @@ impl RosenbrockW {
                 }
                 ws.evals += 1;
                 ws.factorizations += 1;
-                cholesky(&ws.mass_s, n, &mut ws.chol_s)
+                ldlt(&ws.mass_s, n, &mut ws.chol_s)
                     .map_err(|_| StepFailure::NotPositiveDefinite)?;
-                chol_solve(&ws.chol_s, n, &mut g);
+                ldlt_solve(&ws.chol_s, n, &mut g);
                 if let Some(l) = lift {
                     for k in 0..n {
                         g[k] -= l.xdd[i][k];
@@ -514,7 +514,7 @@ impl RosenbrockW {
             for k in 0..n {
                 rhs[k] = sg * (mz[k] + mcv[k]) - sg * sg * ws.kdiag[k] * rq[k];
             }
-            chol_solve(&ws.chol_w, n, &mut rhs);
+            ldlt_solve(&ws.chol_w, n, &mut rhs);
             for k in 0..n {
                 ws.uv[i][k] = rhs[k];
                 ws.uq[i][k] = sg * (rq[k] + rhs[k]);
@@ -624,6 +624,15 @@ pub const HYBRID_TOL_FACTOR: f64 = 5.0;
 /// evaluations at τ = 0.125 s (docs/arm-profile.md); k = 1.5 or 1 buy a
 /// little more at more rejected steps.
 pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
+/// Step controller exponent k after the first accepted step following an
+/// input change with the lift (h ← h·0.9·err^(−1/k)): that step's estimate
+/// is dominated by the onset of the response the lift leaves out, and the
+/// next step's estimate came out 3–100× smaller at 1.5–3× its length
+/// (trace at τ = 0.125 s, docs/arm-profile.md), so its error does not
+/// predict the next one's. With k = 1/2 (growth 4× below err ≈ 0.47) the
+/// rest of the first readout tenth at τ = 0.125 s takes one step where it
+/// took two: 5 % fewer evaluations there, errors unchanged at every τ.
+pub const FIRST_STEP_EXPONENT: f64 = 0.5;
 /// Factor on the step size when ROS34PW2 takes over from W6S4OS at the end
 /// of the window: W6S4OS's last step (12.5–25 ms at τ ≤ 0.25 s) was rejected
 /// by ROS34PW2's estimate in almost every interval (err 1.1–5); starting it
@@ -679,6 +688,19 @@ impl Method {
     /// Whether the steps after an input change follow its linear response.
     fn lifted(self) -> bool {
         matches!(self, Method::JumpLifted | Method::Lifted)
+    }
+}
+
+/// x^(1/k): the controller's exponents by their own roots (a general power
+/// was ~0.6 % of the arm's time at τ = 0.125 s).
+#[inline]
+fn root(x: f64, k: f64) -> f64 {
+    if k == 2.0 {
+        x.sqrt()
+    } else if k == 3.0 {
+        x.cbrt()
+    } else {
+        x.powf(1.0 / k)
     }
 }
 
@@ -972,8 +994,16 @@ impl Integrator {
                 Err(e) => return Err((e, done)),
             }
             let err = self.error_norm(sys.reference_mass(), n, tolerance);
+            // The first step after a jump carries the onset of what the lift
+            // leaves (the arm moves at the jump, the lift starts from rest);
+            // it does not recur, so the step after it grows faster.
+            let exponent = if self.since_jump == 0.0 && self.lift.is_some() && err <= 1.0 {
+                FIRST_STEP_EXPONENT
+            } else {
+                exponent
+            };
             let fac = if err > 0.0 {
-                (0.9 * err.powf(-1.0 / exponent)).clamp(0.2, 4.0)
+                (0.9 * root(err, exponent).recip()).clamp(0.2, 4.0)
             } else {
                 4.0
             };

@@ -246,13 +246,26 @@ pub fn point_position(params: &ArmParams, q: &[f64], i: usize, xi: f64) -> Vecto
 pub fn tip_positions(params: &ArmParams, q: &[f64], out: &mut [f64]) {
     let map = sigma_map(params.radius);
     let z = rot_z(params.twist);
+    chain_tips(&map, &z, params.length, params.sections, q, out);
+}
+
+/// [`tip_positions`] with the σ map and the twist given (the arm keeps them:
+/// its tips are read every communication step).
+pub fn chain_tips(
+    map: &Matrix3<f64>,
+    z: &Matrix3<f64>,
+    length: f64,
+    sections: usize,
+    q: &[f64],
+    out: &mut [f64],
+) {
     let mut o = Vector3::zeros();
     let mut w = Matrix3::identity();
-    for i in 0..params.sections {
+    for i in 0..sections {
         let sig = sigma(
             &Vector3::new(q[3 * i], q[3 * i + 1], q[3 * i + 2]),
-            &map,
-            params.length,
+            map,
+            length,
         );
         let (p, r) = section_pose(&sig, 1.0);
         o += w * p;

@@ -56,6 +56,61 @@ pub fn chol_solve(l: &Mat, n: usize, b: &mut Vect) {
     }
 }
 
+/// LDLᵀ factors of the leading n×n block of the symmetric positive definite
+/// `a` (reads its lower triangle): the unit lower L below the diagonal of
+/// `f`, 1/D_jj on it. The integrator's stages factor and solve one after the
+/// other, so the factorization's latency is on the step's critical path:
+/// without [`cholesky`]'s square root per column and with no scaling by the
+/// diagonal inside the solves' recurrences, both chains are shorter.
+/// Fails if `a` is not positive definite.
+#[inline(always)]
+pub fn ldlt(a: &Mat, n: usize, f: &mut Mat) -> Result<(), usize> {
+    // u[i][k] = L_ik D_kk for the current row i, kept so that each product
+    // L_ik D_kk L_jk is one multiplication.
+    for i in 0..n {
+        let mut u = [0.0; MAX_DOF];
+        for j in 0..i {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= u[k] * f[j][k];
+            }
+            u[j] = s;
+            f[i][j] = s * f[j][j];
+        }
+        let mut d = a[i][i];
+        for k in 0..i {
+            d -= u[k] * f[i][k];
+        }
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
+            return Err(i);
+        }
+        f[i][i] = 1.0 / d;
+    }
+    Ok(())
+}
+
+/// Solves (L D Lᵀ) x = b in place, with `f` from [`ldlt`].
+#[inline(always)]
+pub fn ldlt_solve(f: &Mat, n: usize, b: &mut Vect) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= f[i][k] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in 0..n {
+        b[i] *= f[i][i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= f[k][i] * b[k];
+        }
+        b[i] = s;
+    }
+}
+
 /// y = A x for a full (both triangles filled) matrix.
 #[inline(always)]
 pub fn mat_vec(a: &Mat, n: usize, x: &Vect, y: &mut Vect) {
@@ -147,6 +202,43 @@ mod tests {
         }
         a[2][2] = -1.0;
         assert_eq!(cholesky(&a, n, &mut l), Err(2));
+    }
+
+    #[test]
+    fn ldlt_factors_and_solves_spd_systems_and_rejects_indefinite() {
+        for n in [1, 5, 9, 12] {
+            // Diagonal from 10⁻⁴ to 10²: the arm's M spans such a range.
+            let mut a = test_matrix(n, |i| 1e-4 * 10f64.powi(i as i32 % 7));
+            let mut f = ZERO_MAT;
+            ldlt(&a, n, &mut f).unwrap();
+            // L D Lᵀ gives back A.
+            for i in 0..n {
+                for j in 0..=i {
+                    let l = |r: usize, c: usize| if r == c { 1.0 } else { f[r][c] };
+                    let r: f64 = (0..=j).map(|k| l(i, k) * l(j, k) / f[k][k]).sum();
+                    assert!(
+                        (r - a[i][j]).abs() < 1e-13 * (1.0 + a[i][j].abs()),
+                        "n {n} ({i}, {j})"
+                    );
+                }
+            }
+            let x: Vect = std::array::from_fn(|i| (i as f64).sin());
+            let mut b = [0.0; MAX_DOF];
+            mat_vec(&a, n, &x, &mut b);
+            ldlt_solve(&f, n, &mut b);
+            for i in 0..n {
+                assert!(
+                    (b[i] - x[i]).abs() < 1e-9,
+                    "n {n}: x[{i}] {} vs {}",
+                    b[i],
+                    x[i]
+                );
+            }
+            if n > 2 {
+                a[2][2] = -1.0;
+                assert_eq!(ldlt(&a, n, &mut f), Err(2));
+            }
+        }
     }
 
     #[test]
