@@ -283,7 +283,8 @@ impl Dynamics {
         // block by block in place at the end: no zeroed 12×12 scratch (its
         // memset was ~1 % of the arm's time).
         for row in mass.iter_mut().take(3 * n) {
-            row[..3 * n].fill(0.0);
+            // Whole rows: a fixed length the compiler zeroes with a few stores.
+            *row = [0.0; MAX_DOF];
         }
         let ms = &mut *mass;
         let mut qs = [0.0; MAX_DOF];
