@@ -848,12 +848,17 @@ impl Integrator {
     /// barely move the tips) no longer force tiny steps.
     fn error_norm(&self, mass: f64, n: usize, tolerance: f64) -> f64 {
         let ws = &self.ws;
-        let (mut mq, mut mv) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        mat_vec2(&ws.mass_n, n, (&ws.err_q, &ws.err_v), (&mut mq, &mut mv));
+        let (eq, ev, m) = (&ws.err_q, &ws.err_v, &ws.mass_n);
+        // eᵀ M e from the lower triangle: M_kk e_k² + 2 Σ_{j<k} M_kj e_j e_k.
         let (mut dq, mut dv) = (0.0, 0.0);
         for k in 0..n {
-            dq += ws.err_q[k] * mq[k];
-            dv += ws.err_v[k] * mv[k];
+            let (mut sq, mut sv) = (0.0, 0.0);
+            for j in 0..k {
+                sq += m[k][j] * eq[j];
+                sv += m[k][j] * ev[j];
+            }
+            dq += eq[k] * (m[k][k] * eq[k] + 2.0 * sq);
+            dv += ev[k] * (m[k][k] * ev[k] + 2.0 * sv);
         }
         let tq = tolerance * Q_SCALE;
         let tv = tolerance * V_SCALE;

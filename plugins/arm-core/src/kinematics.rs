@@ -267,9 +267,47 @@ pub fn chain_tips(
             map,
             length,
         );
-        let (p, r) = section_pose(&sig, 1.0);
+        let (p, r) = tip_pose(&sig);
         o += w * p;
         w = w * r * z;
         out[3 * i..3 * i + 3].copy_from_slice(o.as_slice());
+    }
+}
+
+/// [`section_pose`] at the tip (ξ = 1), from the two functions it needs:
+/// p = s [u_x Cf, u_y Cf, S], R = I + S [ω]× + Cf [ω]×².
+#[inline]
+fn tip_pose(sig: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let (ux, uy) = (sig.y, sig.z);
+    let (s, cf) = s_cf(ux * ux + uy * uy);
+    let k2 = skew_sq_planar(ux, uy);
+    let p = Vector3::new(sig.x * ux * cf.v, sig.x * uy * cf.v, sig.x * s.v);
+    (p, id_plus(ux, uy, &k2, s.v, cf.v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tips' shortcut is the general pose at ξ = 1, through the series
+    /// (b < 2) and the closed forms (b ≥ 2).
+    #[test]
+    fn tip_pose_is_section_pose_at_the_tip() {
+        for (s, ux, uy) in [
+            (0.2, 0.0, 0.0),
+            (0.19, 1e-4, -3e-4),
+            (0.21, 3.0, -2.0),
+            (0.18, -6.0, 4.5),
+            (0.22, 12.0, 1.0),
+        ] {
+            let sig = Vector3::new(s, ux, uy);
+            let (p, r) = tip_pose(&sig);
+            let (p_ref, r_ref) = section_pose(&sig, 1.0);
+            assert!(
+                (p - p_ref).norm() < 1e-15,
+                "p at {sig:?}: {p:?} vs {p_ref:?}"
+            );
+            assert!((r - r_ref).norm() < 1e-14, "R at {sig:?}");
+        }
     }
 }
