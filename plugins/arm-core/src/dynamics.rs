@@ -22,7 +22,7 @@ use crate::kinematics::{
     chain_tips, cog_point, material_point, rot_z, sigma, sigma_map, tip_frame, tip_point, ArcPoint,
 };
 use crate::linalg::{Mat, Vect, ZERO_MAT};
-use crate::params::{ArmParams, Model, MAX_DOF};
+use crate::params::{ArmParams, Model, MAX_DOF, MAX_SECTIONS};
 use crate::quadrature::GaussLegendre;
 use crate::series::family;
 use nalgebra::{Matrix3, Vector3};
@@ -271,7 +271,29 @@ impl Dynamics {
         gravity: &mut Vect,
         v_gravity: &mut f64,
     ) {
-        let n = self.n;
+        // One copy per section count, so that every loop over sections and
+        // proximal coordinates has a trip count the compiler knows.
+        match self.n {
+            1 => self.eval_sections::<1>(q, qd, mass, coriolis, gravity, v_gravity),
+            2 => self.eval_sections::<2>(q, qd, mass, coriolis, gravity, v_gravity),
+            3 => self.eval_sections::<3>(q, qd, mass, coriolis, gravity, v_gravity),
+            _ => self.eval_sections::<MAX_SECTIONS>(q, qd, mass, coriolis, gravity, v_gravity),
+        }
+    }
+
+    /// [`Self::eval_into`] for `S` = N sections.
+    #[inline(always)]
+    fn eval_sections<const S: usize>(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        mass: &mut Mat,
+        coriolis: &mut Vect,
+        gravity: &mut Vect,
+        v_gravity: &mut f64,
+    ) {
+        debug_assert_eq!(S, self.n);
+        let n = S;
         let zero = Vector3::zeros();
         // Global twists (about the base origin) of every σ coordinate seen so far.
         let mut nu = [zero; MAX_DOF];
