@@ -624,14 +624,16 @@ pub const HYBRID_TOL_FACTOR: f64 = 5.0;
 /// evaluations at τ = 0.125 s (docs/arm-profile.md); k = 1.5 or 1 buy a
 /// little more at more rejected steps.
 pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
-/// Step controller exponent k after the first accepted step following an
-/// input change with the lift (h ← h·0.9·err^(−1/k)): that step's estimate
-/// is dominated by the onset of the response the lift leaves out, and the
-/// next step's estimate came out 3–100× smaller at 1.5–3× its length
-/// (trace at τ = 0.125 s, docs/arm-profile.md), so its error does not
-/// predict the next one's. With k = 1/2 (growth 4× below err ≈ 0.47) the
-/// rest of the first readout tenth at τ = 0.125 s takes one step where it
-/// took two: 5 % fewer evaluations there, errors unchanged at every τ.
+/// Growth exponent k (h·0.9·err^(−1/k), at most 4×) that decides whether
+/// the step after the first accepted step following an input change (with
+/// the lift) may take the rest of the readout interval at once. That first
+/// step's estimate is dominated by the onset of the response the lift
+/// leaves out, and the next step's came out 3–100× smaller at 1.5–3× its
+/// length (trace at τ = 0.125 s, docs/arm-profile.md), so it does not
+/// predict the next one's. At τ = 0.125 s the rest of the first readout
+/// tenth then takes one step where it took two: ~5 % fewer evaluations.
+/// Only that case: growing every such step this way cost cog-arm 8–15 %
+/// more error at τ ≥ 1 s for < 1 % fewer evaluations.
 pub const FIRST_STEP_EXPONENT: f64 = 0.5;
 /// Factor on the step size when ROS34PW2 takes over from W6S4OS at the end
 /// of the window: W6S4OS's last step (12.5–25 ms at τ ≤ 0.25 s) was rejected
@@ -1000,13 +1002,13 @@ impl Integrator {
             }
             let err = self.error_norm(sys.reference_mass(), n, tolerance);
             // The first step after a jump carries the onset of what the lift
-            // leaves (the arm moves at the jump, the lift starts from rest);
-            // it does not recur, so the step after it grows faster.
-            let exponent = if self.since_jump == 0.0 && self.lift.is_some() && err <= 1.0 {
-                FIRST_STEP_EXPONENT
-            } else {
-                exponent
-            };
+            // leaves (the arm moves at the jump, the lift starts from rest),
+            // which does not recur: if growing with FIRST_STEP_EXPONENT would
+            // reach the next readout point, the next step goes there.
+            let first = self.since_jump == 0.0 && self.lift.is_some() && err <= 1.0;
+            let to_sample = first
+                && steps_left > 1.0
+                && (0.9 * root(err, FIRST_STEP_EXPONENT).recip()).min(4.0) * h >= rem - h;
             let fac = if err > 0.0 {
                 (0.9 * root(err, exponent).recip()).clamp(0.2, 4.0)
             } else {
@@ -1024,6 +1026,9 @@ impl Integrator {
                 self.since_jump += h;
                 // Do not let the forced shortening at the interval end shrink the history.
                 self.h = (h * fac).max(if fac >= 1.0 { self.h } else { 0.0 });
+                if to_sample {
+                    self.h = self.h.max(rem - h);
+                }
                 if w6 && !self.pick().0 {
                     // ROS34PW2 takes over: W6S4OS's step is too long for it.
                     self.h *= HYBRID_HANDOVER_FACTOR;
