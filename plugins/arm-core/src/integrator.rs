@@ -95,6 +95,10 @@
 //! 30 % fewer evaluations at τ = 0.125 s, 22 % at 0.25 s, 17 % at 0.5 s,
 //! 14 % at 1 s and 5 % at 4 s, with worst-node errors within the spread of
 //! the hybrid's. A jump costs one 9×9 symmetric eigen-decomposition.
+//! That first step's error estimate does not predict the next step's (the
+//! onset it carries does not recur), so when growth by err^(−2) would reach
+//! the readout point the next step goes there ([`FIRST_STEP_EXPONENT`]:
+//! 4–5 % fewer evaluations at τ = 0.125 s, none changed at τ ≥ 0.25 s).
 //!
 //! # The hold lift: the slow modes through a long hold
 //! A long hold carries one thing after its first few hundred milliseconds:
@@ -631,7 +635,7 @@ pub const HYBRID_WINDOW_EXPONENT: f64 = 2.0;
 /// leaves out, and the next step's came out 3–100× smaller at 1.5–3× its
 /// length (trace at τ = 0.125 s, docs/arm-profile.md), so it does not
 /// predict the next one's. At τ = 0.125 s the rest of the first readout
-/// tenth then takes one step where it took two: ~5 % fewer evaluations.
+/// tenth then takes one step where it took two: 4–5 % fewer evaluations.
 /// Only that case: growing every such step this way cost cog-arm 8–15 %
 /// more error at τ ≥ 1 s for < 1 % fewer evaluations.
 pub const FIRST_STEP_EXPONENT: f64 = 0.5;
