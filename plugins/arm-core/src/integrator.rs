@@ -373,8 +373,9 @@ pub struct Workspace {
     uv: [Vect; MAX_STAGES],
     mass_n: Mat,
     mass_s: Mat,
-    chol_s: Mat,
-    chol_w: Mat,
+    /// L D Lᵀ factors of M at the current stage and of W (see `linalg::ldlt`).
+    fac_s: Mat,
+    fac_w: Mat,
     kdiag: Vect,
     ddiag: Vect,
     /// Local error estimate of the last step, position part.
@@ -394,8 +395,8 @@ impl Default for Workspace {
             uv: [[0.0; MAX_DOF]; MAX_STAGES],
             mass_n: ZERO_MAT,
             mass_s: ZERO_MAT,
-            chol_s: ZERO_MAT,
-            chol_w: ZERO_MAT,
+            fac_s: ZERO_MAT,
+            fac_w: ZERO_MAT,
             kdiag: [0.0; MAX_DOF],
             ddiag: [0.0; MAX_DOF],
             err_q: [0.0; MAX_DOF],
@@ -477,8 +478,7 @@ impl RosenbrockW {
                     ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
                 }
                 ws.factorizations += 1;
-                ldlt(&ws.mass_s, n, &mut ws.chol_w)
-                    .map_err(|_| StepFailure::NotPositiveDefinite)?;
+                ldlt(&ws.mass_s, n, &mut ws.fac_w).map_err(|_| StepFailure::NotPositiveDefinite)?;
                 mz[..n].copy_from_slice(&g[..n]);
                 if let Some(l) = lift {
                     let mut mx = [0.0; MAX_DOF];
@@ -502,9 +502,8 @@ impl RosenbrockW {
                 }
                 ws.evals += 1;
                 ws.factorizations += 1;
-                ldlt(&ws.mass_s, n, &mut ws.chol_s)
-                    .map_err(|_| StepFailure::NotPositiveDefinite)?;
-                ldlt_solve(&ws.chol_s, n, &mut g);
+                ldlt(&ws.mass_s, n, &mut ws.fac_s).map_err(|_| StepFailure::NotPositiveDefinite)?;
+                ldlt_solve(&ws.fac_s, n, &mut g);
                 if let Some(l) = lift {
                     for k in 0..n {
                         g[k] -= l.xdd[i][k];
@@ -518,7 +517,7 @@ impl RosenbrockW {
             for k in 0..n {
                 rhs[k] = sg * (mz[k] + mcv[k]) - sg * sg * ws.kdiag[k] * rq[k];
             }
-            ldlt_solve(&ws.chol_w, n, &mut rhs);
+            ldlt_solve(&ws.fac_w, n, &mut rhs);
             for k in 0..n {
                 ws.uv[i][k] = rhs[k];
                 ws.uq[i][k] = sg * (rq[k] + rhs[k]);

@@ -65,7 +65,7 @@ pub fn chol_solve(l: &Mat, n: usize, b: &mut Vect) {
 /// Fails if `a` is not positive definite.
 #[inline(always)]
 pub fn ldlt(a: &Mat, n: usize, f: &mut Mat) -> Result<(), usize> {
-    // u[i][k] = L_ik D_kk for the current row i, kept so that each product
+    // u[k] = L_ik D_kk for the current row i, kept so that each product
     // L_ik D_kk L_jk is one multiplication.
     for i in 0..n {
         let mut u = [0.0; MAX_DOF];
