@@ -2,6 +2,7 @@
 //! fit and score, and produce the trial record. Failures become records with
 //! status `failed` and the reason; they never abort the caller.
 
+mod noise;
 mod plan;
 mod record;
 mod score;

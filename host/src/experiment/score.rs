@@ -43,14 +43,14 @@ pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
     let x_eval = data.nodes.rows(eval0, p.eval).into_owned();
     let y_eval = data.targets.rows(eval0, p.eval).into_owned();
 
-    let ridge = Ridge::fit(&x_train, &y_train, plan.lambda.clone())?;
+    let ridge = Ridge::fit_with(&x_train, &y_train, &plan.readout)?;
     let output = ridge.predict(&x_eval)?;
     let readout = score_all(&y_eval, &output);
 
     let mean_only = MeanOnly::fit(&y_train)?;
     let mean_scores = score_all(&y_eval, &mean_only.predict(p.eval));
 
-    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, plan.lambda.clone())?;
+    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, &plan.readout)?;
     let input_out = input_ridge.predict(&input_features(&data.u[eval0..end]))?;
     let input_scores = score_all(&y_eval, &input_out);
 

@@ -162,6 +162,9 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
         }
         input.do_step(k as f64 * tau, tau).map_err(at)?;
     }
+    if let Some(noise) = &plan.noise {
+        super::noise::add(&mut nodes, noise, per_sample, seed);
+    }
     Ok(TrialData {
         u,
         nodes,

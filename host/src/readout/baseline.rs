@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::error::RidgeError;
-use super::ridge::{LambdaChoice, Ridge};
+use super::ridge::{Ridge, RidgeOptions};
 
 /// Predicts each target's training-phase mean, whatever the input: the
 /// readout that knows nothing.
@@ -53,9 +53,9 @@ pub fn input_features(u: &[f64]) -> DMatrix<f64> {
 pub fn fit_input_only(
     u_train: &[f64],
     y_train: &DMatrix<f64>,
-    lambda: LambdaChoice,
+    options: &RidgeOptions,
 ) -> Result<Ridge, RidgeError> {
-    Ridge::fit(&input_features(u_train), y_train, lambda)
+    Ridge::fit_with(&input_features(u_train), y_train, options)
 }
 
 #[cfg(test)]
@@ -77,7 +77,11 @@ mod tests {
     fn input_only_recovers_an_affine_function_of_the_input() {
         let u: Vec<f64> = (0..50).map(|k| ((k * 37) % 50) as f64 / 50.0).collect();
         let y = DMatrix::from_fn(u.len(), 1, |k, _| 3.0 * u[k] - 1.0);
-        let ridge = fit_input_only(&u, &y, LambdaChoice::Fixed(1e-12)).unwrap();
+        let options = RidgeOptions {
+            noise_floor: 0.0,
+            ..RidgeOptions::new(crate::readout::LambdaChoice::Fixed(1e-12))
+        };
+        let ridge = fit_input_only(&u, &y, &options).unwrap();
         let prediction = ridge.predict(&input_features(&[0.0, 1.0])).unwrap();
         assert!((prediction[0] + 1.0).abs() < 1e-9 && (prediction[1] - 2.0).abs() < 1e-9);
     }

@@ -9,6 +9,7 @@ mod moments;
 mod ridge;
 mod spectral;
 mod standardize;
+mod svd;
 
 #[cfg(test)]
 pub(crate) mod test_rng;
@@ -16,6 +17,10 @@ pub(crate) mod test_rng;
 mod tests;
 
 pub use baseline::{fit_input_only, input_features, MeanOnly};
+pub use cv::CvRule;
 pub use error::RidgeError;
-pub use ridge::{default_grid, log_grid, CvSummary, LambdaChoice, Ridge, DEFAULT_FOLDS};
+pub use ridge::{
+    default_grid, log_grid, CvSummary, LambdaChoice, Ridge, RidgeOptions, Solver, CUT_BELOW_FLOOR,
+    DEFAULT_FOLDS, DEFAULT_NOISE_FLOOR,
+};
 pub use standardize::Standardizer;

@@ -10,34 +10,104 @@
 //! the targets is the same as an appended, unpenalized column of ones.
 //! Dividing by n makes λ dimensionless (relative to unit feature variance)
 //! and keeps its meaning between a CV fold and the full training set.
+//!
+//! The noise floor. A node read with noise of standard deviation δ (in
+//! units of the node's own standard deviation) adds δ² to the diagonal of
+//! the standardized Gram on average: noise *is* a ridge penalty of δ², and
+//! directions of the nodes with eigenvalue below δ² carry less signal than
+//! noise. Simulated nodes carry the integrator's error, about 10⁻⁴ of a
+//! node's spread at the arm's default tolerance, so the readout's default
+//! floor is λ ≥ 10⁻⁸ ([`DEFAULT_NOISE_FLOOR`]): cross-validation never goes
+//! below it, and directions four decades under it are dropped. Without the
+//! floor the validation curve is flat from 10⁻⁸ down to 10⁻¹⁴ and which λ
+//! wins is decided by rounding, so two equally valid solvers (or two
+//! integrator tolerances) picked different λ and moved C_2..C_4 by per
+//! cent to tens of per cent (docs/architecture.md, "The readout").
 
 use nalgebra::{DMatrix, DVector};
 
-use super::cv;
+use super::cv::{self, CvRule};
 use super::error::RidgeError;
 use super::moments::RowSums;
 use super::spectral::SpectralGram;
 use super::standardize::Standardizer;
+use super::svd::{self, SvdFit};
 
 /// Default number of cross-validation folds.
 pub const DEFAULT_FOLDS: usize = 5;
+
+/// The default noise floor, relative to unit feature variance: node noise
+/// of 10⁻⁴ of a node's standard deviation (see the module comment).
+pub const DEFAULT_NOISE_FLOOR: f64 = 1e-8;
+
+/// Directions of the standardized Gram with eigenvalue below the floor
+/// times this are dropped from every fit.
+pub const CUT_BELOW_FLOOR: f64 = 1e-4;
+
+/// Below this (relative to unit feature variance) a ridge fit is least
+/// squares to rounding: the lowest a floor of 0 lets the λ grid go.
+const LAMBDA_LOWEST: f64 = 1e-14;
+
+/// Which factorization solves the ridge problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// One eigendecomposition of the Gram ZᵀZ/n shared by every λ, target
+    /// and fold (fast; the default).
+    #[default]
+    Gram,
+    /// A thin SVD of Z itself, and explicit refits per fold: an independent
+    /// path for checking that the answer does not depend on the algebra.
+    Svd,
+}
+
+/// Everything that decides a readout fit besides the data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RidgeOptions {
+    pub lambda: LambdaChoice,
+    /// λ never goes below this, and directions below it times
+    /// [`CUT_BELOW_FLOOR`] are dropped (0: least squares allowed).
+    pub noise_floor: f64,
+    pub solver: Solver,
+}
+
+impl RidgeOptions {
+    /// `lambda` with the default floor and solver.
+    pub fn new(lambda: LambdaChoice) -> Self {
+        Self {
+            lambda,
+            noise_floor: DEFAULT_NOISE_FLOOR,
+            solver: Solver::default(),
+        }
+    }
+
+    /// The eigenvalue cut of the standardized Gram.
+    fn cut(&self) -> f64 {
+        self.noise_floor * CUT_BELOW_FLOOR
+    }
+}
 
 /// How the ridge penalty λ is set.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LambdaChoice {
     /// The same λ for every target.
     Fixed(f64),
-    /// Per target, the λ in `grid` with the least validation error over
-    /// `folds` contiguous blocks of the training rows.
-    Auto { grid: Vec<f64>, folds: usize },
+    /// Per target, the λ in `grid` that `rule` picks from the validation
+    /// errors over `folds` contiguous blocks of the training rows.
+    Auto {
+        grid: Vec<f64>,
+        folds: usize,
+        rule: CvRule,
+    },
 }
 
 impl LambdaChoice {
-    /// Cross-validation with [`DEFAULT_FOLDS`] folds over [`default_grid`].
+    /// Cross-validation with [`DEFAULT_FOLDS`] folds over [`default_grid`],
+    /// least validation error.
     pub fn auto() -> Self {
         Self::Auto {
             grid: default_grid(),
             folds: DEFAULT_FOLDS,
+            rule: CvRule::default(),
         }
     }
 }
@@ -48,7 +118,7 @@ impl Default for LambdaChoice {
     }
 }
 
-/// 20 values log-spaced from 1e-8 (practically least squares) to 1e3
+/// 20 values log-spaced from 1e-8 (the default noise floor) to 1e3
 /// (practically the mean only): standardized features make the Gram ZᵀZ/n
 /// have unit diagonal, so its eigenvalues lie in [0, F]. Cross-validation
 /// extends it past an edge that a target's choice hits (see
@@ -107,8 +177,22 @@ impl Ridge {
         y_train: &DMatrix<f64>,
         lambda: LambdaChoice,
     ) -> Result<Self, RidgeError> {
+        Self::fit_with(x_train, y_train, &RidgeOptions::new(lambda))
+    }
+
+    /// [`Self::fit`] with an explicit noise floor and solver.
+    pub fn fit_with(
+        x_train: &DMatrix<f64>,
+        y_train: &DMatrix<f64>,
+        options: &RidgeOptions,
+    ) -> Result<Self, RidgeError> {
         check_training_data(x_train, y_train)?;
-        check_lambda_choice(&lambda, x_train.nrows())?;
+        check_lambda_choice(&options.lambda, x_train.nrows())?;
+        if !(options.noise_floor.is_finite() && options.noise_floor >= 0.0) {
+            return Err(RidgeError::InvalidLambda(options.noise_floor));
+        }
+        let cut = options.cut();
+        let floor = options.noise_floor.max(LAMBDA_LOWEST);
         let rows = x_train.nrows();
         let standardizer = Standardizer::fit(x_train);
         let z = standardizer.transform(x_train);
@@ -118,29 +202,66 @@ impl Ridge {
             column.add_scalar_mut(-mean);
         }
 
-        let (total, lambdas, cv) = match lambda {
-            LambdaChoice::Fixed(lambda) => (
-                RowSums::over(&z, &y_centered, 0..rows),
-                vec![lambda; y_train.ncols()],
-                None,
-            ),
-            LambdaChoice::Auto { grid, folds } => {
-                let blocks: Vec<RowSums> = cv::contiguous_blocks(rows, folds)
-                    .into_iter()
-                    .map(|block| RowSums::over(&z, &y_centered, block))
-                    .collect();
-                let total = RowSums::total(&blocks);
-                let (grid, errors) = cv::cross_validate_widening(&blocks, &total, grid);
-                let lambdas = errors.best_lambdas(&grid);
+        let (lambdas, cv) = match &options.lambda {
+            LambdaChoice::Fixed(lambda) => (vec![*lambda; y_train.ncols()], None),
+            LambdaChoice::Auto { grid, folds, rule } => {
+                // The grid starts at the floor: values under it are noise fits.
+                let mut grid: Vec<f64> = grid.iter().copied().filter(|&l| l >= floor).collect();
+                if grid.is_empty() {
+                    grid.push(floor);
+                }
+                let ranges = cv::contiguous_blocks(rows, *folds);
+                let (grid, errors) = match options.solver {
+                    Solver::Gram => {
+                        let blocks: Vec<RowSums> = ranges
+                            .iter()
+                            .map(|block| RowSums::over(&z, &y_centered, block.clone()))
+                            .collect();
+                        let total = RowSums::total(&blocks);
+                        let score = |g: &[f64]| cv::cross_validate(&blocks, &total, g, cut);
+                        cv::cross_validate_widening(&score, grid, floor, *rule)
+                    }
+                    Solver::Svd => {
+                        let score = |g: &[f64]| {
+                            svd::cross_validate(
+                                &z,
+                                &y_centered,
+                                &ranges,
+                                g,
+                                cut,
+                                cv::FOLD_CONSTANT_VARIANCE,
+                            )
+                        };
+                        cv::cross_validate_widening(&score, grid, floor, *rule)
+                    }
+                };
+                let lambdas = errors.best_lambdas(&grid, *rule);
                 let mse = errors.mse(rows);
-                (total, lambdas, Some(CvSummary { grid, folds, mse }))
+                (
+                    lambdas,
+                    Some(CvSummary {
+                        grid,
+                        folds: *folds,
+                        mse,
+                    }),
+                )
             }
         };
 
-        // Z has zero column means (to rounding): these are the centered moments.
-        let n = rows as f64;
-        let spectral = SpectralGram::new(&total.zz / n);
-        let mut weights = spectral.solve(&spectral.rotate(&(&total.zy / n)), &lambdas);
+        let mut weights = match options.solver {
+            Solver::Gram => {
+                // Z has zero column means (to rounding): these are the
+                // centered moments.
+                let total = RowSums::over(&z, &y_centered, 0..rows);
+                let n = rows as f64;
+                let spectral = SpectralGram::new(&total.zz / n, cut);
+                spectral.solve(&spectral.rotate(&(&total.zy / n)), &lambdas)
+            }
+            Solver::Svd => {
+                let fit = SvdFit::new(z.clone(), cut);
+                fit.solve(&fit.rotate(&y_centered), &lambdas)
+            }
+        };
         // The exact solution already gives these zero weight; make it exact
         // so eval-phase changes in a train-constant feature cannot leak in.
         for (j, &constant) in standardizer.constant_columns().iter().enumerate() {
@@ -244,7 +365,7 @@ fn check_lambda_choice(choice: &LambdaChoice, rows: usize) -> Result<(), RidgeEr
     };
     match choice {
         LambdaChoice::Fixed(lambda) => check(*lambda),
-        LambdaChoice::Auto { grid, folds } => {
+        LambdaChoice::Auto { grid, folds, .. } => {
             if grid.is_empty() {
                 return Err(RidgeError::EmptyGrid);
             }

@@ -124,15 +124,16 @@ fn cv_errors_match_brute_force_refits_per_fold() {
     let y = noisy_linear_targets(&mut rng, &x, &[0.0, 0.2, 5.0]);
     let grid = vec![1e-6, 1e-2, 1.0, 50.0];
     let folds = 5;
-    let ridge = Ridge::fit(
-        &x,
-        &y,
-        LambdaChoice::Auto {
+    // Floor 0: the widening is free to go below the given grid.
+    let options = RidgeOptions {
+        noise_floor: 0.0,
+        ..RidgeOptions::new(LambdaChoice::Auto {
             grid: grid.clone(),
             folds,
-        },
-    )
-    .unwrap();
+            rule: CvRule::Minimum,
+        })
+    };
+    let ridge = Ridge::fit_with(&x, &y, &options).unwrap();
     let summary = ridge.cv_summary().unwrap();
     // The noise-free target's best λ is at the lower edge: the grid was
     // extended below it, and the given values are scored as given.
@@ -155,7 +156,11 @@ fn cv_errors_match_brute_force_refits_per_fold() {
         let x_val = x.rows(start, len).into_owned();
         let y_val = y.rows(start, len).into_owned();
         for (g, &lambda) in grid.iter().enumerate() {
-            let fold = Ridge::fit(&x_train, &y_train, LambdaChoice::Fixed(lambda)).unwrap();
+            let fixed = RidgeOptions {
+                noise_floor: 0.0,
+                ..RidgeOptions::new(LambdaChoice::Fixed(lambda))
+            };
+            let fold = Ridge::fit_with(&x_train, &y_train, &fixed).unwrap();
             let residual = fold.predict(&x_val).unwrap() - &y_val;
             for p in 0..y.ncols() {
                 sse[(g, p)] += residual.column(p).norm_squared();
@@ -246,7 +251,11 @@ fn rejects_unusable_inputs() {
     let x = DMatrix::from_element(4, 2, 1.0);
     let y = DMatrix::from_element(4, 1, 1.0);
     let fit = |x: &DMatrix<f64>, y: &DMatrix<f64>, lambda| Ridge::fit(x, y, lambda).unwrap_err();
-    let auto = |grid: Vec<f64>, folds| LambdaChoice::Auto { grid, folds };
+    let auto = |grid: Vec<f64>, folds| LambdaChoice::Auto {
+        grid,
+        folds,
+        rule: CvRule::Minimum,
+    };
     assert!(matches!(
         fit(&x, &DMatrix::zeros(3, 1), LambdaChoice::Fixed(1.0)),
         RidgeError::RowMismatch { .. }
@@ -297,7 +306,25 @@ fn a_choice_at_an_edge_of_the_grid_widens_it() {
     y.column_mut(1)
         .copy_from(&DVector::from_fn(400, |_, _| rng.normal()));
     let grid = log_grid(1e-4, 1e-2, 3);
-    let fit = Ridge::fit(&x, &y, LambdaChoice::Auto { grid, folds: 5 }).unwrap();
+    let auto = |grid: Vec<f64>| LambdaChoice::Auto {
+        grid,
+        folds: 5,
+        rule: CvRule::Minimum,
+    };
+    // The default floor stops the widening at 1e-8 exactly ...
+    let floored = Ridge::fit(&x, &y, auto(grid.clone())).unwrap();
+    let floored_grid = &floored.cv_summary().unwrap().grid;
+    assert!(
+        (floored_grid[0] / DEFAULT_NOISE_FLOOR - 1.0).abs() < 1e-9,
+        "{floored_grid:?}"
+    );
+    assert_eq!(floored.lambdas()[0], floored_grid[0]);
+    // ... and a floor of 0 lets it go down to least squares.
+    let options = RidgeOptions {
+        noise_floor: 0.0,
+        ..RidgeOptions::new(auto(grid))
+    };
+    let fit = Ridge::fit_with(&x, &y, &options).unwrap();
     let cv = fit.cv_summary().unwrap();
     assert!(cv.grid.windows(2).all(|w| w[0] < w[1]), "{:?}", cv.grid);
     assert!(
@@ -315,12 +342,12 @@ fn a_choice_at_an_edge_of_the_grid_widens_it() {
     );
     assert_eq!(cv.mse.nrows(), cv.grid.len());
     // The widened grid's scores are those of scoring it whole at once.
-    let whole = Ridge::fit(
+    let whole = Ridge::fit_with(
         &x,
         &y,
-        LambdaChoice::Auto {
-            grid: cv.grid.clone(),
-            folds: 5,
+        &RidgeOptions {
+            noise_floor: 0.0,
+            ..RidgeOptions::new(auto(cv.grid.clone()))
         },
     )
     .unwrap();

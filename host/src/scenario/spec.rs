@@ -96,6 +96,64 @@ pub struct Readout {
     /// Folds of the contiguous-block cross-validation when λ is "auto".
     #[serde(default = "five")]
     pub folds: usize,
+    /// How cross-validation picks λ: "min" (least validation error) or
+    /// "one-se" (the largest λ within one standard error of it).
+    #[serde(default)]
+    pub cv: CvRuleSpec,
+    /// λ never goes below this (relative to unit node variance; the
+    /// squared node noise in units of a node's spread). Default 1e-8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_floor: Option<f64>,
+    /// "gram" (default) or "svd": the second solver, for checks.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// Sensor noise added to every node sample before the fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseSpec>,
+}
+
+/// `cv = "min" | "one-se"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+pub enum CvRuleSpec {
+    #[default]
+    #[serde(rename = "min")]
+    Min,
+    #[serde(rename = "one-se")]
+    OneSe,
+}
+
+/// `solver = "gram" | "svd"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+pub enum SolverSpec {
+    #[default]
+    #[serde(rename = "gram")]
+    Gram,
+    #[serde(rename = "svd")]
+    Svd,
+}
+
+/// `noise = { std = …, seed = … }` or `noise = { relative = …, seed = … }`:
+/// Gaussian noise on every node sample, of a standard deviation in the
+/// node's own units (one value, or one per node variable), or relative to
+/// each node column's standard deviation over the trial. Drawn from the
+/// trial seed mixed with `seed`, so it is the same for every thread count.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<NoiseStd>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative: Option<f64>,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// One standard deviation for all nodes, or one per node variable.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum NoiseStd {
+    One(f64),
+    PerNode(Vec<f64>),
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

@@ -100,6 +100,48 @@ impl Scenario {
                 );
             }
         }
+        if let Some(floor) = spec.readout.noise_floor {
+            if !(floor.is_finite() && floor >= 0.0) {
+                return err(
+                    "readout.noise_floor",
+                    format!("must be a finite number >= 0, got {floor}"),
+                );
+            }
+        }
+        if let Some(noise) = &spec.readout.noise {
+            let bad = |v: f64| !(v.is_finite() && v >= 0.0);
+            match (&noise.std, noise.relative) {
+                (Some(_), Some(_)) | (None, None) => {
+                    return err(
+                        "readout.noise",
+                        "give exactly one of `std` (node units) and `relative` \
+                         (fraction of each node's standard deviation)"
+                            .into(),
+                    )
+                }
+                (None, Some(r)) if bad(r) => {
+                    return err(
+                        "readout.noise.relative",
+                        format!("must be a finite number >= 0, got {r}"),
+                    )
+                }
+                (Some(crate::scenario::spec::NoiseStd::One(v)), None) if bad(*v) => {
+                    return err(
+                        "readout.noise.std",
+                        format!("must be a finite number >= 0, got {v}"),
+                    )
+                }
+                (Some(crate::scenario::spec::NoiseStd::PerNode(v)), None) => {
+                    if let Some((i, x)) = v.iter().enumerate().find(|(_, &x)| bad(x)) {
+                        return err(
+                            "readout.noise.std",
+                            format!("element {i} must be a finite number >= 0, got {x}"),
+                        );
+                    }
+                }
+                _ => {}
+            }
+        }
         let p = &spec.phases;
         if p.train == 0 || p.eval == 0 {
             return err(

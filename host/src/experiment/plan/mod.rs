@@ -15,8 +15,9 @@ mod nodes;
 mod select;
 mod tasks;
 
+use super::noise::NodeNoise;
 use crate::plugin::{Component, SearchPath};
-use crate::readout::LambdaChoice;
+use crate::readout::{CvRule, LambdaChoice, RidgeOptions, Solver, DEFAULT_NOISE_FLOOR};
 use crate::scenario::{CapacityGrid, Point, Scenario, ScenarioError, ScenarioSpec};
 
 /// A parameter value ready to set.
@@ -64,7 +65,11 @@ pub struct Plan {
     pub input_seed_vr: Option<u32>,
     pub input_u_vr: u32,
     pub tasks: Vec<TaskPlan>,
-    pub lambda: LambdaChoice,
+    /// λ choice, noise floor and solver of the readout (and of the
+    /// input-only baseline).
+    pub readout: RidgeOptions,
+    /// Sensor noise on the nodes, if the scenario declares it.
+    pub noise: Option<NodeNoise>,
 }
 
 impl Plan {
@@ -120,8 +125,51 @@ pub fn plan(
         crate::scenario::Lambda::Auto => LambdaChoice::Auto {
             grid: crate::readout::default_grid(),
             folds: spec.readout.folds,
+            rule: match spec.readout.cv {
+                crate::scenario::CvRuleSpec::Min => CvRule::Minimum,
+                crate::scenario::CvRuleSpec::OneSe => CvRule::OneStandardError,
+            },
         },
         crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
+    };
+    let readout = RidgeOptions {
+        lambda,
+        noise_floor: spec.readout.noise_floor.unwrap_or(DEFAULT_NOISE_FLOOR),
+        solver: match spec.readout.solver {
+            crate::scenario::SolverSpec::Gram => Solver::Gram,
+            crate::scenario::SolverSpec::Svd => Solver::Svd,
+        },
+    };
+    let noise = match &spec.readout.noise {
+        None => None,
+        Some(n) => Some(match (&n.std, n.relative) {
+            (Some(crate::scenario::NoiseStd::One(v)), _) => NodeNoise::Absolute {
+                std: vec![*v; node_names.len()],
+                seed: n.seed,
+            },
+            (Some(crate::scenario::NoiseStd::PerNode(v)), _) => {
+                if v.len() != node_names.len() {
+                    return Err(cx.err(
+                        "readout.noise.std",
+                        format!(
+                            "gives {} standard deviations for {} node variables ({})",
+                            v.len(),
+                            node_names.len(),
+                            node_names.join(", ")
+                        ),
+                    ));
+                }
+                NodeNoise::Absolute {
+                    std: v.clone(),
+                    seed: n.seed,
+                }
+            }
+            (None, Some(fraction)) => NodeNoise::Relative {
+                fraction,
+                seed: n.seed,
+            },
+            (None, None) => unreachable!("validated: one of std and relative"),
+        }),
     };
 
     Ok(Plan {
@@ -137,6 +185,7 @@ pub fn plan(
         input_seed_vr: input.seed_vr,
         input_u_vr: input.u_vr,
         tasks,
-        lambda,
+        readout,
+        noise,
     })
 }

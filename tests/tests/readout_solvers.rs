@@ -1,0 +1,86 @@
+//! The readout's answer must not depend on the linear-algebra path: the
+//! arm at A = 1 (where its Gram matrix is worst conditioned: most of its
+//! 90 directions lie under the noise floor), read through its tips, fitted
+//! once through the Gram's eigendecomposition and once through an SVD of
+//! the node matrix with cross-validation by explicit refits. Every MF and
+//! NMSE must agree to 1e-6, and so must the chosen λ.
+
+mod common;
+
+use serde_json::Value;
+
+fn arm_scenario(extra_readout: &str) -> String {
+    format!(
+        r#"seed = 2018
+[model]
+plugin = "cc-arm"
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["pressure[0]", "pressure[1]", "pressure[2]"]
+amplitude = 1.0
+offset = 100e3
+unit = 100e3
+[timing]
+tau = 0.5
+samples_per_step = 10
+[readout]
+nodes = ["tip[0..9]"]
+lambda = "auto"
+{extra_readout}
+[phases]
+washout = 500
+train = 2000
+eval = 2500
+[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+"#
+    )
+}
+
+fn numbers(record: &Value) -> (Vec<(String, f64, f64)>, Vec<f64>) {
+    let targets = record["targets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            (
+                t["name"].as_str().unwrap().to_string(),
+                t["readout"]["nmse_paper"].as_f64().unwrap(),
+                t["lambda"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let mf = record["capacities"][0]["mf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|row| row.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
+        .collect();
+    (targets, mf)
+}
+
+#[test]
+fn gram_and_svd_solvers_agree_on_every_mf_and_nmse_on_the_arm_at_a_1() {
+    let (gram, _) = common::run_one("solvers-gram", &arm_scenario("solver = \"gram\""));
+    let (svd, _) = common::run_one("solvers-svd", &arm_scenario("solver = \"svd\""));
+    let (gram_targets, gram_mf) = numbers(&gram);
+    let (svd_targets, svd_mf) = numbers(&svd);
+    assert_eq!(gram_targets.len(), 9, "NARMA2..10");
+    assert_eq!(gram_mf.len(), 10 * 51);
+    for ((name, a, la), (_, b, lb)) in gram_targets.iter().zip(&svd_targets) {
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "{name}: NMSE {a} vs {b}");
+        assert_eq!(la, lb, "{name}: λ");
+    }
+    let worst = gram_mf
+        .iter()
+        .zip(&svd_mf)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-6, "largest MF difference {worst:e}");
+    // Not vacuous: the arm at A = 1 remembers a few steps.
+    assert!(gram_mf[0] > 0.5 && gram_mf.iter().sum::<f64>() > 3.0);
+}
