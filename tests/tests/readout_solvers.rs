@@ -84,3 +84,38 @@ fn gram_and_svd_solvers_agree_on_every_mf_and_nmse_on_the_arm_at_a_1() {
     // Not vacuous: the arm at A = 1 remembers a few steps.
     assert!(gram_mf[0] > 0.5 && gram_mf.iter().sum::<f64>() > 3.0);
 }
+
+/// The 64-tap delay line (C_1 = 51 exactly when read clean) read through
+/// sensor noise: the capacity falls, by the same amount on every run.
+fn noisy_delay_line(noise: &str) -> String {
+    common::reservoir_scenario(
+        "delay-line",
+        "taps = 64",
+        "inputs = [\"u\"]\namplitude = 1.0",
+        "\"y\"",
+        &format!("\"auto\"\nnoise = {noise}"),
+        "",
+    )
+}
+
+#[test]
+fn sensor_noise_lowers_the_delay_lines_capacity_reproducibly() {
+    let c1 = |record: &Value| record["capacities"][0]["capacity"][0].as_f64().unwrap();
+    let (clean, _) = common::run_one("noise-clean", &noisy_delay_line("{ std = 0.0 }"));
+    let (noisy, _) = common::run_one("noise-a", &noisy_delay_line("{ relative = 0.3 }"));
+    let (again, _) = common::run_one("noise-b", &noisy_delay_line("{ relative = 0.3 }"));
+    let (other, _) = common::run_one("noise-c", &noisy_delay_line("{ relative = 0.3, seed = 1 }"));
+    assert!(
+        (c1(&clean) - 51.0).abs() < 0.01,
+        "clean C_1 = {}",
+        c1(&clean)
+    );
+    // Noise of 0.3 of each tap's spread: each tap's MF is at most 1/(1 + 0.09).
+    assert!(
+        c1(&noisy) < 51.0 / 1.09 + 0.5 && c1(&noisy) > 30.0,
+        "{}",
+        c1(&noisy)
+    );
+    assert_eq!(c1(&noisy), c1(&again));
+    assert_ne!(c1(&noisy), c1(&other));
+}

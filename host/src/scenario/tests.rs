@@ -463,3 +463,45 @@ fn promised_trials_reads_the_first_parenthesised_trial_count() {
     assert_eq!(promised_trials("# (README) 2 trials (3 trials)"), Some(3));
     assert_eq!(promised_trials("# 2 trials each\nname = 1"), None);
 }
+
+#[test]
+fn readout_noise_and_floor_errors_name_their_key() {
+    let with = |line: &str| broken("lambda = 1e-6", &format!("lambda = 1e-6\n{line}"));
+    expect(
+        &with("noise_floor = -1e-8"),
+        16,
+        "readout.noise_floor",
+        "finite number >= 0",
+    );
+    expect(
+        &with("noise = { seed = 2 }"),
+        16,
+        "readout.noise",
+        "exactly one of `std`",
+    );
+    expect(
+        &with("noise = { std = 0.1, relative = 0.01 }"),
+        16,
+        "readout.noise",
+        "exactly one of `std`",
+    );
+    expect(
+        &with("noise = { relative = -0.5 }"),
+        16,
+        "readout.noise.relative",
+        "finite number >= 0",
+    );
+    expect(
+        &with("noise = { std = [0.1, nan] }"),
+        16,
+        "readout.noise.std",
+        "element 1",
+    );
+    expect(&with("cv = \"best\""), 16, "readout.cv", "one-se");
+    let ok = BASE.replacen(
+        "lambda = 1e-6",
+        "lambda = \"auto\"\ncv = \"one-se\"\nsolver = \"svd\"\nnoise = { relative = 1e-4, seed = 3 }",
+        1,
+    );
+    assert!(parse(&ok).is_ok());
+}
