@@ -36,6 +36,8 @@ pub struct Inputs<'a> {
     pub findings: Option<&'a str>,
     /// The bootstrap share of each finding's verdict, if computed.
     pub confidence: Option<&'a findings::Confidence>,
+    /// This run's settings and other runs for the findings' robustness table.
+    pub variants: &'a findings::Variants,
 }
 
 pub fn render(i: &Inputs) -> String {
@@ -94,7 +96,7 @@ pub fn render(i: &Inputs) -> String {
         let _ = writeln!(s, "\nFailed trials are left out of every mean and counted in the `failed` column; see their `error` field in `trials.jsonl`.");
     }
     if let Some(profile) = i.findings {
-        s.push_str(&findings::section(profile, t, i.confidence));
+        s.push_str(&findings::section(profile, t, i.confidence, i.variants));
     }
     trials_section(&mut s, t, i.expected);
     nmse_section(&mut s, t);

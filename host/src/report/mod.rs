@@ -32,6 +32,16 @@ pub struct Written {
 /// Write everything derived from `dir/trials.jsonl`: `summary.csv`, the
 /// figures in `figures/`, and `report.md`. With `verbose`, say where.
 pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
+    write_with(dir, verbose, &[])
+}
+
+/// [`write_all`], with other runs' folders (label, folder) as variants in
+/// the findings' robustness table (`physrc report --variant`).
+pub fn write_with(
+    dir: &Path,
+    verbose: bool,
+    variants: &[(String, PathBuf)],
+) -> anyhow::Result<Written> {
     let trials = dir.join(TRIALS);
     if !trials.exists() {
         bail!(
@@ -45,6 +55,21 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
     let copy = scenario_copy(dir);
     let expected = copy.as_ref().and_then(expected);
     let profile = copy.as_ref().and_then(|s| s.base.report.findings.clone());
+    let mut others = findings::Variants::default();
+    if !variants.is_empty() {
+        let copy_path = dir.join("scenario.toml");
+        let Some(scenario) = copy.as_ref().filter(|_| profile.is_some()) else {
+            bail!(
+                "--variant needs a findings profile to compare: {} has none (`[report] findings`), or cannot be read",
+                copy_path.display()
+            );
+        };
+        others.base = findings::robustness::settings_of(&scenario.text, &copy_path)?;
+        others.runs = findings::robustness::load(variants)?;
+    } else if let Some(scenario) = copy.as_ref() {
+        others.base =
+            findings::robustness::settings_of(&scenario.text, &dir.join("scenario.toml"))?;
+    }
 
     let summary_path = dir.join(summary::FILE);
     std::fs::write(&summary_path, summary::csv(&table))
@@ -66,6 +91,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
         bad_series_lines: bad_series,
         findings: profile.as_deref(),
         confidence: confidence.as_ref(),
+        variants: &others,
     });
     let report = dir.join(markdown::FILE);
     std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;

@@ -16,18 +16,24 @@ pub const RESAMPLES: usize = 1000;
 /// The resampling stream's seed (any fixed value: reports must not vary).
 const SEED: u64 = 0x7077_2018;
 
-/// Per slice label, per finding id: the share of resamples in which it
-/// holds (None when it was not testable in any resample).
+/// Per slice label, per (finding id, second reading?): the share of
+/// resamples in which it holds (None when it was not testable in any
+/// resample).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Confidence {
     pub resamples: usize,
-    pub holds: BTreeMap<String, BTreeMap<u8, Option<f64>>>,
+    pub holds: BTreeMap<String, BTreeMap<(u8, bool), Option<f64>>>,
 }
 
 impl Confidence {
     /// The share for finding `id` in slice `label`, if known.
     pub fn of(&self, label: &str, id: u8) -> Option<f64> {
-        self.holds.get(label)?.get(&id).copied().flatten()
+        self.holds.get(label)?.get(&(id, false)).copied().flatten()
+    }
+
+    /// The share for the second reading of finding `id` ([`super::Finding::alt`]).
+    pub fn of_alt(&self, label: &str, id: u8) -> Option<f64> {
+        self.holds.get(label)?.get(&(id, true)).copied().flatten()
     }
 }
 
@@ -37,7 +43,7 @@ pub fn confidence(records: &[TrialRecord], resamples: usize) -> Confidence {
     let groups = groups(records);
     let mut rng = SplitMix64::new(SEED);
     // Per slice, per finding: (resamples where it holds, where testable).
-    let mut tally: BTreeMap<String, BTreeMap<u8, (usize, usize)>> = BTreeMap::new();
+    let mut tally: BTreeMap<String, BTreeMap<(u8, bool), (usize, usize)>> = BTreeMap::new();
     let mut drawn: Vec<&TrialRecord> = Vec::with_capacity(records.len());
     for _ in 0..resamples {
         drawn.clear();
@@ -50,10 +56,13 @@ pub fn confidence(records: &[TrialRecord], resamples: usize) -> Confidence {
         for slice in table.slices() {
             let per = tally.entry(slice.label.clone()).or_default();
             for f in evaluate(&slice.points) {
-                let e = per.entry(f.id).or_default();
-                if f.check.verdict != Verdict::NotTestable {
-                    e.1 += 1;
-                    e.0 += usize::from(f.check.verdict == Verdict::Reproduced);
+                let alt = f.alt.as_ref().map(|r| ((f.id, true), &r.check));
+                for (key, check) in std::iter::once(((f.id, false), &f.check)).chain(alt) {
+                    let e = per.entry(key).or_default();
+                    if check.verdict != Verdict::NotTestable {
+                        e.1 += 1;
+                        e.0 += usize::from(check.verdict == Verdict::Reproduced);
+                    }
                 }
             }
         }

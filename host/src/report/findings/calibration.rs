@@ -57,11 +57,18 @@ pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confiden
         return;
     };
     let keys: Vec<&String> = first.values.keys().collect();
-    let ids: Vec<u8> = first.found.iter().map(|f| f.id).collect();
+    let ids: Vec<String> = first
+        .found
+        .iter()
+        .flat_map(|f| {
+            std::iter::once(f.id.to_string())
+                .chain(f.alt.as_ref().map(|a| format!("{} {}", f.id, a.label)))
+        })
+        .collect();
     let _ = writeln!(s, "\n### Findings per value of the other grid axes\n");
     let _ = writeln!(
         s,
-        "One row per combination of {}: ✓ reproduced, ✗ not reproduced, – not testable{}.\n",
+        "One row per combination of {}: ✓ reproduced, ✗ not reproduced, – not testable{}; a column named with a reading (e.g. `3 lenient`) is the finding's second reading, not counted.\n",
         keys.iter()
             .map(|k| format!("`{k}`"))
             .collect::<Vec<_>>()
@@ -76,7 +83,7 @@ pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confiden
         .iter()
         .map(|k| k.rsplit('.').next().unwrap_or(k).to_string())
         .collect();
-    header.extend(ids.iter().map(|id| id.to_string()));
+    header.extend(ids.iter().cloned());
     header.push("reproduced".into());
     let _ = writeln!(s, "| {} |", header.join(" | "));
     let _ = writeln!(s, "|{}", "---|".repeat(header.len()));
@@ -87,18 +94,12 @@ pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confiden
             .map(|v| cell(&v))
             .collect();
         for f in &sl.found {
-            let mark = match f.check.verdict {
-                Verdict::Reproduced => "✓",
-                Verdict::NotReproduced => "✗",
-                Verdict::NotTestable => "–",
-            };
-            let share = conf
-                .and_then(|c| c.of(&sl.label, f.id))
-                .filter(|_| f.check.verdict != Verdict::NotTestable);
-            cells.push(match share {
-                Some(p) => format!("{mark} {}", percent(p)),
-                None => mark.to_string(),
-            });
+            let share = conf.and_then(|c| c.of(&sl.label, f.id));
+            cells.push(marked(f.check.verdict, share));
+            if let Some(alt) = &f.alt {
+                let share = conf.and_then(|c| c.of_alt(&sl.label, f.id));
+                cells.push(marked(alt.check.verdict, share));
+            }
         }
         cells.push(format!(
             "**{}** of {}",
@@ -122,6 +123,23 @@ pub fn overview(s: &mut String, slices: &[SliceFindings], conf: Option<&Confiden
                 "; {e:.2} expected over the resamples"
             ))
         );
+    }
+}
+
+/// ✓ reproduced, ✗ not reproduced, – not testable; with the bootstrap
+/// share when there is one.
+pub fn mark(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Reproduced => "✓",
+        Verdict::NotReproduced => "✗",
+        Verdict::NotTestable => "–",
+    }
+}
+
+fn marked(v: Verdict, share: Option<f64>) -> String {
+    match share.filter(|_| v != Verdict::NotTestable) {
+        Some(p) => format!("{} {}", mark(v), percent(p)),
+        None => mark(v).to_string(),
     }
 }
 

@@ -74,39 +74,90 @@ pub fn high_degrees_vanish(grid: &Grid) -> Check {
     )
 }
 
-/// Finding 6: C_1 peaks at τ = 0.125 and C_2 at τ = 0.5.
-pub fn c1_c2_peaks(grid: &Grid) -> Check {
+/// Finding 6, both readings: (the best cell, the best τ column).
+///
+/// "Highest C_1 at τ = 0.125 and highest C_2 at τ = 0.5" reads two ways
+/// (issue 24). The cell reading: the single (A, τ) cell with the highest
+/// mean C_n (mean over trials) has that τ. The column reading: averaging
+/// the mean C_n over the A values of each τ (the occupied cells of the τ
+/// column with finite C_n), the τ with the highest average is that τ — the
+/// hold time best for the body whatever its amplitude. They differ when
+/// one amplitude peaks at a τ where the others are low.
+pub fn c1_c2_peaks(grid: &Grid) -> (Check, Check) {
     if let Some(c) = needs_taus(grid, &[0.125, 0.5], 2) {
-        return c;
+        return (c.clone(), c);
     }
     if degrees(grid) < 2 {
-        return Check::untestable("needs a capacity task with ≥ 2 degrees");
+        let c = Check::untestable("needs a capacity task with ≥ 2 degrees");
+        return (c.clone(), c);
     }
-    let (Some(p1), Some(p2)) = (argmax(grid, |p| c(p, 1)), argmax(grid, |p| c(p, 2))) else {
-        return Check::untestable("no finite C_1 or C_2");
+    let (t1, t2) = (
+        grid.tau_index(0.125).expect("checked"),
+        grid.tau_index(0.5).expect("checked"),
+    );
+    let verdict = |ok: bool, paper: &str| {
+        if ok {
+            "as the paper".to_string()
+        } else {
+            format!("paper: τ = {paper}")
+        }
     };
-    let ok1 = p1.1 == grid.tau_index(0.125).expect("checked");
-    let ok2 = p2.1 == grid.tau_index(0.5).expect("checked");
-    Check::decided(
-        ok1 && ok2,
-        format!(
-            "highest C_1 = {:.3} at {} ({}); highest C_2 = {:.3} at {} ({})",
-            p1.2,
-            at(grid, p1.0, p1.1),
-            if ok1 {
-                "as the paper"
-            } else {
-                "paper: τ = 0.125"
-            },
-            p2.2,
-            at(grid, p2.0, p2.1),
-            if ok2 {
-                "as the paper"
-            } else {
-                "paper: τ = 0.5"
-            },
-        ),
-    )
+    let cell = match (argmax(grid, |p| c(p, 1)), argmax(grid, |p| c(p, 2))) {
+        (Some(p1), Some(p2)) => {
+            let (ok1, ok2) = (p1.1 == t1, p2.1 == t2);
+            Check::decided(
+                ok1 && ok2,
+                format!(
+                    "highest C_1 = {:.3} at {} ({}); highest C_2 = {:.3} at {} ({})",
+                    p1.2,
+                    at(grid, p1.0, p1.1),
+                    verdict(ok1, "0.125"),
+                    p2.2,
+                    at(grid, p2.0, p2.1),
+                    verdict(ok2, "0.5"),
+                ),
+            )
+        }
+        _ => Check::untestable("no finite C_1 or C_2"),
+    };
+    let column = match (best_column(grid, 1), best_column(grid, 2)) {
+        (Some((i1, v1)), Some((i2, v2))) => {
+            let (ok1, ok2) = (i1 == t1, i2 == t2);
+            Check::decided(
+                ok1 && ok2,
+                format!(
+                    "highest C_1 averaged over A = {v1:.3} at τ = {} ({}); highest C_2 averaged over A = {v2:.3} at τ = {} ({})",
+                    num(grid.taus[i1]),
+                    verdict(ok1, "0.125"),
+                    num(grid.taus[i2]),
+                    verdict(ok2, "0.5"),
+                ),
+            )
+        }
+        _ => Check::untestable("no finite C_1 or C_2"),
+    };
+    (cell, column)
+}
+
+/// The τ index whose column has the highest average over A of mean C_n,
+/// with that average (columns without a finite C_n are skipped).
+fn best_column(grid: &Grid, n: usize) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for it in 0..grid.taus.len() {
+        let v: Vec<f64> = (0..grid.amps.len())
+            .filter_map(|ia| grid.get(ia, it))
+            .map(|p| c(p, n))
+            .filter(|x| x.is_finite())
+            .collect();
+        if v.is_empty() {
+            continue;
+        }
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        if best.is_none_or(|(_, b)| mean > b) {
+            best = Some((it, mean));
+        }
+    }
+    best
 }
 
 /// Cells of the region and outside it, or why the region cannot be judged.

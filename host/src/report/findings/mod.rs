@@ -9,8 +9,14 @@
 //! Pure functions of the aggregates (no I/O), so each criterion is
 //! unit-tested on synthetic tables where it holds and where it does not.
 //!
-//! Findings 1–4 are decided on the paper's NMSE (NMSE_paper) and, as a
-//! second opinion, on NMSE_var; 5–8 on the capacities.
+//! Findings 1–4 are decided on the paper's NMSE (NMSE_paper), 5–8 on the
+//! capacities. NMSE_var is no second opinion: it differs from NMSE_paper by
+//! a per-target factor that varies only 4–5 % across cells (issue 24), so
+//! the two agree almost by construction; the summary keeps it.
+//!
+//! Where the paper's words allow two readings, a finding carries both: the
+//! verdict that counts is the first, the other is reported beside it,
+//! labelled ([`Finding::alt`]).
 
 pub mod bootstrap;
 mod calibration;
@@ -19,6 +25,9 @@ mod calibration_tests;
 mod capacity;
 mod figure;
 mod nmse;
+pub mod robustness;
+#[cfg(test)]
+mod robustness_tests;
 mod section;
 #[cfg(test)]
 mod tests;
@@ -27,15 +36,17 @@ use super::aggregate::{PointAgg, Table};
 use super::figures::Figure;
 use crate::experiment::TrialRecord;
 pub use bootstrap::Confidence;
+pub use robustness::Variants;
 
 /// The profiles a scenario may name in `[report] findings`.
 pub const PROFILES: &[&str] = &["torres2018"];
 
 /// The report section of `profile` (one of [`PROFILES`]) for table `t`,
-/// with each verdict's bootstrap share when `conf` is given.
-pub fn section(profile: &str, t: &Table, conf: Option<&Confidence>) -> String {
+/// with each verdict's bootstrap share when `conf` is given and the
+/// robustness table over `variants`.
+pub fn section(profile: &str, t: &Table, conf: Option<&Confidence>, variants: &Variants) -> String {
     match profile {
-        "torres2018" => section::section(t, conf),
+        "torres2018" => section::section(t, conf, variants),
         other => format!("\n(unknown findings profile '{other}': no findings section)\n"),
     }
 }
@@ -107,34 +118,26 @@ pub struct Finding {
     pub claim: &'static str,
     /// How this run decides it.
     pub criterion: &'static str,
-    /// On NMSE_paper (1–4) or the capacities (5–8).
+    /// The verdict that counts (on NMSE_paper for 1–4, the capacities for 5–8).
     pub check: Check,
-    /// The same criterion on NMSE_var (findings 1–4 only).
-    pub var_check: Option<Check>,
+    /// A second reading of the paper's words, reported beside the first and
+    /// not counted (findings 3 and 6).
+    pub alt: Option<Reading>,
 }
 
-/// Which NMSE a criterion reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Metric {
-    Paper,
-    Var,
+/// A second reading of a finding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// Its short name in tables, e.g. "lenient".
+    pub label: &'static str,
+    pub criterion: &'static str,
+    pub check: Check,
 }
 
-impl Metric {
-    pub fn name(self) -> &'static str {
-        match self {
-            Metric::Paper => "NMSE_paper",
-            Metric::Var => "NMSE_var",
-        }
-    }
-
-    /// Mean over trials of this NMSE of `target` at `p` (NaN if absent).
-    pub fn of(self, p: &PointAgg, target: &str) -> f64 {
-        p.target(target).map_or(f64::NAN, |t| match self {
-            Metric::Paper => t.readout.nmse_paper.mean,
-            Metric::Var => t.readout.nmse_var.mean,
-        })
-    }
+/// Mean over trials of NMSE_paper of `target` at `p` (NaN if absent).
+fn nmse(p: &PointAgg, target: &str) -> f64 {
+    p.target(target)
+        .map_or(f64::NAN, |t| t.readout.nmse_paper.mean)
 }
 
 /// Check every finding on the points of one slice (one value of any grid
@@ -143,71 +146,79 @@ pub fn evaluate(points: &[&PointAgg]) -> Vec<Finding> {
     let ok: Vec<&PointAgg> = points.iter().copied().filter(|p| p.ok > 0).collect();
     let grid = Grid::new(&ok);
     let narma = narma_targets(&ok);
-    let both = |f: &dyn Fn(&Grid, &[String], Metric) -> Check| {
-        (
-            f(&grid, &narma, Metric::Paper),
-            Some(f(&grid, &narma, Metric::Var)),
-        )
+    let one = |id, claim, criterion, check| Finding {
+        id,
+        claim,
+        criterion,
+        check,
+        alt: None,
     };
-    let mut out = Vec::new();
-    let mut push = |id, claim, criterion, (check, var_check): (Check, Option<Check>)| {
-        out.push(Finding {
-            id,
-            claim,
-            criterion,
-            check,
-            var_check,
-        })
-    };
-    push(
-        1,
-        "NARMA3 performs best (lowest NMSE) at τ = 1",
-        "the (A, τ) cell with the lowest mean NMSE of NARMA3 has τ = 1",
-        both(&|g, _, m| nmse::narma3_best_at_1(g, m)),
-    );
-    push(
-        2,
-        "the other NARMA orders perform best at τ = 0.125",
-        "for every NARMA target other than NARMA3, the cell with the lowest mean NMSE has τ = 0.125",
-        both(&|g, n, m| nmse::others_best_at_0125(g, n, m)),
-    );
-    push(
-        3,
-        "NARMA2 also performs well (not necessarily best) at τ = 1",
-        "ranking the τ values by NARMA2's lowest mean NMSE over A, τ = 1 is within the best max(2, ⌊n_τ/2⌋) (needs ≥ 3 τ values)",
-        both(&|g, _, m| nmse::narma2_good_at_1(g, m)),
-    );
-    push(
-        4,
-        "τ affects performance more than A",
-        "mean over NARMA targets of the range of log10 mean NMSE over τ (per A, averaged) exceeds the range over A (per τ, averaged)",
-        both(&|g, n, m| nmse::tau_dominates(g, n, m)),
-    );
-    push(
-        5,
-        "C_n ≈ 0 for n > 6 everywhere",
-        "mean C_n < 0.1 for every degree n ≥ 7 at every point",
-        (capacity::high_degrees_vanish(&grid), None),
-    );
-    push(
-        6,
-        "highest C_1 at τ = 0.125 and highest C_2 at τ = 0.5",
-        "the cell with the highest mean C_1 has τ = 0.125 and the cell with the highest mean C_2 has τ = 0.5",
-        (capacity::c1_c2_peaks(&grid), None),
-    );
-    push(
-        7,
-        "C_n for n > 3 is highest at τ > 1 with A > 4",
-        "for most degrees n = 4..6, the cell with the highest mean C_n has τ > 1 and A > 4",
-        (capacity::high_degree_region(&grid), None),
-    );
-    push(
-        8,
-        "there (τ > 1, A > 4) the memory function is dominated by d = 0",
-        "over the cells with τ > 1 and A > 4, Σ mean MF_{n,0} / Σ mean C_n > 0.5 for every degree n = 4..6 with nonzero capacity",
-        (capacity::delay_zero_dominates(&grid), None),
-    );
-    out
+    let (f3, f3_lenient) = nmse::narma2_good_at_1(&grid);
+    let (f6_cell, f6_column) = capacity::c1_c2_peaks(&grid);
+    vec![
+        one(
+            1,
+            "NARMA3 performs best (lowest NMSE) at τ = 1",
+            "the (A, τ) cell with the lowest mean NMSE of NARMA3 has τ = 1",
+            nmse::narma3_best_at_1(&grid),
+        ),
+        one(
+            2,
+            "the other NARMA orders perform best at τ = 0.125",
+            "for every NARMA target other than NARMA3, the cell with the lowest mean NMSE has τ = 0.125",
+            nmse::others_best_at_0125(&grid, &narma),
+        ),
+        Finding {
+            alt: Some(Reading {
+                label: "lenient",
+                criterion: "lenient reading (the rule before issue 24; not counted): τ = 1 ranks within the best max(2, ⌊n_τ/2⌋), first included (needs ≥ 3 τ values)",
+                check: f3_lenient,
+            }),
+            ..one(
+                3,
+                "NARMA2 also performs well at τ = 1, although it was not the best there",
+                "ranking the τ values by NARMA2's lowest mean NMSE over A, τ = 1 ranks 2nd or 3rd: among the best three and not first, as the paper words it (needs ≥ 4 τ values)",
+                f3,
+            )
+        },
+        one(
+            4,
+            "τ affects performance more than A",
+            "mean over NARMA targets of the range of log10 mean NMSE over τ (per A, averaged) exceeds the range over A (per τ, averaged)",
+            nmse::tau_dominates(&grid, &narma),
+        ),
+        one(
+            5,
+            "C_n ≈ 0 for n > 6 everywhere",
+            "mean C_n < 0.1 for every degree n ≥ 7 at every point",
+            capacity::high_degrees_vanish(&grid),
+        ),
+        Finding {
+            alt: Some(Reading {
+                label: "column",
+                criterion: "column reading (not counted): averaging the mean C_n over the A values of each τ, the τ with the highest average C_1 is 0.125 and that with the highest average C_2 is 0.5",
+                check: f6_column,
+            }),
+            ..one(
+                6,
+                "highest C_1 at τ = 0.125 and highest C_2 at τ = 0.5",
+                "cell reading: the single (A, τ) cell with the highest mean C_1 has τ = 0.125 and the one with the highest mean C_2 has τ = 0.5",
+                f6_cell,
+            )
+        },
+        one(
+            7,
+            "C_n for n > 3 is highest at τ > 1 with A > 4",
+            "for most degrees n = 4..6, the cell with the highest mean C_n has τ > 1 and A > 4",
+            capacity::high_degree_region(&grid),
+        ),
+        one(
+            8,
+            "there (τ > 1, A > 4) the memory function is dominated by d = 0",
+            "over the cells with τ > 1 and A > 4, Σ mean MF_{n,0} / Σ mean C_n > 0.5 for every degree n = 4..6 with nonzero capacity",
+            capacity::delay_zero_dominates(&grid),
+        ),
+    ]
 }
 
 /// NARMA targets present (named `NARMA<n>`), by order n.

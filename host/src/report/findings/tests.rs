@@ -27,12 +27,12 @@ fn score(paper: f64, var: f64) -> ScoreAgg {
     }
 }
 
-type Nmse<'a> = &'a dyn Fn(&str, f64, f64) -> (f64, f64);
-type Cap<'a> = &'a dyn Fn(usize, f64, f64) -> f64;
+pub(super) type Nmse<'a> = &'a dyn Fn(&str, f64, f64) -> (f64, f64);
+pub(super) type Cap<'a> = &'a dyn Fn(usize, f64, f64) -> f64;
 
 /// A synthetic point: NMSE (paper, var) per NARMA target, C_n per degree,
 /// and MF split as `mf0` of C_n at d = 0 and the rest at d = 1.
-fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f64) -> PointAgg {
+pub(super) fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f64) -> PointAgg {
     let mut point = BTreeMap::new();
     point.insert(AMPLITUDE_KEY.to_string(), toml::Value::Float(a));
     point.insert(TAU_KEY.to_string(), toml::Value::Float(tau));
@@ -84,7 +84,7 @@ fn l2(tau: f64) -> f64 {
 /// Paper-like NMSE: NARMA3 best at τ = 1; the others at τ = 0.125, NARMA2
 /// with a second dip at τ = 1; A matters little. NMSE_var is 1000× larger
 /// and shaped the same.
-fn paper_nmse(name: &str, a: f64, tau: f64) -> (f64, f64) {
+pub(super) fn paper_nmse(name: &str, a: f64, tau: f64) -> (f64, f64) {
     let decades = match name {
         "NARMA3" => l2(tau).abs(),
         "NARMA2" => (l2(tau) + 3.0).min(0.5 + l2(tau).abs()),
@@ -96,7 +96,7 @@ fn paper_nmse(name: &str, a: f64, tau: f64) -> (f64, f64) {
 
 /// Paper-like capacities: C_1 peaks at τ = 0.125, C_2 at τ = 0.5, C_4..6 at
 /// A = 6, τ = 4; C_n ≈ 0 for n ≥ 7.
-fn paper_cap(n: usize, a: f64, tau: f64) -> f64 {
+pub(super) fn paper_cap(n: usize, a: f64, tau: f64) -> f64 {
     match n {
         1 => 5.0 - (l2(tau) + 3.0).abs() * 0.5 + 0.01 * a,
         2 => 2.0 - (l2(tau) + 1.0).abs() * 0.2,
@@ -106,7 +106,7 @@ fn paper_cap(n: usize, a: f64, tau: f64) -> f64 {
     }
 }
 
-fn grid_with(nmse: Nmse, cap: Cap, mf0: f64) -> Vec<PointAgg> {
+pub(super) fn grid_with(nmse: Nmse, cap: Cap, mf0: f64) -> Vec<PointAgg> {
     let mut v = Vec::new();
     for &tau in &TAUS {
         for &a in &AMPS {
@@ -116,11 +116,12 @@ fn grid_with(nmse: Nmse, cap: Cap, mf0: f64) -> Vec<PointAgg> {
     v
 }
 
+/// Per finding: (the verdict, its second reading's verdict if any).
 fn verdicts(points: &[PointAgg]) -> Vec<(Verdict, Option<Verdict>)> {
     let refs: Vec<&PointAgg> = points.iter().collect();
     evaluate(&refs)
         .into_iter()
-        .map(|f| (f.check.verdict, f.var_check.map(|c| c.verdict)))
+        .map(|f| (f.check.verdict, f.alt.map(|a| a.check.verdict)))
         .collect()
 }
 
@@ -140,13 +141,14 @@ fn paper_like_grid_reproduces_every_finding() {
             f.id,
             f.check.evidence
         );
-        if let Some(v) = f.var_check {
+        if let Some(a) = f.alt {
             assert_eq!(
-                v.verdict,
+                a.check.verdict,
                 Verdict::Reproduced,
-                "finding {} (var): {}",
+                "finding {} ({}): {}",
                 f.id,
-                v.evidence
+                a.label,
+                a.check.evidence
             );
         }
     }
@@ -163,8 +165,7 @@ fn finding_1_fails_when_narma3_is_best_elsewhere() {
         }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
-    let v = verdicts(&points);
-    assert_eq!(v[0], (Verdict::NotReproduced, Some(Verdict::Reproduced)));
+    assert_eq!(verdicts(&points)[0], (Verdict::NotReproduced, None));
 }
 
 #[test]
@@ -178,10 +179,7 @@ fn finding_2_fails_when_one_order_is_best_elsewhere() {
         }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
-    assert_eq!(
-        verdicts(&points)[1],
-        (Verdict::NotReproduced, Some(Verdict::NotReproduced))
-    );
+    assert_eq!(verdicts(&points)[1], (Verdict::NotReproduced, None));
 }
 
 #[test]
@@ -195,7 +193,11 @@ fn finding_3_fails_when_narma2_is_poor_at_tau_1() {
         }
     };
     let points = grid_with(&nmse, &paper_cap, 0.8);
-    assert_eq!(verdict(&points, 3), Verdict::NotReproduced);
+    // Neither reading holds: τ = 1 ranks last.
+    assert_eq!(
+        verdicts(&points)[2],
+        (Verdict::NotReproduced, Some(Verdict::NotReproduced))
+    );
     // The others do not depend on it.
     assert_eq!(verdict(&points, 1), Verdict::Reproduced);
 }
@@ -269,18 +271,142 @@ fn finding_8_fails_when_memory_is_spread_over_delays() {
 fn a_single_point_tests_only_finding_5() {
     let points = vec![point(0, 6.0, 1.0, &paper_nmse, &paper_cap, 0.8)];
     let v = verdicts(&points);
-    for (i, (paper, var)) in v.iter().enumerate() {
-        if i == 4 {
-            assert_eq!(*paper, Verdict::Reproduced);
+    for (i, (verdict, alt)) in v.iter().enumerate() {
+        let expected = if i == 4 {
+            Verdict::Reproduced
         } else {
-            assert_eq!(*paper, Verdict::NotTestable, "finding {}", i + 1);
-        }
-        if i < 4 {
-            assert_eq!(*var, Some(Verdict::NotTestable));
+            Verdict::NotTestable
+        };
+        assert_eq!(*verdict, expected, "finding {}", i + 1);
+        // Findings 3 and 6 carry a second reading, untestable here too.
+        let alt_expected = [2, 5].contains(&i).then_some(Verdict::NotTestable);
+        assert_eq!(*alt, alt_expected, "finding {} second reading", i + 1);
+    }
+}
+
+/// NARMA2's NMSE of the paper-like grid, with τ = 1 scaled by `factor`.
+fn narma2_at_1_times(factor: f64) -> impl Fn(&str, f64, f64) -> (f64, f64) {
+    move |name: &str, a: f64, tau: f64| {
+        let (p, v) = paper_nmse(name, a, tau);
+        if name == "NARMA2" && tau == 1.0 {
+            (p * factor, v * factor)
         } else {
-            assert_eq!(*var, None);
+            (p, v)
         }
     }
+}
+
+#[test]
+fn finding_3_as_worded_fails_when_tau_1_is_first_and_the_lenient_reading_holds() {
+    // The paper-like grid has τ = 1 second for NARMA2: both readings hold.
+    let points = grid_with(&paper_nmse, &paper_cap, 0.8);
+    assert_eq!(
+        verdicts(&points)[2],
+        (Verdict::Reproduced, Some(Verdict::Reproduced))
+    );
+    // τ = 1 made NARMA2's best: not "although it was not the best".
+    let points = grid_with(&narma2_at_1_times(1e-3), &paper_cap, 0.8);
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    let f3 = &evaluate(&refs)[2];
+    assert_eq!(
+        f3.check.verdict,
+        Verdict::NotReproduced,
+        "{}",
+        f3.check.evidence
+    );
+    assert!(
+        f3.check.evidence.contains("ranks 1 of 7"),
+        "{}",
+        f3.check.evidence
+    );
+    let lenient = f3.alt.as_ref().expect("finding 3 has a lenient reading");
+    assert_eq!(lenient.label, "lenient");
+    assert_eq!(lenient.check.verdict, Verdict::Reproduced);
+    // Outside the best three under both readings: NARMA2's best over A is
+    // 1e-4·10^x with x = 0, 0.5, 0.75, 0.25, 0.75, 1.04, 1.25 at τ = 0.125
+    // … 4; ×10^1.3 puts τ = 1 (x = 0.25) last.
+    let points = grid_with(&narma2_at_1_times(10f64.powf(1.3)), &paper_cap, 0.8);
+    assert_eq!(
+        verdicts(&points)[2],
+        (Verdict::NotReproduced, Some(Verdict::NotReproduced))
+    );
+}
+
+#[test]
+fn finding_3_as_worded_needs_four_tau_values() {
+    // τ = 0.125, 0.5, 1: any rank is "among the best three".
+    let points: Vec<PointAgg> = [0.125, 0.5, 1.0]
+        .iter()
+        .flat_map(|&tau| AMPS.iter().map(move |&a| (a, tau)))
+        .enumerate()
+        .map(|(i, (a, tau))| point(i, a, tau, &paper_nmse, &paper_cap, 0.8))
+        .collect();
+    let (strict, lenient) = verdicts(&points)[2];
+    assert_eq!(strict, Verdict::NotTestable);
+    assert_eq!(lenient, Some(Verdict::Reproduced));
+}
+
+/// Paper-like capacities with C_1 replaced at τ = 0.25 by `c1(a)`.
+fn c1_at_025(c1: impl Fn(f64) -> f64) -> impl Fn(usize, f64, f64) -> f64 {
+    move |n: usize, a: f64, tau: f64| {
+        if n == 1 && tau == 0.25 {
+            c1(a)
+        } else {
+            paper_cap(n, a, tau)
+        }
+    }
+}
+
+#[test]
+fn finding_6_cell_and_column_readings_can_disagree() {
+    // Paper-like C_1 at τ = 0.125 is 5.01..5.06 over A (mean 5.035); at
+    // τ = 0.25 it is 4.51..4.56.
+    // One amplitude peaks at τ = 0.25: the best cell moves there, the best
+    // column (mean over A 4.775) does not.
+    let cap = c1_at_025(|a| if a == 6.0 { 6.0 } else { 4.5 + 0.01 * a });
+    let points = grid_with(&paper_nmse, &cap, 0.8);
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    let f6 = &evaluate(&refs)[5];
+    assert_eq!(
+        f6.check.verdict,
+        Verdict::NotReproduced,
+        "{}",
+        f6.check.evidence
+    );
+    assert!(
+        f6.check.evidence.contains("C_1 = 6.000 at A = 6, τ = 0.25"),
+        "{}",
+        f6.check.evidence
+    );
+    let column = f6.alt.as_ref().expect("finding 6 has a column reading");
+    assert_eq!(column.label, "column");
+    assert_eq!(
+        column.check.verdict,
+        Verdict::Reproduced,
+        "{}",
+        column.check.evidence
+    );
+    // Every amplitude a little higher at τ = 0.25 than the column mean at
+    // τ = 0.125 but below its best cell: the column moves, the cell does not.
+    let points = grid_with(&paper_nmse, &c1_at_025(|_| 5.05), 0.8);
+    let refs: Vec<&PointAgg> = points.iter().collect();
+    let f6 = &evaluate(&refs)[5];
+    assert_eq!(
+        f6.check.verdict,
+        Verdict::Reproduced,
+        "{}",
+        f6.check.evidence
+    );
+    let column = f6.alt.as_ref().expect("column reading");
+    assert_eq!(column.check.verdict, Verdict::NotReproduced);
+    assert!(
+        column
+            .check
+            .evidence
+            .contains("C_1 averaged over A = 5.050 at τ = 0.25"),
+        "{}",
+        column.check.evidence
+    );
 }
 
 #[test]
