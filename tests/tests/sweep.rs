@@ -160,3 +160,107 @@ fn a_closed_stderr_neither_stops_nor_hangs_a_run() {
     assert_eq!(got.len(), 12);
     assert!(got.iter().all(|r| r["status"] == "ok"));
 }
+
+/// A sweep over a seed set and the two readings of the NARMA input range
+/// (`u_range`), on the small echo state network, with the findings report.
+fn robustness_sweep(seed: u64, seeds: Option<&str>) -> String {
+    let seed_axis = seeds.map_or(String::new(), |s| format!("seed = [{s}], "));
+    common::esn_scenario(
+        seed,
+        20,
+        (50, 300, 300),
+        &format!(
+            r#"[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+[sweep]
+trials = 2
+grid = {{ {seed_axis}"task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }}
+[report]
+findings = "torres2018"
+"#
+        ),
+    )
+}
+
+#[test]
+fn a_seed_axis_and_the_narma_input_range_sweep_and_feed_the_robustness_table() {
+    let dir = tempdir("sweep-robustness");
+    let swept = dir.join("swept.toml");
+    std::fs::write(&swept, robustness_sweep(21, Some("21, 7"))).unwrap();
+    run_scenario(&swept, &dir.join("swept"), &["--jobs", "2"]);
+    let all = records(&dir.join("swept"));
+    assert_eq!(all.len(), 2 * 2 * 2 * 2);
+    assert!(all.iter().all(|r| r["status"] == "ok"), "{all:?}");
+    // The seed = 21 slice draws the trial seeds of the scenario with
+    // seed = 21 and no seed axis.
+    let alone = dir.join("alone.toml");
+    std::fs::write(&alone, robustness_sweep(21, None)).unwrap();
+    run_scenario(&alone, &dir.join("alone"), &["--jobs", "2"]);
+    let single = records(&dir.join("alone"));
+    assert_eq!(single.len(), 8);
+    let key = |r: &serde_json::Value| {
+        (
+            r["point"]["task.0.parameters.u_range"].to_string(),
+            r["point"]["drive.amplitude"].to_string(),
+            r["trial"].as_u64().unwrap(),
+        )
+    };
+    let mut matched = 0;
+    for r in all.iter().filter(|r| r["point"]["seed"] == 21) {
+        let twin = single
+            .iter()
+            .find(|s| key(s) == key(r))
+            .expect("same point");
+        assert_eq!(r["seed"], twin["seed"], "{}", key(r).0);
+        assert_eq!(r["targets"], twin["targets"], "same seed, same scores");
+        matched += 1;
+    }
+    assert_eq!(matched, 8);
+    let seven: Vec<_> = all.iter().filter(|r| r["point"]["seed"] == 7).collect();
+    assert!(seven
+        .iter()
+        .all(|r| single.iter().all(|s| s["seed"] != r["seed"])));
+    // The report classes the axes and, with the separate run as a variant,
+    // lists it.
+    let report = std::fs::read_to_string(dir.join("swept/report.md")).unwrap();
+    assert!(
+        report.contains("### Robustness across variants"),
+        "{report}"
+    );
+    assert!(report.contains("`seed` (numerics)"), "{report}");
+    assert!(
+        report.contains("`task.0.parameters.u_range` (modelling)"),
+        "{report}"
+    );
+    let out = physrc(&[
+        OsStr::new("report"),
+        dir.join("swept").as_os_str(),
+        OsStr::new("--variant"),
+        OsStr::new(&format!("alone={}", dir.join("alone").display())),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.join("swept/report.md")).unwrap();
+    assert!(report.contains(&format!("- `alone`: `{}`", dir.join("alone").display())));
+    assert!(report.contains("| alone |"), "{report}");
+    // A folder that is not a run is refused, naming what is missing.
+    let missing = dir.join("nowhere");
+    let out = physrc(&[
+        OsStr::new("report"),
+        dir.join("swept").as_os_str(),
+        OsStr::new("--variant"),
+        OsStr::new(&format!("x={}", missing.display())),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&missing.join("trials.jsonl").display().to_string()),
+        "{err}"
+    );
+}

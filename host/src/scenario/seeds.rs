@@ -34,10 +34,11 @@ pub(super) fn content_hash(raw: &toml::Table) -> String {
 
 impl Scenario {
     /// The seed of trial `trial` at `point`: a function of the scenario
-    /// seed, the point's values and the trial index only, so it does not
-    /// depend on thread count, order, sharding or resumption.
+    /// seed (the point's, when the grid sweeps `seed`), the point's other
+    /// values and the trial index only, so it does not depend on thread
+    /// count, order, sharding or resumption.
     pub fn trial_seed(&self, point: &Point, trial: u32) -> u64 {
-        let mut h = fnv1a(point.label().as_bytes()) ^ self.base.seed.rotate_left(17);
+        let mut h = fnv1a(point.seed_label().as_bytes()) ^ point.spec.seed.rotate_left(17);
         h ^= (trial as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         physrc_prng::splitmix64(&mut h)
     }

@@ -16,16 +16,29 @@ pub struct Point {
 
 impl Point {
     /// Stable text naming the point, e.g. `drive.amplitude=6,timing.tau=1`
-    /// (or `base` without a grid); also the seed input.
+    /// (or `base` without a grid).
     pub fn label(&self) -> String {
-        if self.values.is_empty() {
-            return "base".into();
-        }
-        self.values
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(",")
+        label_of(self.values.iter())
+    }
+
+    /// The label without a `seed` axis: with the point's seed, the input
+    /// of its trial seeds. So the slice `seed = S` of a grid over `seed`
+    /// draws the trial seeds of the same scenario with `seed = S` and no
+    /// seed axis: a seed set swept in one run reproduces separate runs.
+    pub fn seed_label(&self) -> String {
+        label_of(self.values.iter().filter(|(k, _)| k != SEED_AXIS))
+    }
+}
+
+/// The grid axis that replaces the scenario's seed.
+pub const SEED_AXIS: &str = "seed";
+
+fn label_of<'a>(values: impl Iterator<Item = &'a (String, toml::Value)>) -> String {
+    let parts: Vec<String> = values.map(|(k, v)| format!("{k}={v}")).collect();
+    if parts.is_empty() {
+        "base".into()
+    } else {
+        parts.join(",")
     }
 }
 
@@ -149,7 +162,8 @@ impl Scenario {
             if values.is_empty() {
                 return Err(self.error(&at, "lists no values"));
             }
-            if key.starts_with("sweep") || key == "seed" || key == "output" {
+            // `seed` is sweepable: each value is a seed set (see Point::seed_label).
+            if key.starts_with("sweep") || key == "output" {
                 return Err(self.error(&at, "this key cannot be swept"));
             }
             if get_path(&self.raw, key).is_none() && !key.contains(".parameters.") {

@@ -263,8 +263,10 @@ fn grid_errors_point_at_the_grid_value() {
         "sweep.grid.timing.tua",
         "not a key of this scenario",
     );
-    let e = broken(grid, "grid = { \"seed\" = [1] }");
-    expect(&e, 27, "sweep.grid.seed", "cannot be swept");
+    let e = broken(grid, "grid = { \"output\" = [\"x\"] }");
+    expect(&e, 27, "sweep.grid.output", "cannot be swept");
+    let e = broken(grid, "grid = { \"seed\" = [1, -1] }");
+    expect(&e, 27, "sweep.grid.seed.1", "-1 does not fit 'seed'");
     let e = broken(grid, "grid = { \"timing.tau\" = [] }");
     expect(&e, 27, "sweep.grid.timing.tau", "lists no values");
 }
@@ -462,4 +464,41 @@ fn promised_trials_reads_the_first_parenthesised_trial_count() {
     assert_eq!(promised_trials("# a (60\n# trials) b"), Some(60));
     assert_eq!(promised_trials("# (README) 2 trials (3 trials)"), Some(3));
     assert_eq!(promised_trials("# 2 trials each\nname = 1"), None);
+}
+
+#[test]
+fn a_seed_axis_draws_the_trial_seeds_of_separate_scenarios() {
+    let grid = "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }";
+    let swept = parse(&BASE.replacen(
+        grid,
+        "grid = { \"timing.tau\" = [0.5, 1.0], \"seed\" = [3, 7] }",
+        1,
+    ))
+    .unwrap();
+    let points = swept.points().unwrap();
+    assert_eq!(points.len(), 4);
+    for seed in [3u64, 7] {
+        let alone = parse(
+            &BASE
+                .replacen("seed = 3", &format!("seed = {seed}"), 1)
+                .replacen(grid, "grid = { \"timing.tau\" = [0.5, 1.0] }", 1),
+        )
+        .unwrap();
+        let alone_points = alone.points().unwrap();
+        let slice: Vec<&Point> = points.iter().filter(|p| p.spec.seed == seed).collect();
+        assert_eq!(slice.len(), 2);
+        for (p, q) in slice.iter().zip(&alone_points) {
+            assert!(p.label().contains(&format!("seed={seed}")), "{}", p.label());
+            assert_eq!(p.seed_label(), q.label());
+            for trial in 0..4 {
+                assert_eq!(swept.trial_seed(p, trial), alone.trial_seed(q, trial));
+            }
+        }
+    }
+    // The two seed sets differ at the same τ (axes in key order: seed, τ).
+    assert_eq!(points[0].seed_label(), points[2].seed_label());
+    assert_ne!(
+        swept.trial_seed(&points[0], 0),
+        swept.trial_seed(&points[2], 0)
+    );
 }

@@ -3,11 +3,19 @@
 //! it produces the nine targets NARMA2, NARMA3, ..., NARMA10 that the
 //! readout is trained to reproduce.
 //!
-//! With ν_k = scale · u_k:
+//! With ν_k = scale · (u_k − a)/(b − a), the input range [a, b] =
+//! `u_range` (default [0, 1], so ν_k = scale · u_k) mapped onto [0, scale]:
 //!   NARMA2: y_k = 0.4 y_{k−1} + 0.4 y_{k−1} y_{k−2} + 0.6 ν_k³ + 0.1
 //!   NARMAn: y_k = 0.3 y_{k−1} + 0.05 y_{k−1} Σ_{j=0}^{n−1} y_{k−j−1}
 //!                 + 1.5 ν_{k−n+1} ν_k + 0.1
 //! y and ν before the first step are zero.
+//!
+//! The paper scales the NARMA input "from [−1, 1] to [0, 0.2]". With the
+//! inputs u ∈ [0, 1] the default reads that as ν ∈ [0, 0.2]; read
+//! literally, the map of [−1, 1] onto [0, 0.2] applied to u ∈ [0, 1] gives
+//! ν ∈ [0.1, 0.2] (issue 24): `u_range = [-1, 1]`. A parameter, so a
+//! scenario grid can compare the two readings
+//! (`"task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]]`).
 
 use physrc_abi::{Causality, Component, ComponentInfo, Role, Values, Variable};
 
@@ -18,6 +26,9 @@ const Y: u32 = 2;
 
 /// NARMA2 plus NARMA3..=NARMA10.
 const TASKS: usize = 9;
+/// The input range mapped onto [0, scale]; after the outputs, so the
+/// value references of earlier versions stay.
+const U_RANGE: u32 = Y + TASKS as u32;
 /// The longest history any task reads (NARMA10: y_{k−1..k−10}, ν_{k−9..k}).
 const HIST: usize = 10;
 
@@ -27,7 +38,10 @@ fn order(i: usize) -> usize {
 }
 
 pub struct Narma {
-    scale: f64,
+    /// u_range[0], the input mapped to ν = 0.
+    u_low: f64,
+    /// scale / (u_range[1] − u_range[0]).
+    gain: f64,
     /// nu[j] = ν_{k−j} after the step that consumed u_k.
     nu: [f64; HIST],
     /// y[i][j] = y_{k−j} of task i (j = 0 is the current output).
@@ -58,7 +72,8 @@ impl Component for Narma {
             name: "NARMA targets".into(),
             version: env!("CARGO_PKG_VERSION").into(),
             description: "NARMA emulation targets NARMA2, NARMA3, ..., NARMA10 (one scalar output \
-                          each, named so), driven by nu_k = scale * u_k. Alignment: each \
+                          each, named so), driven by nu_k = scale * (u_k - a)/(b - a) with \
+                          [a, b] = u_range (default [0, 1]: nu_k = scale * u_k). Alignment: each \
                           do_step consumes the current input u_k, and afterwards each holds y_k, the \
                           target paired with input u_k (NARMA2 uses nu_k^3, NARMAn uses \
                           nu_{k-n+1} nu_k). One do_step is one timestep whatever h is. History \
@@ -80,6 +95,14 @@ impl Component for Narma {
                 Variable::f64(&format!("NARMA{n}"), Y + i as u32, Causality::Output, 0.0)
                     .describe(&format!("the NARMA{n} target after consuming u_k"))
             }))
+            .chain(std::iter::once(
+                Variable::f64s("u_range", U_RANGE, Causality::Parameter, &[0.0, 1.0]).describe(
+                    "[a, b]: the input range mapped linearly onto [0, scale] (a < b); the \
+                     default [0, 1] with u in [0, 1] gives nu in [0, scale]; [-1, 1], the \
+                     paper's 'scaled from [-1, 1] to [0, 0.2]' read literally, gives nu in \
+                     [scale/2, scale]",
+                ),
+            ))
             .collect(),
         }
     }
@@ -89,8 +112,24 @@ impl Component for Narma {
         if !scale.is_finite() {
             return Err(format!("parameter 'scale' must be finite, got {scale}"));
         }
+        let (a, b) = match params.f64s(U_RANGE) {
+            [a, b] => (*a, *b),
+            other => {
+                return Err(format!(
+                    "parameter 'u_range' must have 2 elements, got {}",
+                    other.len()
+                ))
+            }
+        };
+        let gain = scale / (b - a);
+        if !(a.is_finite() && b.is_finite() && a < b && gain.is_finite()) {
+            return Err(format!(
+                "parameter 'u_range' must be finite [a, b] with a < b, got [{a}, {b}]"
+            ));
+        }
         Ok(Narma {
-            scale,
+            u_low: a,
+            gain,
             nu: [0.0; HIST],
             y: [[0.0; HIST]; TASKS],
         })
@@ -99,7 +138,9 @@ impl Component for Narma {
     fn step(&mut self, vars: &Values, _t: f64, _h: f64) -> Result<(), String> {
         let mut nu = self.nu;
         nu.copy_within(..HIST - 1, 1);
-        nu[0] = self.scale * vars.f64(U);
+        // With the default range this is scale · u_k to the last bit
+        // (gain = scale / 1, u_low = 0).
+        nu[0] = self.gain * (vars.f64(U) - self.u_low);
         let y = Narma::next(&nu, &self.y);
         // NARMA diverges for too large inputs (large `scale`); report it and
         // leave the state as it was, so a DISCARD leaves a consistent
@@ -287,6 +328,44 @@ mod tests {
             assert_eq!(outputs(&v), outputs(&w));
         }
         assert!(b.load_state(&snap[1..]).is_err());
+    }
+
+    #[test]
+    fn the_input_range_maps_onto_zero_to_scale() {
+        let u = inputs(500);
+        // The default range is ν = scale · u to the last bit.
+        let mut v = values(0.2);
+        assert_eq!(v.f64s(U_RANGE), &[0.0, 1.0]);
+        let c = Narma::build(&v, 0.0).unwrap();
+        assert_eq!((c.u_low, c.gain), (0.0, 0.2));
+        // [−1, 1] onto [0, 0.2]: u ∈ [0, 1] gives ν = 0.1 + 0.1 u ∈ [0.1, 0.2].
+        v.f64s_mut(U_RANGE).copy_from_slice(&[-1.0, 1.0]);
+        let mut c = Narma::build(&v, 0.0).unwrap();
+        let mut got = Vec::new();
+        for &uk in &u {
+            v.f64s_mut(U)[0] = uk;
+            c.step(&v, 0.0, 1.0).unwrap();
+            c.write_outputs(&mut v);
+            got.push(outputs(&v));
+            assert!((0.1..=0.2).contains(&c.nu[0]), "ν = {}", c.nu[0]);
+        }
+        let shifted: Vec<f64> = u.iter().map(|x| 0.5 + 0.5 * x).collect();
+        let want = reference(0.2, &shifted);
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            for i in 0..TASKS {
+                assert!(close(g[i], w[i]), "k = {k}, NARMA{}", order(i));
+            }
+        }
+        for bad in [
+            [1.0, 1.0],
+            [1.0, 0.0],
+            [f64::NAN, 1.0],
+            [0.0, f64::INFINITY],
+        ] {
+            v.f64s_mut(U_RANGE).copy_from_slice(&bad);
+            let e = Narma::build(&v, 0.0).err().unwrap();
+            assert!(e.contains("'u_range'"), "{e}");
+        }
     }
 
     #[test]
