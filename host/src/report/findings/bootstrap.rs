@@ -22,8 +22,11 @@ const SEED: u64 = 0x7077_2018;
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Confidence {
     pub resamples: usize,
-    pub holds: BTreeMap<String, BTreeMap<(u8, bool), Option<f64>>>,
+    pub holds: BTreeMap<String, BTreeMap<Reading, Option<f64>>>,
 }
+
+/// A finding's verdict (finding id, false) or its second reading (id, true).
+pub type Reading = (u8, bool);
 
 impl Confidence {
     /// The share for finding `id` in slice `label`, if known.
@@ -43,7 +46,7 @@ pub fn confidence(records: &[TrialRecord], resamples: usize) -> Confidence {
     let groups = groups(records);
     let mut rng = SplitMix64::new(SEED);
     // Per slice, per finding: (resamples where it holds, where testable).
-    let mut tally: BTreeMap<String, BTreeMap<(u8, bool), (usize, usize)>> = BTreeMap::new();
+    let mut tally: BTreeMap<String, BTreeMap<Reading, (usize, usize)>> = BTreeMap::new();
     let mut drawn: Vec<&TrialRecord> = Vec::with_capacity(records.len());
     for _ in 0..resamples {
         drawn.clear();
