@@ -17,7 +17,7 @@ from the scenario copies, which are compared key by key. A verdict is firm
 only if it is the same under every numerics variant of one modelling
 choice. Example, a converged reference beside the default run:
 
-  physrc report docs/paper-run --variant converged=docs/convergence
+  physrc report runs/paper --variant converged=runs/paper-converged
 
 The table is rebuilt only by the command that names the variants; a later
 `physrc report DIR` without them leaves it out.")]
