@@ -25,6 +25,17 @@ pub fn lines(ipcs: &[&Ipc]) -> Vec<String> {
             )
         })
         .collect();
+    // C_tot/r only where every trial's r is well defined (the record's
+    // `ratio` is null otherwise): a mean over the others would hide that.
+    let undefined = ipcs.iter().filter(|i| !i.ratio.is_finite()).count();
+    let ratio = if undefined == 0 {
+        format!("C_tot/r = {:.3}", mean(ipcs.iter().map(|i| i.ratio)))
+    } else {
+        format!(
+            "C_tot/r not given: in {undefined} trial(s) r hangs on the noise floor (an eigenvalue of the node correlation within 10× of {:.0e})",
+            first.rank_floor
+        )
+    };
     vec![
         format!(
             "information processing capacity ({} threshold, degree ≤ {degrees}, {} trial(s)):",
@@ -32,12 +43,11 @@ pub fn lines(ipcs: &[&Ipc]) -> Vec<String> {
             ipcs.len()
         ),
         format!(
-            "  C_tot = {total:.2} ± {:.2}   C_tot/N = {:.3} (N = {} nodes)   rank r = {:.1}   C_tot/r = {:.3}",
+            "  C_tot = {total:.2} ± {:.2}   C_tot/N = {:.3} (N = {} nodes)   rank r = {:.1}   {ratio}",
             mean(ipcs.iter().map(|i| i.noise)),
             total / nodes,
             first.nodes,
             mean(ipcs.iter().map(|i| i.rank as f64)),
-            mean(ipcs.iter().map(|i| i.ratio)),
         ),
         format!("  by degree   {}", split.join("   ")),
         format!(

@@ -1,16 +1,36 @@
 //! The node matrix, orthonormalized once: columns centred (the readout has
-//! an intercept) and scaled to unit norm, then a Gram–Schmidt QR with
-//! column pivoting (largest remaining column first, each new direction
-//! orthogonalized twice), which stops when no column has more than
-//! [`RANK_TOLERANCE`] of its norm outside the directions already taken:
-//! that count is the numerical rank r. Afterwards a target's capacity is
-//! |Qᵀz|²/|z − z̄|², O(T·r) per target.
+//! an intercept) and scaled to unit norm, so that XᵀX is the nodes'
+//! correlation matrix (the Gram matrix of standardized features divided by
+//! T), then a thin SVD X = U Σ Vᵀ. A direction counts when its eigenvalue
+//! σ² of that correlation matrix is at least the noise floor
+//! [`NOISE_FLOOR`]: the kept columns of U are Q and their count is the
+//! numerical rank r. Afterwards a target's capacity is |Qᵀz|²/|z − z̄|²,
+//! O(T·r) per target.
+//!
+//! Why a floor and not a fixed cut at round-off: the capacity of a target
+//! is what the nodes explain of it, and a direction whose standardized
+//! variance is below the variance of the nodes' own numerical (or sensor)
+//! noise explains noise, not the input. A fixed cut at 10⁻⁹ of a column's
+//! norm (10⁻¹⁸ in σ²) kept such directions and, on the arm at A = 1, fell
+//! inside a smooth run of singular values, so r moved by one between runs.
+//! Where the spectrum runs smoothly through the floor, r is a matter of the
+//! floor chosen; [`Basis::rank_well_defined`] says when it is not.
 
 use nalgebra::DMatrix;
 
-/// A column whose part outside the span of the chosen ones is below this
-/// fraction of its (unit) norm adds no direction.
-pub const RANK_TOLERANCE: f64 = 1e-9;
+/// Eigenvalues of the nodes' correlation matrix (the standardized features'
+/// variance along a direction) below this are not resolvable directions.
+/// It mirrors the readout's default λ floor relative to unit feature
+/// variance, 1e-8 (`host/src/readout/`): node noise of 10⁻⁴ of a node's
+/// standard deviation, the integrator's error level. With a declared
+/// sensor noise of std s (node units) the floor becomes (s/σ_node)²; the
+/// readout and this analysis are to take it from the same place.
+pub const NOISE_FLOOR: f64 = 1e-8;
+
+/// r is called well defined when no eigenvalue lies within this factor of
+/// the floor on either side: then any floor within a decade of it (node
+/// noise within a factor √10) gives the same r.
+pub const RANK_MARGIN: f64 = 10.0;
 
 /// An orthonormal basis of the centred node columns.
 pub struct Basis {
@@ -20,9 +40,11 @@ pub struct Basis {
     pub qt: DMatrix<f64>,
     /// Leverage of each row, h_t = |q_t|² (Σ h_t = r).
     pub leverage: Vec<f64>,
-    /// Norm of each pivot column outside the span of the earlier ones, in
-    /// pivot order (the diagonal of R; it reveals the rank).
-    pub pivots: Vec<f64>,
+    /// Every eigenvalue of the nodes' correlation matrix, descending (one
+    /// per non-constant node column; they sum to that count).
+    pub spectrum: Vec<f64>,
+    /// The floor the rank was cut at.
+    pub floor: f64,
 }
 
 impl Basis {
@@ -34,9 +56,16 @@ impl Basis {
         self.q.nrows()
     }
 
+    /// The basis cut at [`NOISE_FLOOR`].
     pub fn new(nodes: &DMatrix<f64>) -> Basis {
+        Basis::with_floor(nodes, NOISE_FLOOR)
+    }
+
+    /// The basis of the directions whose correlation-matrix eigenvalue is at
+    /// least `floor`.
+    pub fn with_floor(nodes: &DMatrix<f64>, floor: f64) -> Basis {
         let t = nodes.nrows();
-        let mut rest: Vec<Vec<f64>> = nodes
+        let columns: Vec<Vec<f64>> = nodes
             .column_iter()
             .filter_map(|col| {
                 let mean = col.sum() / t as f64;
@@ -49,50 +78,48 @@ impl Basis {
                 })
             })
             .collect();
-        let mut chosen: Vec<Vec<f64>> = Vec::new();
-        let mut pivots = Vec::new();
-        while !rest.is_empty() {
-            let norms: Vec<f64> = rest.iter().map(|c| dot(c, c).sqrt()).collect();
-            let (best, &norm) = norms
-                .iter()
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(b.1))
-                .expect("not empty");
-            if norm <= RANK_TOLERANCE {
-                break;
-            }
-            let mut q = rest.swap_remove(best);
-            // Second pass against every earlier direction: "twice is enough".
-            for p in &chosen {
-                let a = dot(p, &q);
-                axpy(-a, p, &mut q);
-            }
-            let norm2 = dot(&q, &q).sqrt();
-            q.iter_mut().for_each(|v| *v /= norm2);
-            for c in rest.iter_mut() {
-                let a = dot(&q, c);
-                axpy(-a, &q, c);
-            }
-            pivots.push(norm);
-            chosen.push(q);
-        }
-        let q = DMatrix::from_fn(t, chosen.len(), |i, j| chosen[j][i]);
+        let m = columns.len();
+        let (q, spectrum) = if m == 0 {
+            (DMatrix::zeros(t, 0), Vec::new())
+        } else {
+            let x = DMatrix::from_fn(t, m, |i, j| columns[j][i]);
+            // Sorted descending; U is T × min(T, m).
+            let svd = x.svd(true, false);
+            let u = svd.u.expect("U was asked for");
+            let spectrum: Vec<f64> = svd.singular_values.iter().map(|s| s * s).collect();
+            let kept = spectrum.iter().take_while(|&&l| l >= floor).count();
+            (u.columns(0, kept).into_owned(), spectrum)
+        };
         let leverage = q.row_iter().map(|row| row.norm_squared()).collect();
         Basis {
             qt: q.transpose(),
             q,
             leverage,
-            pivots,
+            spectrum,
+            floor,
         }
     }
-}
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
+    /// The smallest kept and the largest dropped eigenvalue (NaN where
+    /// there is none): the evidence for the cut.
+    pub fn cut(&self) -> [f64; 2] {
+        let r = self.rank();
+        let kept = if r > 0 {
+            self.spectrum[r - 1]
+        } else {
+            f64::NAN
+        };
+        [kept, self.spectrum.get(r).copied().unwrap_or(f64::NAN)]
+    }
 
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
+    /// Whether r does not hang on the floor's exact value: no eigenvalue
+    /// within [`RANK_MARGIN`] of it on either side.
+    pub fn rank_well_defined(&self) -> bool {
+        !self
+            .spectrum
+            .iter()
+            .any(|&l| l > self.floor / RANK_MARGIN && l < self.floor * RANK_MARGIN)
+    }
 }
 
 #[cfg(test)]
@@ -117,5 +144,35 @@ mod tests {
         for col in basis.q.column_iter() {
             assert!(col.sum().abs() < 1e-10, "{}", col.sum());
         }
+    }
+
+    #[test]
+    fn directions_below_the_floor_are_dropped_and_a_cut_near_one_is_flagged() {
+        // a, b and a + εc: the third direction's eigenvalue is ~ε².
+        let t = 500;
+        let x = DMatrix::from_fn(t, 3, |i, j| {
+            let a = ((i * 37) % 101) as f64 - 50.0;
+            let b = ((i * 53) % 89) as f64 - 44.0;
+            let c = ((i * 71) % 97) as f64 - 48.0;
+            [a, b, a + 1e-3 * c][j]
+        });
+        let all = Basis::with_floor(&x, 0.0);
+        assert_eq!(all.rank(), 3);
+        let small = all.spectrum[2];
+        assert!(small > 1e-9 && small < 1e-5, "{small}");
+        assert!((all.spectrum.iter().sum::<f64>() - 3.0).abs() < 1e-12);
+        let above = Basis::with_floor(&x, 2.0 * small);
+        assert_eq!(above.rank(), 2);
+        assert!(!above.rank_well_defined(), "{:?}", above.cut());
+        let below = Basis::with_floor(&x, small / 2.0);
+        assert_eq!(below.rank(), 3);
+        assert!(!below.rank_well_defined());
+        let far = Basis::with_floor(&x, small / 1000.0);
+        assert_eq!(far.rank(), 3);
+        assert!(far.rank_well_defined(), "{:?}", far.cut());
+        assert_eq!(far.cut()[0], small);
+        assert!(far.cut()[1].is_nan());
+        let gram = far.q.tr_mul(&far.q);
+        assert!((gram - DMatrix::identity(3, 3)).norm() < 1e-12);
     }
 }

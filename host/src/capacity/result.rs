@@ -17,12 +17,25 @@ pub struct Ipc {
     pub rows: usize,
     /// Node columns read.
     pub nodes: usize,
-    /// Numerical rank r of the centred node matrix: the bound on C_tot.
+    /// Numerical rank r of the centred node matrix: the number of
+    /// directions whose eigenvalue of the nodes' correlation matrix is at
+    /// least `rank_floor`; the bound on C_tot.
     pub rank: usize,
+    /// Whether r is well defined: no eigenvalue within a factor of 10 of
+    /// the floor (records before this field: true).
+    #[serde(default = "yes")]
+    pub rank_well_defined: bool,
+    /// The noise floor the rank was cut at (NaN in records before it).
+    #[serde(default = "nan", deserialize_with = "lenient::number")]
+    pub rank_floor: f64,
+    /// The smallest kept and the largest dropped eigenvalue, NaN where
+    /// there is none (empty in records before this field).
+    #[serde(default, deserialize_with = "lenient::numbers")]
+    pub rank_cut: Vec<f64>,
     /// C_tot: Σ over significant terms of the bias-adjusted capacity.
     #[serde(deserialize_with = "lenient::number")]
     pub total: f64,
-    /// C_tot / r.
+    /// C_tot / r; NaN (`null`) where r is not well defined.
     #[serde(deserialize_with = "lenient::number")]
     pub ratio: f64,
     /// The stated estimation noise of C_tot (two standard deviations plus
@@ -61,6 +74,14 @@ pub struct Ipc {
     pub surrogate_thresholds: Vec<f64>,
     /// The strongest significant terms, strongest first.
     pub strongest: Vec<StrongTerm>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// One basis function and its capacity.

@@ -102,7 +102,7 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
     assert!(u.len() == rows_total && first <= rows_total);
     let x = nodes.rows(first, rows_total - first).into_owned();
     let basis = Basis::new(&x);
-    let (rows, rank) = (basis.rows(), basis.rank());
+    let rows = basis.rows();
     let table = Table::new(u, spec.max_degree);
     let mut tester = Tester::new(spec.threshold, &basis, spec.p_value);
     if spec.threshold == Threshold::Surrogate {
@@ -131,15 +131,21 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
                     .collect();
                 let beta = &basis.qt * &z;
                 let estimates: Vec<Estimate> = (0..chunk.len())
-                    .map(|c| {
-                        Estimate::new(ratio(beta.column(c).norm_squared(), norms[c]), rows, rank)
-                    })
+                    .map(|c| Estimate::new(ratio(beta.column(c).norm_squared(), norms[c])))
                     .collect();
                 let significant = tester.significant(&basis, &z, &beta, &estimates, n);
-                for ((term, estimate), significant) in chunk.iter().zip(estimates).zip(significant)
+                for (c, ((term, estimate), significant)) in
+                    chunk.iter().zip(estimates).zip(significant).enumerate()
                 {
                     evaluated += 1;
                     by_degree_raw[n - 1] += estimate.raw;
+                    // The bias needs a residual (O(T·r)): only for the terms
+                    // that are summed or listed.
+                    let estimate = if significant || term.is_single_delay() {
+                        estimate.debiased(&basis, &z, &beta, c, norms[c])
+                    } else {
+                        estimate
+                    };
                     if term.is_single_delay() {
                         single[n - 1].push(estimate.adjusted);
                     }
@@ -161,9 +167,8 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
     summarize(
         spec,
         &tester,
-        rows,
+        &basis,
         x.ncols(),
-        rank,
         hits,
         by_degree_raw,
         single,
@@ -176,15 +181,15 @@ pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usiz
 fn summarize(
     spec: &CapacitySpec,
     tester: &Tester,
-    rows: usize,
+    basis: &Basis,
     nodes: usize,
-    rank: usize,
     mut hits: Vec<Hit>,
     by_degree_raw: Vec<f64>,
     single: Vec<Vec<f64>>,
     depth_reached: Vec<usize>,
     evaluated: usize,
 ) -> Ipc {
+    let (rows, rank) = (basis.rows(), basis.rank());
     let t = rows as f64;
     let mut by_degree = vec![0.0; spec.max_degree];
     let mut by_depth = vec![0.0; depth_reached.iter().copied().max().unwrap_or(0) + 1];
@@ -220,7 +225,15 @@ fn summarize(
         nodes,
         rank,
         total,
-        ratio: if rank > 0 { total / rank as f64 } else { 0.0 },
+        // C_tot/r only where r does not hang on the floor's exact value.
+        ratio: if rank > 0 && basis.rank_well_defined() {
+            total / rank as f64
+        } else {
+            f64::NAN
+        },
+        rank_well_defined: basis.rank_well_defined(),
+        rank_floor: basis.floor,
+        rank_cut: basis.cut().to_vec(),
         noise: 2.0 * variance.sqrt() + false_positives,
         total_raw: by_degree_raw.iter().sum(),
         by_degree,

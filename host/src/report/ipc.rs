@@ -62,7 +62,7 @@ pub fn section(s: &mut String, t: &Table) {
     let _ = writeln!(s, "\n## Information processing capacity\n");
     let _ = writeln!(
         s,
-        "C_tot: Σ over every product of delayed-input Legendre polynomials up to degree {degrees} whose capacity is significant (`{}` rule), bias-adjusted, in sample over train + eval; r: the numerical rank of the node matrix, the bound on C_tot. Means over trials; ± is the stated estimation noise of one trial.\n",
+        "C_tot: Σ over every product of delayed-input Legendre polynomials up to degree {degrees} whose capacity is significant (`{}` rule), bias-adjusted, in sample over train + eval; r: the numerical rank of the node matrix (directions whose eigenvalue of the nodes' correlation matrix is above the noise floor), the bound on C_tot. C_tot/r is given only where r is well defined in every trial of the point (no eigenvalue within a factor of 10 of the floor), n/a elsewhere. Means over trials; ± is the stated estimation noise of one trial.\n",
         first.threshold
     );
     let heads: Vec<String> = (1..=degrees).map(|n| format!("deg {n}")).collect();
@@ -80,12 +80,16 @@ pub fn section(s: &mut String, t: &Table) {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {:.2} ± {:.2} | {:.1} | {:.3} | {} | {:.0} % | {:.0} |",
+            "| {} | {:.2} ± {:.2} | {:.1} | {} | {} | {:.0} % | {:.0} |",
             short_label(p),
             i.total.mean,
             i.noise.mean,
             i.rank.mean,
-            i.ratio.mean,
+            if i.ratio.mean.is_finite() {
+                format!("{:.3}", i.ratio.mean)
+            } else {
+                "n/a".into()
+            },
             split.join(" | "),
             100.0 * i.single_delay.mean / i.total.mean.max(f64::MIN_POSITIVE),
             i.functions.mean
