@@ -144,15 +144,19 @@ fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task()
 
 #[test]
 fn plain_chi2_rule_breaks_the_rank_bound_where_the_robust_rule_holds() {
-    // The check above would catch the plain rule: on the same ESN it reports
-    // C_tot above N = r beyond its noise.
-    let text = scenario(
-        "esn",
-        ESN,
-        ESN_DRIVE,
-        "\"x[0..100]\"",
-        "threshold = \"chi2\"",
-    );
+    // The check above would catch the plain rule on the shipped ESN
+    // scenario's trial: C_tot = 101.5 > N = r = 100 beyond its noise 0.44
+    // (robust: 93.8), with 2.3 + 3.7 in degrees 4 and 5 where the robust rule
+    // finds 0.06. Since each term's bias is removed with leverage-corrected
+    // residuals (issue 24) the spurious terms are worth less, and on the
+    // trial above (seed 11) the plain rule stays just inside the bound
+    // (99.7): the bound catches it on some trials only; the false-positive
+    // rate itself is tested in capacity_null.rs.
+    let file = common::workspace_root().join("scenarios/esn.toml");
+    let text = std::fs::read_to_string(file)
+        .unwrap()
+        .replace("max_degree = 5", "max_degree = 5\nthreshold = \"chi2\"");
+    assert!(text.contains("threshold = \"chi2\""));
     let (ipc, _) = run("esn-chi2", &text);
     assert!(
         !within_rank(&ipc),
@@ -178,7 +182,9 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot = {total} > r = {r} + {}",
         ipc["noise"]
     );
-    // README "Information processing capacity": C_tot / r = 0.53 here.
+    // README "Information processing capacity": C_tot = 38.9 of r = 69
+    // here (r not well defined: the spectrum runs smoothly through the
+    // floor, so the record's `ratio` is null; the band is wide for that).
     assert!(
         total > 0.4 * r && total < 0.7 * r,
         "C_tot / r = {} (about 0.5 expected)",

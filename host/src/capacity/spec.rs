@@ -45,9 +45,13 @@ pub enum Threshold {
     Chi2,
     /// The largest capacity of targets built on a shuffled input, times a factor.
     Surrogate,
-    /// χ²_r, a leverage-weighted χ²_r and a heteroscedasticity-robust Wald
-    /// test must all reject: honest for targets that are only uncorrelated
-    /// with the nodes.
+    /// The plain χ²_r test and two tests of the capacity's own statistic
+    /// |Qᵀz̃|² against its heteroscedasticity-robust null spread
+    /// V = Σ_t z̃_t² q_t q_tᵀ must all reject: one with V's mean tr V in
+    /// place of |z̃|²·r/T, one against V's Satterthwaite-matched scaled χ²
+    /// (a score-type test of zero capacity, not a Wald test: β̂ is not
+    /// weighted by V⁻¹). Honest for targets that are only uncorrelated with
+    /// the nodes; `significance.rs` says why V uses z̃ itself.
     #[default]
     Robust,
 }
