@@ -1,9 +1,9 @@
 //! The robust capacity rule holds its stated false-positive rate on null
 //! terms of real reservoirs: products whose true capacity is 0 but that
 //! depend on the nodes, so the plain χ² reasoning does not cover them
-//! (issue 24, item 7). Nodes come from the `esn` and `cc-arm` plugins,
-//! simulated in-process; the targets are built here, so the truth is known
-//! by construction.
+//! (issue 24, item 7); and an ESN trial that broke the rank bound keeps it.
+//! Nodes come from the `esn` and `cc-arm` plugins, simulated in-process;
+//! the null targets are built here, so their truth is known by construction.
 
 mod common;
 
@@ -11,14 +11,15 @@ use nalgebra::DMatrix;
 use physrc::capacity::legendre::Table;
 use physrc::capacity::nodes::Basis;
 use physrc::capacity::significance::{Estimate, Residuals, Tester};
-use physrc::capacity::Threshold;
+use physrc::capacity::{analyse, CapacitySpec, Threshold};
 use physrc::plugin::SearchPath;
 use physrc::scenario::Scenario;
 use physrc_prng::Xoshiro256StarStar;
 use std::path::Path;
 
-/// (u, nodes of the analysed rows, first analysed row) of trial 0 of `text`.
-fn simulate(text: &str) -> (Vec<f64>, DMatrix<f64>, usize) {
+/// (u, nodes of the analysed rows, first analysed row) of trial `trial` of
+/// the one-point scenario `text`.
+fn simulate(text: &str, trial: u32) -> (Vec<f64>, DMatrix<f64>, usize) {
     let (physrc, oracles) = common::build();
     let search = SearchPath {
         dirs: vec![physrc.parent().unwrap().to_path_buf(), oracles],
@@ -26,7 +27,7 @@ fn simulate(text: &str) -> (Vec<f64>, DMatrix<f64>, usize) {
     let scenario = Scenario::parse(Path::new("null.toml"), text).unwrap();
     let point = &scenario.points().unwrap()[0];
     let plan = physrc::experiment::plan(&scenario, point, &search).unwrap();
-    let data = physrc::experiment::simulate(&plan, scenario.trial_seed(point, 0)).unwrap();
+    let data = physrc::experiment::simulate(&plan, scenario.trial_seed(point, trial)).unwrap();
     let first = plan.spec.phases.washout;
     let rows = data.nodes.nrows() - first;
     (data.u, data.nodes.rows(first, rows).into_owned(), first)
@@ -97,7 +98,7 @@ fn false_positives(basis: &Basis, u: &[f64], first: usize, residuals: Residuals)
 /// of before at that cut is the control: it must fail here, or the test
 /// could not tell a broken rule from a good one.
 fn check(name: &str, text: &str) {
-    let (u, x, first) = simulate(text);
+    let (u, x, first) = simulate(text, 0);
     let limit = (1.5 * P * TERMS as f64) as usize;
     let at_floor = Basis::new(&x);
     let old_cut = Basis::with_floor(&x, 1e-18);
@@ -144,4 +145,48 @@ fn robust_rule_holds_its_p_on_null_terms_of_the_arm() {
             .replace("tau = 1.0", "tau = 0.125");
     assert!(text.contains("amplitude = 1.0") && text.contains("tau = 0.125"));
     check("arm", &text);
+}
+
+#[test]
+fn an_esn_trial_that_broke_the_rank_bound_keeps_it() {
+    // Trial 4 of scenarios/esn.toml (input weight 0.417) reported
+    // C_tot = 100.51 > N = r = 100 + noise 0.33: the adjusted R² removed the
+    // in-sample bias of an equal-variance residual, and the products whose
+    // residual is larger at high-leverage rows carry more (significance.rs).
+    // Of the excess over today's 98.82, about 1.2–1.3 was that bias and
+    // 0.4–0.5 the terms the old rule let through (367 terms then, 349 now).
+    let text =
+        std::fs::read_to_string(common::workspace_root().join("scenarios/esn.toml")).unwrap();
+    let (u, x, first) = simulate(&text, 4);
+    let mut nodes = DMatrix::zeros(first + x.nrows(), x.ncols());
+    nodes.rows_mut(first, x.nrows()).copy_from(&x);
+    let spec = CapacitySpec {
+        strongest: 10_000,
+        ..CapacitySpec::default()
+    };
+    let ipc = analyse(&spec, &u, &nodes, first);
+    let (t, r) = (ipc.rows as f64, ipc.rank as f64);
+    assert_eq!(ipc.rank, 100);
+    assert_eq!(ipc.strongest.len(), ipc.significant, "every term listed");
+    // The control: the same counted terms, valued with the adjusted R².
+    let equal_variance: f64 = ipc
+        .strongest
+        .iter()
+        .map(|term| (1.0 - (1.0 - term.raw) * (t - 1.0) / (t - r - 1.0)).clamp(0.0, 1.0))
+        .sum();
+    eprintln!(
+        "esn trial 4: C_tot = {:.3} (noise {:.3}), with the adjusted R² {equal_variance:.3}, {} terms",
+        ipc.total, ipc.noise, ipc.significant
+    );
+    assert!(
+        ipc.total <= r + ipc.noise,
+        "C_tot = {} > r + {}",
+        ipc.total,
+        ipc.noise
+    );
+    assert!(
+        equal_variance > ipc.total + 0.5,
+        "the adjusted R² should carry the bias here: {equal_variance} vs {}",
+        ipc.total
+    );
 }
