@@ -22,5 +22,5 @@ pub mod spec;
 mod tests;
 
 pub use result::{Ipc, StrongTerm};
-pub use search::analyse;
+pub use search::{analyse, analyse_with_floor};
 pub use spec::{CapacitySpec, Threshold};

@@ -97,11 +97,24 @@ fn surrogate_thresholds(spec: &CapacitySpec, basis: &Basis, u: &[f64], first: us
 
 /// The capacity analysis of one trial: nodes row k was read after the
 /// input u_k; rows `first..` are analysed (delays reach back before them).
+/// The rank is cut at [`super::nodes::NOISE_FLOOR`].
 pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usize) -> Ipc {
+    analyse_with_floor(spec, u, nodes, first, super::nodes::NOISE_FLOOR)
+}
+
+/// [`analyse`] with the rank cut at `floor` (an eigenvalue of the nodes'
+/// correlation matrix), e.g. (s/σ_node)² for a declared sensor noise s.
+pub fn analyse_with_floor(
+    spec: &CapacitySpec,
+    u: &[f64],
+    nodes: &DMatrix<f64>,
+    first: usize,
+    floor: f64,
+) -> Ipc {
     let rows_total = nodes.nrows();
     assert!(u.len() == rows_total && first <= rows_total);
     let x = nodes.rows(first, rows_total - first).into_owned();
-    let basis = Basis::new(&x);
+    let basis = Basis::with_floor(&x, floor);
     let rows = basis.rows();
     let table = Table::new(u, spec.max_degree);
     let mut tester = Tester::new(spec.threshold, &basis, spec.p_value);
