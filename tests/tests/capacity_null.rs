@@ -137,14 +137,19 @@ fn robust_rule_holds_its_p_on_null_terms_of_an_esn() {
 #[test]
 fn robust_rule_holds_its_p_on_null_terms_of_the_arm() {
     // The one-point Fig. 3 scenario moved to (A, τ) = (1, 0.125 s), where
-    // the arm barely moves and its 90 tip nodes span few directions.
-    let text =
+    // the arm barely moves and its 90 tip nodes span few directions, and
+    // to (6, 0.125 s), where it has rows of leverage 0.93 (1.00 at the old
+    // cut) and the old rule counted null terms at 9–24 × p.
+    let base =
         std::fs::read_to_string(common::workspace_root().join("scenarios/cc-arm-a6-tau1.toml"))
-            .unwrap()
-            .replace("amplitude = 6.0", "amplitude = 1.0")
+            .unwrap();
+    for amplitude in ["1.0", "6.0"] {
+        let text = base
+            .replace("amplitude = 6.0", &format!("amplitude = {amplitude}"))
             .replace("tau = 1.0", "tau = 0.125");
-    assert!(text.contains("amplitude = 1.0") && text.contains("tau = 0.125"));
-    check("arm", &text);
+        assert!(text.contains(&format!("amplitude = {amplitude}")) && text.contains("tau = 0.125"));
+        check(&format!("arm (A = {amplitude}, τ = 0.125 s)"), &text);
+    }
 }
 
 #[test]
