@@ -20,12 +20,11 @@ use nalgebra::DMatrix;
 
 /// Eigenvalues of the nodes' correlation matrix (the standardized features'
 /// variance along a direction) below this are not resolvable directions.
-/// It mirrors the readout's default λ floor relative to unit feature
-/// variance, 1e-8 (`host/src/readout/`): node noise of 10⁻⁴ of a node's
-/// standard deviation, the integrator's error level. With a declared
-/// sensor noise of std s (node units) the floor becomes (s/σ_node)²; the
-/// readout and this analysis are to take it from the same place.
-pub const NOISE_FLOOR: f64 = 1e-8;
+/// It is the readout's default λ floor relative to unit feature variance
+/// (`readout::DEFAULT_NOISE_FLOOR`, docs/architecture.md "The readout"):
+/// node noise of 10⁻⁴ of a node's standard deviation, the integrator's
+/// error level. A scenario's `[readout] noise_floor` sets both.
+pub const NOISE_FLOOR: f64 = crate::readout::DEFAULT_NOISE_FLOOR;
 
 /// r is called well defined when no eigenvalue lies within this factor of
 /// the floor on either side: then any floor within a decade of it (node

@@ -55,7 +55,15 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
             if let Some(spec) = &plan.spec.capacity {
                 let started = Instant::now();
                 let first = plan.spec.phases.washout;
-                record.ipc = Some(crate::capacity::analyse(spec, &data.u, &data.nodes, first));
+                // The same noise floor as the readout's: one notion of
+                // which node directions are resolvable.
+                record.ipc = Some(crate::capacity::analyse_with_floor(
+                    spec,
+                    &data.u,
+                    &data.nodes,
+                    first,
+                    plan.readout.noise_floor,
+                ));
                 record.timings.capacity_s = Some(started.elapsed().as_secs_f64());
             }
             TrialOutcome {
