@@ -20,6 +20,9 @@ pub struct IpcAgg {
     pub by_degree: Vec<Stat>,
     pub single_delay: Stat,
     pub functions: Stat,
+    /// Trials analysed before the rank had a noise floor (records without
+    /// `rank_floor`): a different rule and rank cut, not comparable.
+    pub legacy: usize,
 }
 
 /// None when no successful trial has an analysis.
@@ -40,6 +43,7 @@ pub fn aggregate(ok: &[&TrialRecord]) -> Option<IpcAgg> {
             .collect(),
         single_delay: stat(&|i| i.single_delay),
         functions: stat(&|i| i.functions_evaluated as f64),
+        legacy: ipcs.iter().filter(|i| i.rank_floor.is_nan()).count(),
     })
 }
 
@@ -65,6 +69,13 @@ pub fn section(s: &mut String, t: &Table) {
         "C_tot: Σ over every product of delayed-input Legendre polynomials up to degree {degrees} whose capacity is significant (`{}` rule), bias-adjusted, in sample over train + eval; r: the numerical rank of the node matrix (directions whose eigenvalue of the nodes' correlation matrix is above the noise floor), the bound on C_tot. C_tot/r is given only where r is well defined in every trial of the point (no eigenvalue within a factor of 10 of the floor), n/a elsewhere. Means over trials; ± is the stated estimation noise of one trial.\n",
         first.threshold
     );
+    let legacy: usize = points(t).iter().map(|(_, i)| i.legacy).sum();
+    if legacy > 0 {
+        let _ = writeln!(
+            s,
+            "**{legacy} trial(s) here were analysed by an older physrc** (records without `rank_floor`): their significance rule and rank cut predate the noise floor, so C_tot and r below are that analysis's and not comparable with a current run's.\n"
+        );
+    }
     let heads: Vec<String> = (1..=degrees).map(|n| format!("deg {n}")).collect();
     let _ = writeln!(
         s,
