@@ -21,6 +21,7 @@ pub mod fmi;
 pub mod metrics;
 pub mod plugin;
 pub mod readout;
+pub mod recorded;
 pub mod report;
 pub mod run;
 pub mod scenario;

@@ -2,6 +2,7 @@
 //! Subcommands print for people by default; `--json` where offered is for
 //! tools and scripts.
 
+mod analyse;
 mod args;
 mod bench;
 mod check;
@@ -13,6 +14,7 @@ mod list;
 mod merge;
 mod number_table;
 mod plot;
+mod predict;
 mod report;
 mod run;
 mod simulate;
@@ -44,6 +46,10 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// Analyse recordings made outside physrc (CSV, .npy, .npz) as `run` analyses a simulation.
+    Analyse(analyse::Args),
+    /// Apply a saved readout (`[dump] readouts = true`) to node data; print NMSE where targets are given.
+    Predict(predict::Args),
     /// FMI: export a component as a co-simulation FMU (FMUs are run wherever a plugin is accepted).
     Fmu(fmu::Args),
     /// Plot CSV columns (e.g. a `simulate` output) as an SVG line figure.
@@ -108,6 +114,8 @@ fn dispatch() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run_cmd(args),
+        Command::Analyse(args) => analyse::run(args),
+        Command::Predict(args) => predict::run(args),
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Compare(args) => compare::run(args),

@@ -63,10 +63,16 @@ pub fn run_cmd(args: Args) -> CliResult {
         quiet: args.quiet,
     };
     let summary = run(&scenario, &options)?;
+    conclude(summary, args.quiet, args.shard.is_some())
+}
+
+/// After a run (of a simulation or of recordings): the console tables, the
+/// report and the exit status.
+pub(super) fn conclude(summary: crate::run::RunSummary, quiet: bool, sharded: bool) -> CliResult {
     print_point_tables(&summary.records);
     let complete = summary.records.len() == summary.total;
-    if args.shard.is_none() && complete {
-        crate::report::write_all(&summary.output, !args.quiet)?;
+    if !sharded && complete {
+        crate::report::write_all(&summary.output, !quiet)?;
     }
     println!(
         "{} trial(s) run, {} skipped (already done), {} failed this run; results in {}",

@@ -7,11 +7,11 @@ mod record;
 mod score;
 mod simulate;
 
-pub use plan::{plan, Assignment, Plan, TaskPlan};
+pub use plan::{plan, plan_tasks, Assignment, Layout, Plan, TaskPlan};
 pub(crate) use record::lenient;
 pub use record::{CapacityResult, TargetResult, Timings, TrialRecord, TrialStatus};
-pub use score::{score, Scores};
-pub use simulate::{simulate, SimError, TrialData};
+pub use score::{score, score_tasks, Scores};
+pub use simulate::{simulate, task_targets, SimError, TrialData};
 
 use crate::scenario::{Point, Scenario};
 use std::time::Instant;
@@ -44,17 +44,35 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
     record.timings.simulate_s = started.elapsed().as_secs_f64();
     record.input_seed = plan.input_seed_vr.map(|_| data.input_seed);
     record.weights = data.weights.clone();
+    score_trial(&plan.spec, &plan.lambda, &plan.tasks, data, record)
+}
+
+/// Fit and score a trial's data (and analyse its capacity with
+/// `[capacity]`) into `record`: the part of a trial a recording shares
+/// with a simulation.
+pub fn score_trial(
+    spec: &crate::scenario::ScenarioSpec,
+    lambda: &crate::readout::LambdaChoice,
+    tasks: &[TaskPlan],
+    data: TrialData,
+    mut record: TrialRecord,
+) -> TrialOutcome {
     let fitting = Instant::now();
-    match score(plan, &data) {
+    match score_tasks(&spec.phases, lambda, tasks, &data) {
         Ok(scores) => {
             record.timings.fit_s = fitting.elapsed().as_secs_f64();
             record.status = TrialStatus::Ok;
             record.targets = scores.targets.clone();
             record.capacities = scores.capacities.clone();
-            if let Some(spec) = &plan.spec.capacity {
+            if let Some(capacity) = &spec.capacity {
                 let started = Instant::now();
-                let first = plan.spec.phases.washout;
-                record.ipc = Some(crate::capacity::analyse(spec, &data.u, &data.nodes, first));
+                let first = spec.phases.washout;
+                record.ipc = Some(crate::capacity::analyse(
+                    capacity,
+                    &data.u,
+                    &data.nodes,
+                    first,
+                ));
                 record.timings.capacity_s = Some(started.elapsed().as_secs_f64());
             }
             TrialOutcome {

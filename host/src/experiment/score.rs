@@ -1,11 +1,11 @@
 //! Fit the readout on the training phase and score it on the eval phase,
 //! beside the mean-only and input-only ("no body") baselines.
 
-use super::plan::Plan;
+use super::plan::{Plan, TaskPlan};
 use super::record::{CapacityResult, TargetResult};
 use super::simulate::TrialData;
 use crate::metrics::TargetScore;
-use crate::readout::{fit_input_only, input_features, MeanOnly, Ridge, RidgeError};
+use crate::readout::{fit_input_only, input_features, LambdaChoice, MeanOnly, Ridge, RidgeError};
 use nalgebra::DMatrix;
 
 /// The scored trial: named targets and capacity grids.
@@ -14,6 +14,8 @@ pub struct Scores {
     pub capacities: Vec<CapacityResult>,
     /// Readout outputs over the eval phase (rows × targets), kept for figures.
     pub eval_outputs: DMatrix<f64>,
+    /// The fitted readout, kept so a trial can save it (`[dump] readouts`).
+    pub readout: Ridge,
 }
 
 fn score_all(target: &DMatrix<f64>, output: &DMatrix<f64>) -> Vec<TargetScore> {
@@ -36,28 +38,38 @@ pub fn mf_threshold(eval: usize) -> f64 {
 }
 
 pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
-    let p = &plan.spec.phases;
+    score_tasks(&plan.spec.phases, &plan.lambda, &plan.tasks, data)
+}
+
+/// [`score`] from the parts of a plan it reads, for recordings, which have
+/// tasks and phases but no simulated body.
+pub fn score_tasks(
+    p: &crate::scenario::Phases,
+    lambda: &LambdaChoice,
+    tasks: &[TaskPlan],
+    data: &TrialData,
+) -> Result<Scores, RidgeError> {
     let (train0, eval0, end) = (p.washout, p.washout + p.train, p.total());
     let x_train = data.nodes.rows(train0, p.train).into_owned();
     let y_train = data.targets.rows(train0, p.train).into_owned();
     let x_eval = data.nodes.rows(eval0, p.eval).into_owned();
     let y_eval = data.targets.rows(eval0, p.eval).into_owned();
 
-    let ridge = Ridge::fit(&x_train, &y_train, plan.lambda.clone())?;
+    let ridge = Ridge::fit(&x_train, &y_train, lambda.clone())?;
     let output = ridge.predict(&x_eval)?;
     let readout = score_all(&y_eval, &output);
 
     let mean_only = MeanOnly::fit(&y_train)?;
     let mean_scores = score_all(&y_eval, &mean_only.predict(p.eval));
 
-    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, plan.lambda.clone())?;
+    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, lambda.clone())?;
     let input_out = input_ridge.predict(&input_features(&data.u[eval0..end]))?;
     let input_scores = score_all(&y_eval, &input_out);
 
     let mut targets = Vec::new();
     let mut capacities = Vec::new();
     let mut col = 0;
-    for task in &plan.tasks {
+    for task in tasks {
         let width = task.names.len();
         let range = col..col + width;
         match task.capacity {
@@ -122,5 +134,6 @@ pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
         targets,
         capacities,
         eval_outputs: output,
+        readout: ridge,
     })
 }

@@ -3,7 +3,7 @@
 //! of each) and the tasks, through washout, train and eval in one continuous
 //! run, and collects inputs, nodes and targets.
 
-use super::plan::{Assignment, Plan};
+use super::plan::{Assignment, Plan, TaskPlan};
 use crate::plugin::{CallError, Instance};
 use nalgebra::DMatrix;
 use physrc_prng::Xoshiro256StarStar;
@@ -169,4 +169,41 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
         weights,
         input_seed,
     })
+}
+
+/// The targets of `tasks` for the input stream `u` (rows = steps), each
+/// task stepped with u_k as in [`simulate`]: how a recording, which has
+/// its input but no task outputs, gets the same targets a simulation would.
+pub fn task_targets(tasks: &[TaskPlan], u: &[f64], tau: f64) -> Result<DMatrix<f64>, SimError> {
+    let setup = |error| SimError { step: None, error };
+    let width: usize = tasks.iter().map(|t| t.names.len()).sum();
+    let mut targets = DMatrix::zeros(u.len(), width);
+    let mut col0 = 0;
+    for (i, task) in tasks.iter().enumerate() {
+        let mut inst = Instance::new(&task.component, &format!("task{i}")).map_err(setup)?;
+        start(&mut inst, &task.parameters).map_err(setup)?;
+        let mut buffers: Vec<Vec<f64>> = task
+            .outputs
+            .iter()
+            .map(|(_, len, _)| vec![0.0; *len])
+            .collect();
+        for (k, &uk) in u.iter().enumerate() {
+            let at = |error| SimError {
+                step: Some(k),
+                error,
+            };
+            inst.set_f64(&[task.input_vr], &[uk]).map_err(at)?;
+            inst.do_step(k as f64 * tau, tau).map_err(at)?;
+            let mut col = col0;
+            for ((vr, _, elements), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
+                inst.get_f64(&[*vr], buffer).map_err(at)?;
+                for &e in elements {
+                    targets[(k, col)] = buffer[e];
+                    col += 1;
+                }
+            }
+        }
+        col0 += task.names.len();
+    }
+    Ok(targets)
 }

@@ -3,7 +3,7 @@
 //! worker subprocesses), append each record as it finishes, and stop
 //! cleanly on SIGINT/SIGTERM.
 
-mod dump;
+pub mod dump;
 mod interrupt;
 pub mod lock;
 pub mod output;
@@ -100,6 +100,9 @@ pub(crate) enum JobResult {
 }
 
 pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSummary> {
+    if scenario.base.data.is_some() {
+        return crate::recorded::run(scenario, options);
+    }
     let points = scenario.points()?;
     let search = SearchPath::standard(Some(&scenario.dir()));
     let plans: Vec<Plan> = points
@@ -295,7 +298,7 @@ fn in_rounds(todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
 /// Whether the dumps of `[dump]` cover this trial.
 pub fn wants_dump(point: &Point, trial: u32) -> bool {
     let dump = &point.spec.dump;
-    dump.csv && (trial == 0 || dump.which.as_deref() == Some("all"))
+    (dump.csv || dump.format.is_some()) && (trial == 0 || dump.which.as_deref() == Some("all"))
 }
 
 /// Run one trial in this process; also write its dump and extract its
@@ -320,6 +323,7 @@ pub fn run_in_process(
                 }
             }
         }
+        save_readout(scenario, point, trial, plan.layout(), &outcome, out_path);
         let series = if trial == 0 {
             series::extract(plan, &outcome)
         } else {
@@ -338,6 +342,36 @@ pub fn run_in_process(
         );
         (failed_record(scenario, point, trial, error), None)
     })
+}
+
+/// With `[dump] readouts = true`, write the trial's fitted readout (a
+/// warning, not a failed trial, if that cannot be done).
+pub(crate) fn save_readout(
+    scenario: &Scenario,
+    point: &Point,
+    trial: u32,
+    layout: crate::experiment::Layout,
+    outcome: &crate::experiment::TrialOutcome,
+    out_path: &Path,
+) {
+    if !point.spec.dump.readouts {
+        return;
+    }
+    if let Some(scores) = &outcome.scores {
+        let saved = crate::recorded::saved::SavedReadout::new(
+            &scenario.name(),
+            &point.label(),
+            trial,
+            layout,
+            &scores.readout,
+        );
+        if let Err(e) = crate::recorded::saved::write(out_path, &saved) {
+            crate::say!(
+                "warning: cannot save the readout of trial {trial} at {}: {e}",
+                point.label()
+            );
+        }
+    }
 }
 
 fn in_process_trial(

@@ -2,7 +2,7 @@
 //! readout outputs at the start of the eval phase), kept for the
 //! time-series figure so a report can be rebuilt from the log alone.
 
-use crate::experiment::{Plan, TrialOutcome};
+use crate::experiment::{Layout, Plan, TrialOutcome};
 use serde_json::json;
 
 /// Steps of the eval phase kept.
@@ -25,11 +25,16 @@ fn short(v: f64) -> f64 {
 }
 
 pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value> {
+    extract_layout(plan.layout(), outcome)
+}
+
+/// [`extract`] for a trial known by its layout (a recording has no plan).
+pub fn extract_layout(plan: Layout, outcome: &TrialOutcome) -> Option<serde_json::Value> {
     let (data, scores) = (outcome.data.as_ref()?, outcome.scores.as_ref()?);
     let p = &plan.spec.phases;
     let eval0 = p.washout + p.train;
     let n = SERIES_STEPS.min(p.eval);
-    let per_sample = plan.nodes_per_sample();
+    let per_sample = plan.node_names.len();
     let samples = plan.spec.timing.samples_per_step as usize;
     // Every sample of every node over the kept steps, in time order: the
     // figure draws the motion, not just one point per step.
@@ -43,7 +48,7 @@ pub fn extract(plan: &Plan, outcome: &TrialOutcome) -> Option<serde_json::Value>
         .collect();
     let mut targets = serde_json::Map::new();
     let mut col = 0;
-    for task in &plan.tasks {
+    for task in plan.tasks {
         if task.capacity.is_none() {
             for name in &task.names {
                 let target: Vec<f64> = (eval0..eval0 + n)

@@ -90,6 +90,7 @@ impl Scenario {
             hash,
         };
         scenario.validate_name()?;
+        scenario.validate_sections()?;
         scenario.validate_sweep()?;
         scenario.validate(&scenario.base, &[])?;
         Ok(scenario)

@@ -19,14 +19,27 @@ pub struct ScenarioSpec {
     /// Output folder, relative to the working directory; default `runs/<name>`.
     #[serde(default)]
     pub output: Option<String>,
-    /// The body: a plugin of role `model`.
+    /// The body: a plugin of role `model` (absent with `[data]`).
+    #[serde(default)]
     pub model: PluginSpec,
     /// The input generator: a plugin of role `input` with output `u`. If it
-    /// has an i64 parameter `seed`, the host sets it per trial.
+    /// has an i64 parameter `seed`, the host sets it per trial. Absent with
+    /// `[data]`.
+    #[serde(default)]
     pub input: PluginSpec,
+    /// Absent with `[data]`.
+    #[serde(default)]
     pub drive: Drive,
+    /// Optional with `[data]` (τ then only labels the time axis).
+    #[serde(default)]
     pub timing: Timing,
+    /// Optional with `[data]`, whose `nodes` take the place of `readout.nodes`.
+    #[serde(default)]
     pub readout: Readout,
+    /// A recording analysed in place of a simulated body: takes the place
+    /// of `[model]`, `[input]` and `[drive]` (README "Your own recordings").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<DataSpec>,
     #[serde(default)]
     pub phases: Phases,
     /// Tasks whose outputs are the readout's targets.
@@ -45,7 +58,7 @@ pub struct ScenarioSpec {
     pub report: ReportOptions,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PluginSpec {
     /// Component id (`cc-arm`) or path to a plugin library (relative to the scenario file).
@@ -58,7 +71,7 @@ pub struct PluginSpec {
 /// The input layer: how u_k becomes model inputs.
 /// Driven input j receives `offset + w_j · u_k · unit`, with w_j drawn
 /// uniform in (0, amplitude) once per trial.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Drive {
     /// Model inputs to drive, as `name` or `name[i]`.
@@ -89,6 +102,7 @@ pub struct Timing {
 #[serde(deny_unknown_fields)]
 pub struct Readout {
     /// Model outputs read as nodes: `name`, `name[i]` or `name[a..b]` (half-open).
+    #[serde(default)]
     pub nodes: Vec<String>,
     /// Ridge λ: a number >= 0, or "auto" for per-target cross-validation.
     #[serde(default)]
@@ -96,6 +110,67 @@ pub struct Readout {
     /// Folds of the contiguous-block cross-validation when λ is "auto".
     #[serde(default = "five")]
     pub folds: usize,
+}
+
+/// Only a `[data]` scenario may leave `[timing]` out: one step per second.
+impl Default for Timing {
+    fn default() -> Timing {
+        Timing {
+            tau: 1.0,
+            samples_per_step: 1,
+        }
+    }
+}
+
+/// Only a `[data]` scenario may leave `[readout]` out: λ by cross-validation.
+impl Default for Readout {
+    fn default() -> Readout {
+        Readout {
+            nodes: Vec::new(),
+            lambda: Lambda::Auto,
+            folds: five(),
+        }
+    }
+}
+
+/// A recording in place of a simulated body: the input column and the
+/// node columns of one file per trial.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataSpec {
+    /// CSV (header row), `.npy` or `.npz`; one path or several, each trial
+    /// one file in this order; `*` and `?` in a file name match (sorted).
+    /// Relative to the scenario file.
+    pub file: Files,
+    /// The column (or 1-D array) holding the input u_k.
+    pub input: String,
+    /// Node columns: names, 2-D array names (all their columns), or
+    /// patterns with `*` and `?`.
+    pub nodes: Vec<String>,
+    /// A time column, checked to increase strictly; not used otherwise.
+    #[serde(default)]
+    pub time: Option<String>,
+    /// Node rows per input sample (the input held over them), as the
+    /// simulated path samples S times per step.
+    #[serde(default = "one_u32")]
+    pub samples_per_step: u32,
+}
+
+/// One file or a list of them.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum Files {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl Files {
+    pub fn patterns(&self) -> Vec<String> {
+        match self {
+            Files::One(f) => vec![f.clone()],
+            Files::Many(v) => v.clone(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -182,6 +257,14 @@ pub struct Dump {
     /// Which trials to dump: "first" (default: the first trial of each point) or "all".
     #[serde(default)]
     pub which: Option<String>,
+    /// "csv" or "npz" (arrays `u`, `nodes`, `targets`, `phase`, `node_names`,
+    /// `target_names`); setting it turns the dump on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub format: Option<String>,
+    /// Save every trial's trained readout to `readouts/` (format in README
+    /// "Saved readouts"), for `physrc predict`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub readouts: bool,
 }
 
 /// How trials are executed.

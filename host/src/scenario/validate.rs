@@ -52,6 +52,20 @@ impl Scenario {
                 format!("the hold time must be > 0 s, got {}", spec.timing.tau),
             );
         }
+        if let Some(data) = &spec.data {
+            return self.validate_data(spec, data, overrides);
+        }
+        self.validate_body(spec, overrides)
+    }
+
+    /// The checks of a scenario with a simulated body.
+    fn validate_body(
+        &self,
+        spec: &ScenarioSpec,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<(), ScenarioError> {
+        let at = |key: &str| self.override_key(key, overrides);
+        let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
         if spec.timing.samples_per_step == 0 {
             return err("timing.samples_per_step", "must be at least 1".into());
         }
@@ -92,6 +106,19 @@ impl Scenario {
                 "name at least one model output to read".into(),
             );
         }
+        self.validate_analysis(spec, overrides)
+    }
+
+    /// The checks shared by simulated bodies and recordings: readout,
+    /// phases, tasks, capacity and output options.
+    fn validate_analysis(
+        &self,
+        spec: &ScenarioSpec,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<(), ScenarioError> {
+        let at = |key: &str| self.override_key(key, overrides);
+        let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
+        let p = &spec.phases;
         if let Lambda::Fixed(x) = spec.readout.lambda {
             if !(x.is_finite() && x >= 0.0) {
                 return err(
@@ -100,7 +127,6 @@ impl Scenario {
                 );
             }
         }
-        let p = &spec.phases;
         if p.train == 0 || p.eval == 0 {
             return err(
                 if p.train == 0 {
@@ -159,12 +185,92 @@ impl Scenario {
                 );
             }
         }
+        if let Some(format) = &spec.dump.format {
+            if format != "csv" && format != "npz" {
+                return err(
+                    "dump.format",
+                    format!("must be \"csv\" or \"npz\", got \"{format}\""),
+                );
+            }
+        }
         if let Some(which) = &spec.dump.which {
             if which != "first" && which != "all" {
                 return err(
                     "dump.which",
                     format!("must be \"first\" or \"all\", got \"{which}\""),
                 );
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of a `[data]` scenario: the sections a recording replaces
+    /// are absent, and the recording's own keys make sense.
+    fn validate_data(
+        &self,
+        spec: &ScenarioSpec,
+        data: &super::DataSpec,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<(), ScenarioError> {
+        let at = |key: &str| self.override_key(key, overrides);
+        let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
+        for section in ["model", "input", "drive"] {
+            if self.raw.contains_key(section) {
+                return err(
+                    section,
+                    format!(
+                        "[data] takes the place of [model], [input] and [drive]: a recording \
+                         has no [{section}]; remove one of them"
+                    ),
+                );
+            }
+        }
+        if !spec.readout.nodes.is_empty() {
+            return err(
+                "readout.nodes",
+                "with [data] the nodes are `data.nodes` (columns of the recording)".into(),
+            );
+        }
+        if data.file.patterns().is_empty() || data.file.patterns().iter().any(|f| f.is_empty()) {
+            return err("data.file", "name at least one recording file".into());
+        }
+        if data.input.is_empty() {
+            return err("data.input", "name the input column".into());
+        }
+        if data.nodes.is_empty() {
+            return err("data.nodes", "name at least one node column".into());
+        }
+        if data.samples_per_step == 0 {
+            return err("data.samples_per_step", "must be at least 1".into());
+        }
+        if !(spec.timing.tau.is_finite() && spec.timing.tau > 0.0) {
+            return err(
+                "timing.tau",
+                format!("the hold time must be > 0 s, got {}", spec.timing.tau),
+            );
+        }
+        if self.base.sweep.trials != 1 {
+            return err(
+                "sweep.trials",
+                "a recording is one trial per file: list several files in `data.file` instead"
+                    .into(),
+            );
+        }
+        self.validate_analysis(spec, overrides)
+    }
+
+    /// Sections a scenario without `[data]` cannot do without (serde lets
+    /// them default so that a `[data]` scenario may leave them out).
+    pub(super) fn validate_sections(&self) -> Result<(), ScenarioError> {
+        if self.base.data.is_some() {
+            return Ok(());
+        }
+        for section in ["model", "input", "drive", "timing", "readout"] {
+            if !self.raw.contains_key(section) {
+                return Err(self.error(
+                    "",
+                    format!("missing key `{section}` (or a [data] section in place of a body)"),
+                ));
             }
         }
         Ok(())

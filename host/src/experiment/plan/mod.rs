@@ -67,7 +67,34 @@ pub struct Plan {
     pub lambda: LambdaChoice,
 }
 
+/// What a trial's outputs (dumps, series, saved readouts) read of its
+/// plan; a recording has one too, without a body.
+#[derive(Clone, Copy)]
+pub struct Layout<'a> {
+    pub spec: &'a ScenarioSpec,
+    pub node_names: &'a [String],
+    pub tasks: &'a [TaskPlan],
+}
+
+impl Layout<'_> {
+    /// Names of the target columns, in order.
+    pub fn target_names(&self) -> Vec<String> {
+        self.tasks
+            .iter()
+            .flat_map(|t| t.names.iter().cloned())
+            .collect()
+    }
+}
+
 impl Plan {
+    pub fn layout(&self) -> Layout<'_> {
+        Layout {
+            spec: &self.spec,
+            node_names: &self.node_names,
+            tasks: &self.tasks,
+        }
+    }
+
     pub fn nodes_per_sample(&self) -> usize {
         self.node_names.len()
     }
@@ -116,13 +143,7 @@ pub fn plan(
     let tasks = tasks::resolve(&cx)?;
     budget::check(&cx, node_names.len(), &tasks)?;
 
-    let lambda = match spec.readout.lambda {
-        crate::scenario::Lambda::Auto => LambdaChoice::Auto {
-            grid: crate::readout::default_grid(),
-            folds: spec.readout.folds,
-        },
-        crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
-    };
+    let lambda = lambda_choice(spec);
 
     Ok(Plan {
         spec: spec.clone(),
@@ -139,4 +160,29 @@ pub fn plan(
         tasks,
         lambda,
     })
+}
+
+fn lambda_choice(spec: &ScenarioSpec) -> LambdaChoice {
+    match spec.readout.lambda {
+        crate::scenario::Lambda::Auto => LambdaChoice::Auto {
+            grid: crate::readout::default_grid(),
+            folds: spec.readout.folds,
+        },
+        crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
+    }
+}
+
+/// The stages a recording needs (it has no body, input generator or
+/// drive): its tasks and the readout's λ, with the same located errors.
+pub fn plan_tasks(
+    scenario: &Scenario,
+    point: &Point,
+    search: &SearchPath,
+) -> Result<(Vec<TaskPlan>, LambdaChoice), ScenarioError> {
+    let cx = Context {
+        scenario,
+        point,
+        search,
+    };
+    Ok((tasks::resolve(&cx)?, lambda_choice(&point.spec)))
 }
