@@ -590,3 +590,113 @@ fn a_saved_readout_reproduces_its_trials_eval_nmse_with_predict() {
         .all(|n| n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')));
     assert_eq!(&names[..4], ["k", "phase", "u", "x_0_s1"]);
 }
+
+/// A small ESN scenario with `input` as its `[input]` section and a CSV dump.
+fn replay_scenario(input: &str) -> String {
+    format!(
+        r#"seed = 23
+[model]
+plugin = "esn"
+parameters = {{ n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2 }}
+[input]
+{input}
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x"]
+lambda = 1e-6
+[phases]
+washout = 50
+train = 400
+eval = 300
+[[task]]
+plugin = "narma"
+outputs = ["NARMA2"]
+[[task]]
+plugin = "legendre"
+outputs = ["p[0..51]"]
+capacity = {{ degrees = 1, delays = 51 }}
+[dump]
+csv = true
+"#
+    )
+}
+
+#[test]
+fn a_replayed_input_drives_the_body_as_the_generator_did() {
+    let dir = scratch("recorded-replay");
+    let run = |name: &str, text: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let out = dir.join(name);
+        let r = run_physrc([
+            "run".as_ref(),
+            path.as_os_str(),
+            "--output".as_ref(),
+            out.as_os_str(),
+            "-q".as_ref(),
+        ]);
+        (r, out)
+    };
+    let (r, generated) = run("generated", &replay_scenario("plugin = \"random-input\""));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    // The generator's own stream, as a designed input file would hold it
+    // (with a few rows more than the run uses).
+    let dump = std::fs::read_to_string(generated.join("dumps/base_trial0.csv")).unwrap();
+    let u: Vec<&str> = dump
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap())
+        .collect();
+    assert_eq!(u.len(), 750);
+    let mut drive = String::from("step,drive\n");
+    for (k, v) in u.iter().chain(["0.5", "0.25"].iter()).enumerate() {
+        drive.push_str(&format!("{k},{v}\n"));
+    }
+    std::fs::write(dir.join("drive.csv"), drive).unwrap();
+    let (r, replayed) = run(
+        "replayed",
+        &replay_scenario("file = \"drive.csv\"\ncolumn = \"drive\""),
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let (a, b) = (records(&generated).remove(0), records(&replayed).remove(0));
+    assert_eq!(b["status"], "ok", "{b}");
+    assert_eq!(a["weights"], b["weights"]);
+    assert_eq!(a["targets"], b["targets"]);
+    assert_eq!(a["capacities"], b["capacities"]);
+    assert!(b["input_seed"].is_null());
+    let replayed_dump = std::fs::read_to_string(replayed.join("dumps/base_trial0.csv")).unwrap();
+    assert_eq!(dump, replayed_dump);
+
+    // Too short a file, and a missing column, are errors at `input.file`.
+    std::fs::write(dir.join("short.csv"), "drive\n0.1\n0.2\n").unwrap();
+    let (r, _) = run(
+        "short",
+        &replay_scenario("file = \"short.csv\"\ncolumn = \"drive\""),
+    );
+    assert_ne!(r.code, Some(0));
+    for e in [
+        "input.file",
+        "short.csv",
+        "column `drive`",
+        "has 2 rows",
+        "750",
+    ] {
+        assert!(r.stderr.contains(e), "no '{e}' in {}", r.stderr);
+    }
+    let (r, _) = run(
+        "nocol",
+        &replay_scenario("file = \"drive.csv\"\ncolumn = \"v\""),
+    );
+    assert_ne!(r.code, Some(0));
+    assert!(
+        r.stderr.contains("column `v`: no such column"),
+        "{}",
+        r.stderr
+    );
+}

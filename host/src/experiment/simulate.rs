@@ -77,12 +77,18 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
 
     let mut model = Instance::new(&plan.model, "model").map_err(setup)?;
     start(&mut model, &plan.model_parameters).map_err(setup)?;
-    let mut input = Instance::new(&plan.input, "input").map_err(setup)?;
-    let mut input_params = plan.input_parameters.clone();
-    if let Some(vr) = plan.input_seed_vr {
-        input_params.push(Assignment::I64(vr, vec![input_seed]));
-    }
-    start(&mut input, &input_params).map_err(setup)?;
+    let mut input = match &plan.input {
+        Some(component) => {
+            let mut input = Instance::new(component, "input").map_err(setup)?;
+            let mut input_params = plan.input_parameters.clone();
+            if let Some(vr) = plan.input_seed_vr {
+                input_params.push(Assignment::I64(vr, vec![input_seed]));
+            }
+            start(&mut input, &input_params).map_err(setup)?;
+            Some(input)
+        }
+        None => None,
+    };
     let mut tasks = Vec::with_capacity(plan.tasks.len());
     for (i, task) in plan.tasks.iter().enumerate() {
         let mut inst = Instance::new(&task.component, &format!("task{i}")).map_err(setup)?;
@@ -122,7 +128,13 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
             step: Some(k),
             error,
         };
-        input.get_f64(&[plan.input_u_vr], &mut uk).map_err(at)?;
+        match (&mut input, &plan.replay) {
+            (Some(input), _) => {
+                input.get_f64(&[plan.input_u_vr], &mut uk).map_err(at)?;
+            }
+            (None, Some(replay)) => uk[0] = replay[k],
+            (None, None) => unreachable!("a plan has an input generator or a replay"),
+        }
         u.push(uk[0]);
         for (&(slot, element), w) in plan.driven.iter().zip(&weights) {
             model_inputs[slot].1[element] = spec.drive.offset + w * uk[0] * spec.drive.unit;
@@ -160,7 +172,9 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
                 }
             }
         }
-        input.do_step(k as f64 * tau, tau).map_err(at)?;
+        if let Some(input) = &mut input {
+            input.do_step(k as f64 * tau, tau).map_err(at)?;
+        }
     }
     Ok(TrialData {
         u,

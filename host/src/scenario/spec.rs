@@ -23,10 +23,10 @@ pub struct ScenarioSpec {
     #[serde(default)]
     pub model: PluginSpec,
     /// The input generator: a plugin of role `input` with output `u`. If it
-    /// has an i64 parameter `seed`, the host sets it per trial. Absent with
-    /// `[data]`.
+    /// has an i64 parameter `seed`, the host sets it per trial. Or a column
+    /// of a file replayed as u_k. Absent with `[data]`.
     #[serde(default)]
-    pub input: PluginSpec,
+    pub input: InputSpec,
     /// Absent with `[data]`.
     #[serde(default)]
     pub drive: Drive,
@@ -66,6 +66,26 @@ pub struct PluginSpec {
     /// Parameter values by variable name; arrays set every element.
     #[serde(default)]
     pub parameters: BTreeMap<String, toml::Value>,
+}
+
+/// Where u_k comes from: a generator plugin, or a recorded or designed
+/// sequence replayed from a file (`file` and `column` instead of `plugin`).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputSpec {
+    /// Component id or path of a plugin of role `input`.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub plugin: String,
+    #[serde(default)]
+    pub parameters: BTreeMap<String, toml::Value>,
+    /// A CSV (header row), `.npy` or `.npz` file whose `column` is replayed
+    /// as u_k, row k at step k (relative to the scenario file); it needs at
+    /// least washout + train + eval rows, later rows are not used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// The column (or 1-D array) of `file` to replay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
 }
 
 /// The input layer: how u_k becomes model inputs.

@@ -69,6 +69,34 @@ impl Scenario {
         if spec.timing.samples_per_step == 0 {
             return err("timing.samples_per_step", "must be at least 1".into());
         }
+        let input = &spec.input;
+        match (&input.file, input.plugin.is_empty()) {
+            (None, true) => {
+                return err(
+                    "input",
+                    "name an input generator `plugin`, or a `file` and `column` to replay".into(),
+                )
+            }
+            (Some(_), false) => {
+                return err(
+                    "input.file",
+                    "give either a generator `plugin` or a `file` to replay, not both".into(),
+                )
+            }
+            (Some(_), true) if input.column.is_none() => {
+                return err("input.column", "name the column of `file` to replay".into())
+            }
+            (Some(_), true) if !input.parameters.is_empty() => {
+                return err(
+                    "input.parameters",
+                    "a replayed file takes no parameters".into(),
+                )
+            }
+            (None, false) if input.column.is_some() => {
+                return err("input.column", "`column` goes with `file`".into())
+            }
+            _ => {}
+        }
         if !(spec.drive.amplitude.is_finite() && spec.drive.amplitude >= 0.0) {
             return err(
                 "drive.amplitude",

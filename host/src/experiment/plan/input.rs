@@ -8,7 +8,9 @@ use crate::scenario::ScenarioError;
 use physrc_abi::{Causality, Role, VarType};
 
 pub(super) struct Input {
-    pub component: Component,
+    /// None when `replay` holds the input.
+    pub component: Option<Component>,
+    pub replay: Option<std::sync::Arc<Vec<f64>>>,
     pub parameters: Vec<Assignment>,
     pub seed_vr: Option<u32>,
     pub u_vr: u32,
@@ -16,6 +18,15 @@ pub(super) struct Input {
 
 pub(super) fn resolve(cx: &Context) -> Result<Input, ScenarioError> {
     let spec = &cx.point.spec;
+    if let (Some(file), Some(column)) = (&spec.input.file, &spec.input.column) {
+        return Ok(Input {
+            component: None,
+            replay: Some(std::sync::Arc::new(replay(cx, file, column)?)),
+            parameters: Vec::new(),
+            seed_vr: None,
+            u_vr: 0,
+        });
+    }
     let component = lookup::component(cx, "input.plugin", &spec.input.plugin, Role::Input)?;
     let (component, parameters) =
         with_parameters(cx, component, &spec.input.parameters, "input.parameters")?;
@@ -44,9 +55,40 @@ pub(super) fn resolve(cx: &Context) -> Result<Input, ScenarioError> {
         ));
     }
     Ok(Input {
-        component,
+        component: Some(component),
+        replay: None,
         parameters,
         seed_vr,
         u_vr,
     })
+}
+
+/// The first washout + train + eval values of `column` in `file`, checked
+/// finite; errors name the scenario key and the file, column and row.
+fn replay(cx: &Context, file: &str, column: &str) -> Result<Vec<f64>, ScenarioError> {
+    use crate::recorded::Table;
+    let path = cx.scenario.dir().join(file);
+    let located = |e: crate::recorded::DataError| cx.err("input.file", e.to_string());
+    let table = Table::load(&path).map_err(located)?;
+    let values = &table
+        .numbers(column, "input.column")
+        .map_err(located)?
+        .values;
+    let total = cx.point.spec.phases.total();
+    if values.len() < total {
+        let p = &cx.point.spec.phases;
+        return Err(located(table.error(
+            Some(column),
+            None,
+            format!(
+                "has {} rows, fewer than the washout + train + eval = {} + {} + {} = {total} \
+                 steps it must drive",
+                values.len(),
+                p.washout,
+                p.train,
+                p.eval
+            ),
+        )));
+    }
+    Ok(values[..total].to_vec())
 }

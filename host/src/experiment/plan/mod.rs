@@ -59,7 +59,11 @@ pub struct Plan {
     /// Per readout output, the elements read.
     pub nodes: Vec<Reading>,
     pub node_names: Vec<String>,
-    pub input: Component,
+    /// The input generator; None when `replay` holds u_k.
+    pub input: Option<Component>,
+    /// u_k replayed from `[input] file` (one value per step), shared by
+    /// the point's trials.
+    pub replay: Option<std::sync::Arc<Vec<f64>>>,
     pub input_parameters: Vec<Assignment>,
     pub input_seed_vr: Option<u32>,
     pub input_u_vr: u32,
@@ -154,6 +158,7 @@ pub fn plan(
         nodes,
         node_names,
         input: input.component,
+        replay: input.replay,
         input_parameters: input.parameters,
         input_seed_vr: input.seed_vr,
         input_u_vr: input.u_vr,
