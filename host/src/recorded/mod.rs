@@ -297,3 +297,68 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         lock: out.into_lock(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use std::path::Path;
+
+    const DATA: &str = "seed = 1\n[data]\nfile = \"r.csv\"\ninput = \"u\"\nnodes = [\"x*\"]\n\
+                        [phases]\nwashout = 1\ntrain = 10\neval = 10\n[[task]]\nplugin = \"narma\"\n";
+
+    fn error(text: &str) -> String {
+        Scenario::parse(Path::new("s.toml"), text)
+            .map(|_| String::new())
+            .unwrap_or_else(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_data_scenario_needs_no_body_and_refuses_one() {
+        assert_eq!(error(DATA), "");
+        let with_model = format!("{DATA}[model]\nplugin = \"esn\"\n");
+        let e = error(&with_model);
+        assert!(
+            e.contains("model") && e.contains("takes the place of"),
+            "{e}"
+        );
+        let e = error(&DATA.replace("nodes = [\"x*\"]\n", "nodes = []\n"));
+        assert!(
+            e.contains("data.nodes") && e.contains("at least one"),
+            "{e}"
+        );
+        let e = error(&DATA.replace("seed = 1\n", "seed = 1\n[sweep]\ntrials = 3\n"));
+        assert!(
+            e.contains("sweep.trials") && e.contains("one trial per file"),
+            "{e}"
+        );
+        let e = error(&format!("{DATA}[readout]\nnodes = [\"y\"]\n"));
+        assert!(
+            e.contains("readout.nodes") && e.contains("data.nodes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_scenario_without_data_still_needs_every_body_section() {
+        let body = "seed = 1\n[model]\nplugin = \"esn\"\n[input]\nplugin = \"random-input\"\n\
+                    [drive]\ninputs = [\"u\"]\namplitude = 1.0\n[timing]\ntau = 1.0\n\
+                    [readout]\nnodes = [\"x\"]\n[[task]]\nplugin = \"narma\"\n";
+        assert_eq!(error(body), "");
+        for (section, next) in [("[model]", "[input]"), ("[drive]", "[timing]")] {
+            let start = body.find(section).unwrap();
+            let end = body.find(next).unwrap();
+            let cut = format!("{}{}", &body[..start], &body[end..]);
+            let name = section.trim_matches(['[', ']']);
+            let e = error(&cut);
+            assert!(e.contains(&format!("missing key `{name}`")), "{e}");
+        }
+        let replay = body.replace(
+            "plugin = \"random-input\"",
+            "plugin = \"random-input\"\nfile = \"u.csv\"\ncolumn = \"u\"",
+        );
+        let e = error(&replay);
+        assert!(e.contains("input.file") && e.contains("not both"), "{e}");
+        let e = error(&body.replace("plugin = \"random-input\"", "file = \"u.csv\""));
+        assert!(e.contains("input.column"), "{e}");
+    }
+}
