@@ -108,7 +108,29 @@ fn quiet_broken_pipes() {
 
 fn dispatch() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    match execute(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            crate::say!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// One command line (without the program name) run in this process, for a
+/// host embedding physrc (the Python package in `python/`): a bad command
+/// line or a failed command comes back as its message instead of ending
+/// the process. Ok(true) is exit status 0.
+pub fn run_command(args: &[String]) -> Result<bool, String> {
+    let argv = std::iter::once("physrc".to_string()).chain(args.iter().cloned());
+    let cli = Cli::try_parse_from(argv).map_err(|e| e.to_string())?;
+    execute(cli.command)
+        .map(|code| code == ExitCode::SUCCESS)
+        .map_err(|e| format!("{e:#}"))
+}
+
+fn execute(command: Command) -> CliResult {
+    match command {
         Command::List(args) => list::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Simulate(args) => simulate::run(args),
@@ -126,13 +148,6 @@ fn dispatch() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
         Command::Fmu(args) => fmu::run(args),
-    };
-    match result {
-        Ok(code) => code,
-        Err(e) => {
-            crate::say!("error: {e:#}");
-            ExitCode::from(2)
-        }
     }
 }
 
