@@ -127,3 +127,62 @@ outputs = ["NARMA2"]
 def test_bad_input_raises_with_physrcs_message():
     with pytest.raises(RuntimeError, match="analyse"):
         physrc.analyse(np.zeros(10), np.zeros((10, 2)), washout=5, train=50, eval=50)
+
+
+def test_reservoirpy_model_matches_physrcs_readout_on_narma2(tmp_path):
+    pytest.importorskip("reservoirpy")
+    from reservoirpy.nodes import Ridge
+
+    from physrc.reservoirpy import PhysicalReservoir
+
+    washout, train, eval_ = 100, 800, 600
+    scenario = tmp_path / "esn.toml"
+    scenario.write_text(f"""seed = 8
+[model]
+plugin = "esn"
+parameters = {{ n = 30, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 4 }}
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+weights = [1.0]
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x"]
+lambda = 1e-9
+[phases]
+washout = {washout}
+train = {train}
+eval = {eval_}
+[[task]]
+plugin = "narma"
+outputs = ["NARMA2"]
+[dump]
+csv = true
+""")
+    result = physrc.run(scenario, output=tmp_path / "out", quiet=True)
+    dump = np.genfromtxt(tmp_path / "out" / "dumps" / "base_trial0.csv", delimiter=",", names=True,
+                         dtype=None, encoding="utf-8")
+    u, y = dump["u"], dump["NARMA2"]
+    # The body sees offset + w·u with w = 1: the input layer physrc applied.
+    x = (u - 0.5).reshape(-1, 1)
+    body = PhysicalReservoir("esn", inputs=["u"], nodes=["x"], n=30, spectral_radius=0.9,
+                             input_scaling=1.0, leak=1.0, seed=4)
+    model = body >> Ridge(ridge=1e-9)
+    end = washout + train
+    model.fit(x[:end], y[:end].reshape(-1, 1), warmup=washout)
+    out = model.run(x[end:]).ravel()
+    target = y[end:]
+    nmse = np.sum((out - target) ** 2) / np.sum(target ** 2)
+    want = result.nmse("NARMA2")
+    assert abs(nmse - want) <= 0.01 * want, (nmse, want)
+    print(f"ReservoirPy NARMA2 NMSE {nmse!r}, physrc {want!r}")
+    # The body is the same: from a reset its states are physrc's dumped nodes.
+    body.reset()
+    states = body.run(x[:50])
+    nodes = np.column_stack([dump[f"x_{i}"] for i in range(30)])[:50]
+    np.testing.assert_allclose(states, nodes, rtol=1e-12, atol=1e-15)
