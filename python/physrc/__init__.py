@@ -9,6 +9,7 @@ per call), and runs those commands in-process through the native module
 import csv
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -25,10 +26,29 @@ os.environ.setdefault("PHYSRC_PLUGIN_PATH", _physrc.build_plugin_dir())
 __all__ = ["Component", "Result", "Run", "analyse", "command", "load", "run"]
 
 
-def command(*args):
-    """Run ``physrc ARGS...`` in this process; raise RuntimeError on failure."""
-    if not _physrc.command([str(a) for a in args]):
-        raise RuntimeError("physrc " + " ".join(str(a) for a in args) + " failed")
+def command(*args, echo=True):
+    """Run ``physrc ARGS...`` in this process; raise RuntimeError on failure.
+    ``echo=False`` discards what the command prints on standard output (its
+    tables), keeping standard error (progress, warnings)."""
+    args = [str(a) for a in args]
+    if echo:
+        ok = _physrc.command(args)
+    else:
+        # The native code writes to file descriptor 1 itself, so point that
+        # descriptor (not just sys.stdout) at /dev/null for the call.
+        sys.stdout.flush()
+        saved = os.dup(1)
+        try:
+            with open(os.devnull, "w") as null:
+                os.dup2(null.fileno(), 1)
+                try:
+                    ok = _physrc.command(args)
+                finally:
+                    os.dup2(saved, 1)
+        finally:
+            os.close(saved)
+    if not ok:
+        raise RuntimeError("physrc " + " ".join(args) + " failed")
 
 
 def _columns_to_arrays(header, rows):
@@ -173,12 +193,13 @@ def load(folder):
 
 
 def analyse(u, nodes, washout, train, eval, tasks=("narma", "legendre"), capacity=None,
-            readout="auto", scenario=None, output=None, samples_per_step=1):
+            readout="auto", scenario=None, output=None, samples_per_step=1, echo=False):
     """Analyse a recording given as arrays, exactly as ``physrc analyse``
     analyses a file: ``u`` of length K (K * samples_per_step node rows),
     ``nodes`` of shape (rows, N). ``readout`` is a ridge lambda or "auto";
     ``capacity`` a dict of ``[capacity]`` keys (e.g. ``{"max_degree": 3}``);
-    ``scenario`` a tasks file used instead of ``tasks``. Returns a Result.
+    ``scenario`` a tasks file used instead of ``tasks``; ``echo`` prints
+    the CLI's score tables. Returns a Result.
     """
     u = np.asarray(u, dtype=float).ravel()
     nodes = np.asarray(nodes, dtype=float)
@@ -204,12 +225,13 @@ def analyse(u, nodes, washout, train, eval, tasks=("narma", "legendre"), capacit
     command("analyse", recording, "--input", "u", "--nodes", "nodes",
             "--samples-per-step", s, "--washout", int(washout), "--train", int(train),
             "--eval", int(eval), "--lambda", readout if readout == "auto" else repr(float(readout)),
-            "--scenario", scenario, "--output", out, "--quiet", "--force")
+            "--scenario", scenario, "--output", out, "--quiet", "--force", echo=echo)
     return Result(out)
 
 
 def run(scenario_path, jobs=None, output=None, quiet=False):
-    """``physrc run SCENARIO``: progress on stderr unless quiet; returns a Run."""
+    """``physrc run SCENARIO``: progress on stderr and the score tables on
+    stdout unless quiet; returns a Run."""
     args = ["run", scenario_path]
     if jobs is not None:
         args += ["--jobs", int(jobs)]
@@ -217,5 +239,5 @@ def run(scenario_path, jobs=None, output=None, quiet=False):
         args += ["--output", output]
     if quiet:
         args.append("--quiet")
-    command(*args)
+    command(*args, echo=not quiet)
     return Result(output if output is not None else _physrc.output_dir(str(scenario_path)))

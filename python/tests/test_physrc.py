@@ -125,8 +125,14 @@ outputs = ["NARMA2"]
 
 
 def test_bad_input_raises_with_physrcs_message():
-    with pytest.raises(RuntimeError, match="analyse"):
+    with pytest.raises(RuntimeError, match=r"recording\.npz: 10 rows hold 10 steps .* fewer than"):
         physrc.analyse(np.zeros(10), np.zeros((10, 2)), washout=5, train=50, eval=50)
+    with pytest.raises(RuntimeError, match=r"column `nodes\[0\]`, row 3: the value is NaN"):
+        x = np.ones((200, 2))
+        x[2, 0] = np.nan
+        physrc.analyse(np.zeros(200), x, washout=5, train=50, eval=50)
+    with pytest.raises(ValueError, match="no-such-body"):
+        physrc.Component("no-such-body")
 
 
 def test_reservoirpy_model_matches_physrcs_readout_on_narma2(tmp_path):
