@@ -265,6 +265,11 @@ fn check_against(record: &Value, truth: &Independent) {
         "NARMA2 NMSE {nmse} vs independent {}",
         truth.narma2_nmse
     );
+    eprintln!(
+        "NARMA2 NMSE: physrc {nmse:e}, independent {:e}, relative difference {:.1e}",
+        truth.narma2_nmse,
+        (nmse - truth.narma2_nmse).abs() / truth.narma2_nmse
+    );
     let cap = &record["capacities"][0];
     let threshold = cap["mf_threshold"].as_f64().unwrap();
     assert!(threshold > 0.0 && threshold < 0.05, "{threshold}");
@@ -281,6 +286,10 @@ fn check_against(record: &Value, truth: &Independent) {
         assert!(
             close(got, significant, 1e-9),
             "C_{} {got} vs {significant}",
+            n + 1
+        );
+        eprintln!(
+            "C_{}: physrc {got}, independent {significant} (raw {got_raw} vs {raw})",
             n + 1
         );
     }
@@ -567,6 +576,7 @@ fn a_saved_readout_reproduces_its_trials_eval_nmse_with_predict() {
                 .as_f64()
                 .unwrap();
             let got = predicted_nmse(&r.stderr, target);
+            eprintln!("{format} {target}: predict {got:e}, trial record {want:e}");
             assert!(
                 close(got, want, 1e-12),
                 "{format} {target}: {got} vs {want}"
