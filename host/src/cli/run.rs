@@ -167,10 +167,15 @@ fn print_point_table(records: &[TrialRecord]) {
         println!("no successful trials to report");
         return;
     };
+    // A recorded trial has no input layer, so no amplitude to show.
+    let drive = if first.weights.is_empty() {
+        "recorded".to_string()
+    } else {
+        format!("A = {}", first.amplitude)
+    };
     println!(
-        "\n{} — A = {}, τ = {} s, {} trial(s){}",
+        "\n{} — {drive}, τ = {} s, {} trial(s){}",
         first.scenario,
-        first.amplitude,
         first.tau,
         ok.len(),
         if first.point_label != "base" {
