@@ -2,6 +2,7 @@
 //! fit and score, and produce the trial record. Failures become records with
 //! status `failed` and the reason; they never abort the caller.
 
+mod noise;
 mod plan;
 mod record;
 mod score;
@@ -44,7 +45,7 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
     record.timings.simulate_s = started.elapsed().as_secs_f64();
     record.input_seed = plan.input_seed_vr.map(|_| data.input_seed);
     record.weights = data.weights.clone();
-    score_trial(&plan.spec, &plan.lambda, &plan.tasks, data, record)
+    score_trial(&plan.spec, &plan.readout, &plan.tasks, data, record)
 }
 
 /// Fit and score a trial's data (and analyse its capacity with
@@ -52,13 +53,13 @@ pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) ->
 /// with a simulation.
 pub fn score_trial(
     spec: &crate::scenario::ScenarioSpec,
-    lambda: &crate::readout::LambdaChoice,
+    readout: &crate::readout::RidgeOptions,
     tasks: &[TaskPlan],
     data: TrialData,
     mut record: TrialRecord,
 ) -> TrialOutcome {
     let fitting = Instant::now();
-    match score_tasks(&spec.phases, lambda, tasks, &data) {
+    match score_tasks(&spec.phases, readout, tasks, &data) {
         Ok(scores) => {
             record.timings.fit_s = fitting.elapsed().as_secs_f64();
             record.status = TrialStatus::Ok;

@@ -5,7 +5,7 @@ use super::plan::{Plan, TaskPlan};
 use super::record::{CapacityResult, TargetResult};
 use super::simulate::TrialData;
 use crate::metrics::TargetScore;
-use crate::readout::{fit_input_only, input_features, LambdaChoice, MeanOnly, Ridge, RidgeError};
+use crate::readout::{fit_input_only, input_features, MeanOnly, Ridge, RidgeError, RidgeOptions};
 use nalgebra::DMatrix;
 
 /// The scored trial: named targets and capacity grids.
@@ -38,14 +38,14 @@ pub fn mf_threshold(eval: usize) -> f64 {
 }
 
 pub fn score(plan: &Plan, data: &TrialData) -> Result<Scores, RidgeError> {
-    score_tasks(&plan.spec.phases, &plan.lambda, &plan.tasks, data)
+    score_tasks(&plan.spec.phases, &plan.readout, &plan.tasks, data)
 }
 
 /// [`score`] from the parts of a plan it reads, for recordings, which have
 /// tasks and phases but no simulated body.
 pub fn score_tasks(
     p: &crate::scenario::Phases,
-    lambda: &LambdaChoice,
+    readout_options: &RidgeOptions,
     tasks: &[TaskPlan],
     data: &TrialData,
 ) -> Result<Scores, RidgeError> {
@@ -55,14 +55,14 @@ pub fn score_tasks(
     let x_eval = data.nodes.rows(eval0, p.eval).into_owned();
     let y_eval = data.targets.rows(eval0, p.eval).into_owned();
 
-    let ridge = Ridge::fit(&x_train, &y_train, lambda.clone())?;
+    let ridge = Ridge::fit_with(&x_train, &y_train, readout_options)?;
     let output = ridge.predict(&x_eval)?;
     let readout = score_all(&y_eval, &output);
 
     let mean_only = MeanOnly::fit(&y_train)?;
     let mean_scores = score_all(&y_eval, &mean_only.predict(p.eval));
 
-    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, lambda.clone())?;
+    let input_ridge = fit_input_only(&data.u[train0..eval0], &y_train, readout_options)?;
     let input_out = input_ridge.predict(&input_features(&data.u[eval0..end]))?;
     let input_scores = score_all(&y_eval, &input_out);
 

@@ -17,7 +17,7 @@ use crate::experiment::{
     TrialOutcome, TrialRecord, TrialStatus,
 };
 use crate::plugin::SearchPath;
-use crate::readout::LambdaChoice;
+use crate::readout::RidgeOptions;
 use crate::run::output::{self, OutputDir};
 use crate::run::{RunOptions, RunSummary};
 use crate::scenario::{DataSpec, Point, Scenario};
@@ -66,7 +66,7 @@ pub fn files(data: &DataSpec, base: &Path) -> Result<Vec<PathBuf>, String> {
 /// recordings of its trials.
 struct DataPlan {
     tasks: Vec<TaskPlan>,
-    lambda: LambdaChoice,
+    readout: RidgeOptions,
     spec: crate::scenario::ScenarioSpec,
     recordings: Vec<(PathBuf, Recording)>,
 }
@@ -89,7 +89,7 @@ fn plan_point(
     search: &SearchPath,
     tables: &mut BTreeMap<PathBuf, Table>,
 ) -> anyhow::Result<DataPlan> {
-    let (tasks, lambda) = plan_tasks(scenario, point, search)?;
+    let (tasks, readout) = plan_tasks(scenario, point, search)?;
     let data = point
         .spec
         .data
@@ -136,7 +136,7 @@ fn plan_point(
     }
     Ok(DataPlan {
         tasks,
-        lambda,
+        readout,
         spec,
         recordings,
     })
@@ -174,7 +174,7 @@ fn run_trial(
         weights: Vec::new(),
         input_seed: 0,
     };
-    let outcome = score_trial(&plan.spec, &plan.lambda, &plan.tasks, data, record);
+    let outcome = score_trial(&plan.spec, &plan.readout, &plan.tasks, data, record);
     (outcome, recording.node_names.clone())
 }
 
