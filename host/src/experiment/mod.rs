@@ -68,11 +68,14 @@ pub fn score_trial(
             if let Some(capacity) = &spec.capacity {
                 let started = Instant::now();
                 let first = spec.phases.washout;
-                record.ipc = Some(crate::capacity::analyse(
+                // The same noise floor as the readout's: one notion of
+                // which node directions are resolvable.
+                record.ipc = Some(crate::capacity::analyse_with_floor(
                     capacity,
                     &data.u,
                     &data.nodes,
                     first,
+                    readout.noise_floor,
                 ));
                 record.timings.capacity_s = Some(started.elapsed().as_secs_f64());
             }
