@@ -2,6 +2,7 @@
 //! Subcommands print for people by default; `--json` where offered is for
 //! tools and scripts.
 
+mod analyse;
 mod args;
 mod bench;
 mod check;
@@ -13,6 +14,7 @@ mod list;
 mod merge;
 mod number_table;
 mod plot;
+mod predict;
 mod report;
 mod run;
 mod simulate;
@@ -44,6 +46,10 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// Analyse recordings made outside physrc (CSV, .npy, .npz) as `run` analyses a simulation.
+    Analyse(analyse::Args),
+    /// Apply a saved readout (`[dump] readouts = true`) to node data; print NMSE where targets are given.
+    Predict(predict::Args),
     /// FMI: export a component as a co-simulation FMU (FMUs are run wherever a plugin is accepted).
     Fmu(fmu::Args),
     /// Plot CSV columns (e.g. a `simulate` output) as an SVG line figure.
@@ -102,12 +108,36 @@ fn quiet_broken_pipes() {
 
 fn dispatch() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    match execute(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            crate::say!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// One command line (without the program name) run in this process, for a
+/// host embedding physrc (the Python package in `python/`): a bad command
+/// line or a failed command comes back as its message instead of ending
+/// the process. Ok(true) is exit status 0.
+pub fn run_command(args: &[String]) -> Result<bool, String> {
+    let argv = std::iter::once("physrc".to_string()).chain(args.iter().cloned());
+    let cli = Cli::try_parse_from(argv).map_err(|e| e.to_string())?;
+    execute(cli.command)
+        .map(|code| code == ExitCode::SUCCESS)
+        .map_err(|e| format!("{e:#}"))
+}
+
+fn execute(command: Command) -> CliResult {
+    match command {
         Command::List(args) => list::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Check(args) => check::run(args),
         Command::Run(args) => run::run_cmd(args),
+        Command::Analyse(args) => analyse::run(args),
+        Command::Predict(args) => predict::run(args),
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Compare(args) => compare::run(args),
@@ -118,13 +148,6 @@ fn dispatch() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),
         Command::Fmu(args) => fmu::run(args),
-    };
-    match result {
-        Ok(code) => code,
-        Err(e) => {
-            crate::say!("error: {e:#}");
-            ExitCode::from(2)
-        }
     }
 }
 

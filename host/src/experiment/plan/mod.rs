@@ -60,7 +60,11 @@ pub struct Plan {
     /// Per readout output, the elements read.
     pub nodes: Vec<Reading>,
     pub node_names: Vec<String>,
-    pub input: Component,
+    /// The input generator; None when `replay` holds u_k.
+    pub input: Option<Component>,
+    /// u_k replayed from `[input] file` (one value per step), shared by
+    /// the point's trials.
+    pub replay: Option<std::sync::Arc<Vec<f64>>>,
     pub input_parameters: Vec<Assignment>,
     pub input_seed_vr: Option<u32>,
     pub input_u_vr: u32,
@@ -72,7 +76,34 @@ pub struct Plan {
     pub noise: Option<NodeNoise>,
 }
 
+/// What a trial's outputs (dumps, series, saved readouts) read of its
+/// plan; a recording has one too, without a body.
+#[derive(Clone, Copy)]
+pub struct Layout<'a> {
+    pub spec: &'a ScenarioSpec,
+    pub node_names: &'a [String],
+    pub tasks: &'a [TaskPlan],
+}
+
+impl Layout<'_> {
+    /// Names of the target columns, in order.
+    pub fn target_names(&self) -> Vec<String> {
+        self.tasks
+            .iter()
+            .flat_map(|t| t.names.iter().cloned())
+            .collect()
+    }
+}
+
 impl Plan {
+    pub fn layout(&self) -> Layout<'_> {
+        Layout {
+            spec: &self.spec,
+            node_names: &self.node_names,
+            tasks: &self.tasks,
+        }
+    }
+
     pub fn nodes_per_sample(&self) -> usize {
         self.node_names.len()
     }
@@ -121,25 +152,7 @@ pub fn plan(
     let tasks = tasks::resolve(&cx)?;
     budget::check(&cx, node_names.len(), &tasks)?;
 
-    let lambda = match spec.readout.lambda {
-        crate::scenario::Lambda::Auto => LambdaChoice::Auto {
-            grid: crate::readout::default_grid(),
-            folds: spec.readout.folds,
-            rule: match spec.readout.cv {
-                crate::scenario::CvRuleSpec::Min => CvRule::Minimum,
-                crate::scenario::CvRuleSpec::OneSe => CvRule::OneStandardError,
-            },
-        },
-        crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
-    };
-    let readout = RidgeOptions {
-        lambda,
-        noise_floor: spec.readout.noise_floor.unwrap_or(DEFAULT_NOISE_FLOOR),
-        solver: match spec.readout.solver {
-            crate::scenario::SolverSpec::Gram => Solver::Gram,
-            crate::scenario::SolverSpec::Svd => Solver::Svd,
-        },
-    };
+    let readout = readout_options(spec);
     let noise = match &spec.readout.noise {
         None => None,
         Some(n) => Some(match (&n.std, n.relative) {
@@ -181,6 +194,7 @@ pub fn plan(
         nodes,
         node_names,
         input: input.component,
+        replay: input.replay,
         input_parameters: input.parameters,
         input_seed_vr: input.seed_vr,
         input_u_vr: input.u_vr,
@@ -188,4 +202,43 @@ pub fn plan(
         readout,
         noise,
     })
+}
+
+/// The readout's λ choice, noise floor and solver as the scenario sets them.
+fn readout_options(spec: &ScenarioSpec) -> RidgeOptions {
+    let lambda = match spec.readout.lambda {
+        crate::scenario::Lambda::Auto => LambdaChoice::Auto {
+            grid: crate::readout::default_grid(),
+            folds: spec.readout.folds,
+            rule: match spec.readout.cv {
+                crate::scenario::CvRuleSpec::Min => CvRule::Minimum,
+                crate::scenario::CvRuleSpec::OneSe => CvRule::OneStandardError,
+            },
+        },
+        crate::scenario::Lambda::Fixed(x) => LambdaChoice::Fixed(x),
+    };
+    RidgeOptions {
+        lambda,
+        noise_floor: spec.readout.noise_floor.unwrap_or(DEFAULT_NOISE_FLOOR),
+        solver: match spec.readout.solver {
+            crate::scenario::SolverSpec::Gram => Solver::Gram,
+            crate::scenario::SolverSpec::Svd => Solver::Svd,
+        },
+    }
+}
+
+/// The stages a recording needs (it has no body, input generator or
+/// drive): its tasks and the readout's options, with the same located
+/// errors. Sensor noise is not among them: a recording has its own.
+pub fn plan_tasks(
+    scenario: &Scenario,
+    point: &Point,
+    search: &SearchPath,
+) -> Result<(Vec<TaskPlan>, RidgeOptions), ScenarioError> {
+    let cx = Context {
+        scenario,
+        point,
+        search,
+    };
+    Ok((tasks::resolve(&cx)?, readout_options(&point.spec)))
 }
