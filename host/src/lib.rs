@@ -17,6 +17,7 @@ pub mod capacity;
 pub mod check;
 pub mod cli;
 pub mod experiment;
+pub mod files;
 pub mod fmi;
 pub mod metrics;
 pub mod plugin;

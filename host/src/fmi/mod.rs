@@ -70,7 +70,9 @@ pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
         std::env::consts::DLL_SUFFIX
     );
     let binary_path = unpacked.dir.join(&relative);
-    if !binary_path.is_file() {
+    // The cache holds no links (archive.rs unpacks none), so a regular file
+    // here is the archive's own.
+    if !std::fs::symlink_metadata(&binary_path).is_ok_and(|m| m.file_type().is_file()) {
         let found: Vec<String> = std::fs::read_dir(unpacked.dir.join("binaries"))
             .map(|d| {
                 d.flatten()

@@ -12,7 +12,7 @@ pub enum FmiVersion {
 }
 
 /// Value type of an imported variable. FMI 2.0 `Integer` is 32 bits wide.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kind {
     Float64,
     Int64,
@@ -112,6 +112,7 @@ impl ModelDescription {
             .attribute("modelIdentifier")
             .ok_or("<CoSimulation> has no modelIdentifier")?
             .to_string();
+        check_identifier(&model_identifier)?;
         let token_key = match version {
             FmiVersion::V3 => "instantiationToken",
             FmiVersion::V2 => "guid",
@@ -131,6 +132,7 @@ impl ModelDescription {
             },
             None => Vec::new(),
         };
+        check_unique(&variables, version)?;
         Ok(ModelDescription {
             version,
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
@@ -147,6 +149,60 @@ impl ModelDescription {
     }
 }
 
+/// The most array elements an FMU may declare, all variables together:
+/// each element costs memory before the FMU runs, so a few bytes of XML
+/// must not ask for gigabytes.
+pub const MAX_ELEMENTS: usize = 1 << 24;
+
+/// The binary is found at `binaries/<platform>/<modelIdentifier>.so`, so
+/// the identifier must be a plain name (FMI asks for a C identifier): no
+/// folder separators, no `..`, nothing that leaves the FMU.
+fn check_identifier(id: &str) -> Result<(), String> {
+    let plain = !id.is_empty()
+        && id.len() <= 200
+        && !id.starts_with(|c: char| c.is_ascii_digit())
+        && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if plain {
+        return Ok(());
+    }
+    let shown: String = id.chars().take(80).collect();
+    Err(format!(
+        "modelDescription.xml: <CoSimulation> modelIdentifier '{shown}' is not a plain name \
+         (a C identifier of at most 200 letters, digits and '_'); it names the binary, so \
+         it may not hold a path"
+    ))
+}
+
+/// Two variables of one name, or (FMI 3.0) of one value reference, make
+/// the table ambiguous: one of them would be silently dropped. FMI 2.0
+/// aliases (one value reference of one type under several names) are the
+/// standard's own and stay allowed.
+fn check_unique(variables: &[FmuVar], version: FmiVersion) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    let mut refs = std::collections::HashMap::new();
+    for v in variables {
+        if !names.insert(v.name.as_str()) {
+            return Err(format!(
+                "modelDescription.xml: variable name '{}' is declared twice",
+                v.name
+            ));
+        }
+        let key = match version {
+            FmiVersion::V3 => (v.value_ref, None),
+            FmiVersion::V2 => (v.value_ref, Some(v.kind)),
+        };
+        if let Some(first) = refs.insert(key, v.name.as_str()) {
+            if version == FmiVersion::V3 {
+                return Err(format!(
+                    "modelDescription.xml: variables '{first}' and '{}' share valueReference {}",
+                    v.name, v.value_ref
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn value_ref(node: roxmltree::Node, name: &str) -> Result<u32, String> {
     let text = node.attribute("valueReference").unwrap_or("");
     text.parse()
@@ -156,6 +212,7 @@ fn value_ref(node: roxmltree::Node, name: &str) -> Result<u32, String> {
 fn variables_v3(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
     let mut out = Vec::new();
     let elements: Vec<_> = list.children().filter(|c| c.is_element()).collect();
+    let mut total = 0usize;
     for node in &elements {
         let kind = match node.tag_name().name() {
             "Float64" => Kind::Float64,
@@ -167,9 +224,21 @@ fn variables_v3(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
             continue;
         };
         let mut length = 1usize;
+        let too_many = || {
+            format!(
+                "variable '{name}': the arrays declare more than the limit of {MAX_ELEMENTS} elements"
+            )
+        };
         for dim in node.children().filter(|c| c.has_tag_name("Dimension")) {
-            length *= dimension(dim, &elements, &name)?;
+            length = length
+                .checked_mul(dimension(dim, &elements, &name)?)
+                .filter(|n| *n <= MAX_ELEMENTS)
+                .ok_or_else(too_many)?;
         }
+        total = total
+            .checked_add(length)
+            .filter(|n| *n <= MAX_ELEMENTS)
+            .ok_or_else(too_many)?;
         out.push(FmuVar {
             value_ref: value_ref(*node, &name)?,
             kind,
@@ -298,6 +367,73 @@ mod tests {
         assert!(md.variable_step);
         let lengths: Vec<usize> = md.variables.iter().map(|v| v.length).collect();
         assert_eq!(lengths, [6, 4]);
+    }
+
+    const V3: &str = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+      <CoSimulation modelIdentifier="m"/>
+      <ModelVariables>
+        <Float64 name="a" valueReference="1" causality="output"/>
+        <Float64 name="b" valueReference="2" causality="output"/>
+      </ModelVariables></fmiModelDescription>"#;
+
+    #[test]
+    fn a_model_identifier_holding_a_path_is_refused() {
+        for bad in ["../../../../tmp/x", "a/b", "", "x.so", "1m", "m\\n"] {
+            let xml = V3.replace(
+                "modelIdentifier=\"m\"",
+                &format!("modelIdentifier=\"{bad}\""),
+            );
+            let e = ModelDescription::parse(&xml).unwrap_err();
+            assert!(e.contains("is not a plain name"), "{bad}: {e}");
+            assert!(e.contains("modelIdentifier"), "{bad}: {e}");
+        }
+        assert!(ModelDescription::parse(&V3.replace("\"m\"/>", "\"cc_arm_2\"/>")).is_ok());
+    }
+
+    #[test]
+    fn huge_or_overflowing_arrays_are_refused_before_allocating() {
+        let array = |dims: &str| {
+            V3.replace(
+                r#"<Float64 name="b" valueReference="2" causality="output"/>"#,
+                &format!(
+                    r#"<Float64 name="b" valueReference="2" causality="output">{dims}</Float64>"#
+                ),
+            )
+        };
+        for dims in [
+            r#"<Dimension start="1000000000"/>"#,
+            r#"<Dimension start="4294967296"/><Dimension start="4294967296"/>"#,
+            r#"<Dimension start="18446744073709551615"/><Dimension start="2"/>"#,
+        ] {
+            let started = std::time::Instant::now();
+            let e = ModelDescription::parse(&array(dims)).unwrap_err();
+            assert!(e.contains("variable 'b'"), "{e}");
+            assert!(
+                e.contains(&format!("limit of {MAX_ELEMENTS} elements")),
+                "{e}"
+            );
+            assert!(started.elapsed() < std::time::Duration::from_secs(1));
+        }
+        let md = ModelDescription::parse(&array(r#"<Dimension start="1000"/>"#)).unwrap();
+        assert_eq!(md.variables[1].length, 1000);
+    }
+
+    #[test]
+    fn duplicate_names_and_fmi3_value_references_are_refused() {
+        let e = ModelDescription::parse(&V3.replace("name=\"b\"", "name=\"a\"")).unwrap_err();
+        assert!(e.contains("variable name 'a' is declared twice"), "{e}");
+        let e =
+            ModelDescription::parse(&V3.replace("valueReference=\"2\"", "valueReference=\"1\""))
+                .unwrap_err();
+        assert!(e.contains("'a' and 'b' share valueReference 1"), "{e}");
+        // An FMI 2.0 alias (same value reference and type, another name) is allowed.
+        let alias = V2.replace(
+            "</ModelVariables>",
+            r#"<ScalarVariable name="y_alias" valueReference="2" causality="output"><Real/></ScalarVariable></ModelVariables>"#,
+        );
+        assert!(ModelDescription::parse(&alias).is_ok());
+        let e = ModelDescription::parse(&V2.replace("name=\"y[0]\"", "name=\"k\"")).unwrap_err();
+        assert!(e.contains("variable name 'k' is declared twice"), "{e}");
     }
 
     #[test]

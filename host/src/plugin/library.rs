@@ -60,6 +60,11 @@ impl Library {
         } else {
             path
         };
+        // dlopen would block for ever on a FIFO; a missing file keeps
+        // dlopen's own message.
+        if load_path.exists() {
+            crate::files::check_regular(load_path).map_err(|e| fail(e.to_string()))?;
+        }
         #[cfg(unix)]
         let lib: libloading::Library = {
             use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
