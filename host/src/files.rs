@@ -275,6 +275,36 @@ pub fn open_rw(path: &Path, create: bool, append: bool) -> std::io::Result<File>
     Ok(file)
 }
 
+/// The bytes of `path` inside an output folder: like [`read_regular`] but
+/// never through a link (a planted link would show another file's content).
+pub fn read_own(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let mut options = OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(|e| {
+        if let Err(refused) = check_replaceable(path) {
+            refused
+        } else {
+            e
+        }
+    })?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(invalid(format!(
+            "{} is {}, not a regular file",
+            path.display(),
+            kind_of(&meta)
+        )));
+    }
+    #[cfg(unix)]
+    set_blocking(&file)?;
+    read_capped(file, limit, &path.display().to_string())
+}
+
 /// Create the folder `path` if missing; refuse a link or a non-folder there.
 pub fn ensure_dir(path: &Path) -> std::io::Result<()> {
     match std::fs::symlink_metadata(path) {

@@ -896,6 +896,219 @@ fn only_a_scenario_naming_a_findings_profile_gets_a_findings_section() {
     );
 }
 
+// ---------------------------------------------- untrusted folders and files
+
+/// `physrc ARGS` in `dir` with files limited to `blocks` × 512 bytes
+/// (RLIMIT_FSIZE, SIGXFSZ ignored): a write past the limit is cut short and
+/// then fails, as on a full disk.
+fn run_limited(dir: &Path, blocks: u64, args: &[&str]) -> Output {
+    let (physrc, oracles) = build();
+    Command::new("sh")
+        .current_dir(dir)
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f {blocks}; exec \"$0\" \"$@\""
+        ))
+        .arg(physrc)
+        .args(args)
+        .env("PHYSRC_PLUGIN_PATH", oracles)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("sh runs")
+}
+
+/// Every line of the log is one whole record.
+fn whole_lines(log: &Path) -> usize {
+    let text = std::fs::read_to_string(log).unwrap();
+    assert!(
+        text.is_empty() || text.ends_with('\n'),
+        "a cut line: {text:?}"
+    );
+    for (i, line) in text.lines().enumerate() {
+        assert!(
+            serde_json::from_str::<Value>(line).is_ok_and(|v| v["trial"].is_u64()),
+            "line {} is not a whole record: {line:?}",
+            i + 1
+        );
+    }
+    text.lines().count()
+}
+
+#[test]
+fn a_foreign_line_in_the_log_is_quarantined_and_the_folder_stays_usable() {
+    let dir = tempdir("reliability-quarantine");
+    let with = |n: u32| BASE.replace("trials = 2", &format!("trials = {n}"));
+    for n in [2, 3, 4, 6] {
+        std::fs::write(dir.join(format!("t{n}.toml")), with(n)).unwrap();
+    }
+    let ok = |args: &[&str]| {
+        let out = run_in(&dir, args);
+        assert!(out.status.success(), "{args:?}: {}", text(&out.stderr));
+        out
+    };
+    ok(&["run", "t2.toml", "--output", "out", "-q"]);
+    ok(&["run", "t6.toml", "--output", "reference", "-q"]);
+    let log = dir.join("out/trials.jsonl");
+    // A line added by hand, then two records glued into one line (a write
+    // cut short with another appended after it).
+    let mut bad = std::fs::read_to_string(&log).unwrap();
+    bad.push_str("oops\n");
+    let first = bad.lines().next().unwrap().to_string();
+    bad.push_str(&format!("{}{first}\n", &first[..first.len() / 3]));
+    std::fs::write(&log, bad).unwrap();
+    let out = ok(&["run", "t3.toml", "--output", "out", "-q"]);
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("out/trials.jsonl: line(s) 3, 4 are not trial records"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("trials.quarantine.jsonl"), "{stderr}");
+    let kept = std::fs::read_to_string(dir.join("out/trials.quarantine.jsonl")).unwrap();
+    assert!(
+        kept.starts_with("oops\n") && kept.lines().count() == 2,
+        "{kept}"
+    );
+    // Later runs, and the report, read the folder as if nothing happened.
+    ok(&["run", "t4.toml", "--output", "out", "-q"]);
+    ok(&["run", "t6.toml", "--output", "out", "-q"]);
+    let out = ok(&["report", "out"]);
+    assert!(
+        !text(&out.stderr).contains("warning"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(whole_lines(&log), 6);
+    // The scenario's name is its file's; everything else is identical.
+    let named = |d: &str| {
+        let mut r = records(&dir.join(d));
+        r.iter_mut().for_each(|r| {
+            r.as_object_mut().unwrap().remove("scenario");
+        });
+        r
+    };
+    assert_eq!(named("out"), named("reference"));
+}
+
+#[test]
+fn a_log_write_cut_short_by_a_full_disk_leaves_only_whole_lines() {
+    let dir = tempdir("reliability-short-write");
+    std::fs::write(dir.join("t2.toml"), BASE).unwrap();
+    let t8 = BASE.replace("trials = 2", "trials = 8");
+    std::fs::write(dir.join("t8.toml"), &t8).unwrap();
+    for out in ["out", "reference"] {
+        let r = run_in(&dir, &["run", "t2.toml", "--output", out, "-q"]);
+        assert!(r.status.success(), "{}", text(&r.stderr));
+    }
+    let r = run_in(&dir, &["run", "t8.toml", "--output", "reference", "-q"]);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    let log = dir.join("out/trials.jsonl");
+    let size = std::fs::metadata(&log).unwrap().len();
+    let record = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .len() as u64;
+    assert!(
+        record > 600,
+        "a record must not fit in the slack: {record} bytes"
+    );
+    // Room for a few hundred more bytes: the next record is cut mid-line.
+    let blocks = size / 512 + 1;
+    let out = run_limited(
+        &dir,
+        blocks,
+        &["run", "t8.toml", "--output", "out", "-q", "-j", "2"],
+    );
+    let stderr = text(&out.stderr);
+    assert!(out.status.code().is_some(), "killed: {stderr}");
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("out/trials.jsonl"), "{stderr}");
+    assert_eq!(whole_lines(&log), 2, "nothing half-written stays");
+    let r = run_in(
+        &dir,
+        &["run", "t8.toml", "--output", "out", "-q", "-j", "2"],
+    );
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    assert_eq!(whole_lines(&log), 8);
+    assert_eq!(records(&dir.join("out")), records(&dir.join("reference")));
+}
+
+#[test]
+fn links_in_an_output_folder_are_not_followed() {
+    let dir = tempdir("reliability-links");
+    std::fs::write(dir.join("s.toml"), BASE).unwrap();
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let planted = [
+        ".physrc.lock",
+        "summary.csv",
+        "report.md",
+        "trials.jsonl",
+        "series.jsonl",
+        "meta.json",
+        "scenario.toml",
+    ];
+    for name in planted {
+        let out_dir = format!("out-{}", name.trim_start_matches('.'));
+        std::fs::create_dir(dir.join(&out_dir)).unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join(&out_dir).join(name)).unwrap();
+        let out = run_in(&dir, &["run", "s.toml", "--output", &out_dir, "-q"]);
+        let stderr = text(&out.stderr);
+        assert!(!out.status.success(), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{out_dir}/{name}")),
+            "{name}: {stderr}"
+        );
+        assert!(stderr.contains("symbolic link"), "{name}: {stderr}");
+        assert!(!stderr.contains("precious"), "{name}: {stderr}");
+        assert_eq!(
+            std::fs::read_to_string(&victim).unwrap(),
+            "precious",
+            "{name}"
+        );
+    }
+    let r = run_in(&dir, &["run", "s.toml", "--output", "out", "-q"]);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    // A linked figures folder is not written into either.
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    std::fs::remove_dir_all(dir.join("out/figures")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, dir.join("out/figures")).unwrap();
+    let out = run_in(&dir, &["report", "out"]);
+    assert!(!out.status.success());
+    assert!(
+        text(&out.stderr).contains("out/figures"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+}
+
+#[test]
+fn a_report_cut_short_by_a_full_disk_keeps_the_old_files() {
+    let dir = tempdir("reliability-atomic-report");
+    std::fs::write(dir.join("s.toml"), BASE).unwrap();
+    let r = run_in(&dir, &["run", "s.toml", "--output", "out", "-q"]);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    let summary = dir.join("out/summary.csv");
+    let before = std::fs::read_to_string(&summary).unwrap();
+    assert!(before.len() > 1024, "the summary must exceed the limit");
+    let out = run_limited(&dir, 2, &["report", "out"]);
+    let stderr = text(&out.stderr);
+    assert!(
+        out.status.code().is_some() && !out.status.success(),
+        "{stderr}"
+    );
+    assert!(stderr.contains("summary.csv"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), before);
+    let left: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
 // ------------------------------------------------------------------- fuzzing
 
 /// Cases of a fuzz test: PHYSRC_FUZZ_CASES, else `default`.

@@ -294,10 +294,7 @@ pub fn write(out: &Path, m: &Merged) -> anyhow::Result<()> {
         (SERIES, series),
     ];
     for (name, text) in files {
-        let path = out.join(name);
-        let tmp = out.join(format!(".{name}.merge-tmp"));
-        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))?;
+        crate::files::write_atomic(&out.join(name), text.as_bytes())?;
     }
     Ok(())
 }

@@ -16,7 +16,7 @@ pub mod stats;
 pub mod summary;
 
 use crate::run::output::{SERIES, TRIALS};
-use anyhow::{bail, Context};
+use anyhow::bail;
 use std::path::{Path, PathBuf};
 
 /// What [`write_all`] wrote.
@@ -47,8 +47,8 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
     let profile = copy.as_ref().and_then(|s| s.base.report.findings.clone());
 
     let summary_path = dir.join(summary::FILE);
-    std::fs::write(&summary_path, summary::csv(&table))
-        .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    // Atomic and never through a link: a full disk keeps the old summary.
+    crate::files::write_atomic(&summary_path, summary::csv(&table).as_bytes())?;
     let mut figures = figures::write(dir, &table, &series)?;
     let mut confidence = None;
     if let Some(profile) = profile.as_deref() {
@@ -68,7 +68,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
         confidence: confidence.as_ref(),
     });
     let report = dir.join(markdown::FILE);
-    std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
+    crate::files::write_atomic(&report, text.as_bytes())?;
     let written = Written {
         report,
         summary: summary_path,

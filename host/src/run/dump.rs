@@ -29,9 +29,18 @@ pub fn write(
     data: &TrialData,
 ) -> std::io::Result<PathBuf> {
     let dumps = dir.join("dumps");
-    std::fs::create_dir_all(&dumps)?;
+    // The output folder is not trusted: no link followed, the file whole or not at all.
+    crate::files::ensure_dir(&dumps)?;
     let path = dumps.join(file_name(point_label, trial));
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    crate::files::write_atomic_with(&path, |file| {
+        let mut out = std::io::BufWriter::new(file);
+        rows(&mut out, plan, data)?;
+        out.flush()
+    })?;
+    Ok(path)
+}
+
+fn rows(out: &mut impl Write, plan: &Plan, data: &TrialData) -> std::io::Result<()> {
     let samples = plan.spec.timing.samples_per_step as usize;
     let mut header = vec!["k".to_string(), "phase".into(), "u".into()];
     for j in 1..=samples {
@@ -54,6 +63,5 @@ pub fn write(
         }
         writeln!(out)?;
     }
-    out.flush()?;
-    Ok(path)
+    Ok(())
 }

@@ -9,7 +9,7 @@
 //! deleting it would let two later processes lock two different files.
 
 use anyhow::{bail, Context};
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
@@ -30,15 +30,12 @@ impl FolderLock {
             bail!("{} is not a folder", dir.display());
         }
         let path = dir.join(LOCK);
-        let mut file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&path)
+        // Never through a link, never a FIFO or device: a planted
+        // `.physrc.lock` link would otherwise be read out and emptied.
+        let mut file = crate::files::open_rw(&path, true, false)
             .with_context(|| format!("cannot open the lock file {}", path.display()))?;
         let mut holder = String::new();
-        let _ = file.read_to_string(&mut holder);
+        let _ = (&mut file).take(4096).read_to_string(&mut holder);
         let holder = holder.trim().to_string();
         if !try_lock(&file)? {
             let who = if holder.is_empty() {
@@ -126,6 +123,27 @@ mod tests {
         assert_eq!(std::fs::read_to_string(dir.join(LOCK)).unwrap(), "");
         let again = FolderLock::acquire(&dir, "report").unwrap();
         assert!(again.path().ends_with(LOCK));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_lock_file_that_is_a_link_is_refused_and_its_target_untouched() {
+        let dir = std::env::temp_dir().join(format!("physrc-lock-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim");
+        std::fs::write(&victim, "secret").unwrap();
+        let out = dir.join("out");
+        std::fs::create_dir(&out).unwrap();
+        std::os::unix::fs::symlink(&victim, out.join(LOCK)).unwrap();
+        let err = format!("{:#}", FolderLock::acquire(&out, "run").unwrap_err());
+        assert!(
+            err.contains(LOCK) && err.contains("a symbolic link"),
+            "{err}"
+        );
+        assert!(!err.contains("secret"), "{err}");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "secret");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -4,19 +4,30 @@
 //! (short time series for figures), `.physrc.lock` (see [`super::lock`]).
 //! Appending is the only write, so a killed run loses at most the trials in
 //! flight.
+//!
+//! The folder is not trusted (README, "Security"): its files are opened
+//! without following links and replaced only when regular
+//! ([`crate::files`]); each record is appended whole or not at all; a line
+//! of the log that is not a record (cut short, glued to another, added by
+//! hand) is moved to [`QUARANTINE`] with a warning, so it cannot make the
+//! folder unusable.
 
 use super::lock::FolderLock;
 use crate::experiment::TrialRecord;
 use crate::scenario::Scenario;
 use anyhow::{bail, Context};
 use std::collections::BTreeSet;
-use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 pub const TRIALS: &str = "trials.jsonl";
 pub const SERIES: &str = "series.jsonl";
 pub const META: &str = "meta.json";
+/// Where unreadable lines of the trial log are kept.
+pub const QUARANTINE: &str = "trials.quarantine.jsonl";
+/// The largest `meta.json` read.
+const MAX_META_BYTES: u64 = 1 << 20;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct Meta {
@@ -63,7 +74,7 @@ impl OutputDir {
             }
         }
         let meta_path = path.join(META);
-        if !meta_path.exists() {
+        if std::fs::symlink_metadata(&meta_path).is_err() {
             let meta = Meta {
                 scenario: scenario.name(),
                 scenario_hash: scenario.hash.clone(),
@@ -74,11 +85,12 @@ impl OutputDir {
         write_atomic(&path.join("scenario.toml"), scenario.text.as_bytes())?;
         let append = |name: &str| -> anyhow::Result<File> {
             let file = path.join(name);
-            repair_torn_tail(&file)?;
-            OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(&file)
+            let side = (name == TRIALS).then(|| path.join(QUARANTINE));
+            repair_torn_tail(&file, side.as_deref())?;
+            if name == TRIALS {
+                quarantine(path)?;
+            }
+            crate::files::open_rw(&file, true, true)
                 .with_context(|| format!("cannot open {}", file.display()))
         };
         Ok(OutputDir {
@@ -95,21 +107,19 @@ impl OutputDir {
         self.lock
     }
 
-    /// Append one record as one line and flush it to disk.
+    /// Append one record as one whole line (or nothing) and flush it to disk.
     pub fn append(&mut self, record: &TrialRecord) -> anyhow::Result<()> {
         let mut line = serde_json::to_string(record)?;
         line.push('\n');
-        self.trials.write_all(line.as_bytes())?;
-        self.trials.sync_data()?;
-        Ok(())
+        crate::files::append_line(&mut self.trials, line.as_bytes())
+            .with_context(|| format!("cannot append to {}", self.path.join(TRIALS).display()))
     }
 
     pub fn append_series(&mut self, value: &serde_json::Value) -> anyhow::Result<()> {
         let mut line = serde_json::to_string(value)?;
         line.push('\n');
-        self.series.write_all(line.as_bytes())?;
-        self.series.flush()?;
-        Ok(())
+        crate::files::append_line(&mut self.series, line.as_bytes())
+            .with_context(|| format!("cannot append to {}", self.path.join(SERIES).display()))
     }
 }
 
@@ -118,10 +128,10 @@ impl OutputDir {
 /// whose meta file was deleted); None for a new folder.
 fn existing_scenario(dir: &Path) -> anyhow::Result<Option<(String, String)>> {
     let meta_path = dir.join(META);
-    if meta_path.exists() {
-        let text = std::fs::read_to_string(&meta_path)
+    if std::fs::symlink_metadata(&meta_path).is_ok() {
+        let text = crate::files::read_own(&meta_path, MAX_META_BYTES)
             .with_context(|| format!("cannot read {}", meta_path.display()))?;
-        let meta: Meta = serde_json::from_str(&text).with_context(|| {
+        let meta: Meta = serde_json::from_slice(&text).with_context(|| {
             format!(
                 "{} is malformed (delete it to have it rewritten)",
                 meta_path.display()
@@ -129,10 +139,11 @@ fn existing_scenario(dir: &Path) -> anyhow::Result<Option<(String, String)>> {
         })?;
         return Ok(Some((meta.scenario, meta.scenario_hash)));
     }
-    Ok(read_records(&dir.join(TRIALS))?
+    Ok(read_lines(&dir.join(TRIALS))?
+        .0
         .into_iter()
         .next()
-        .map(|r| (r.scenario, r.scenario_hash)))
+        .map(|(_, r)| (r.scenario, r.scenario_hash)))
 }
 
 /// Move every file a run writes into `dir/previous-<hash>[-n]/`.
@@ -167,20 +178,15 @@ fn archive(dir: &Path, hash: &str) -> anyhow::Result<PathBuf> {
 
 /// Write a whole file so a reader never sees half of it (temp + rename).
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path
-        .file_name()
-        .map_or("file".into(), |n| n.to_string_lossy());
-    let temp = path.with_file_name(format!(".{name}.{}.partial", std::process::id()));
-    std::fs::write(&temp, bytes).with_context(|| format!("cannot write {}", temp.display()))?;
-    std::fs::rename(&temp, path).with_context(|| format!("cannot write {}", path.display()))
+    Ok(crate::files::write_atomic(path, bytes)?)
 }
 
 /// A run killed while appending can leave a last line without its newline.
 /// Appending after it would glue the next record onto it, so complete the
 /// line if it holds valid JSON, and cut it off otherwise (that trial simply
-/// runs again).
-fn repair_torn_tail(path: &Path) -> anyhow::Result<()> {
-    let mut file = match OpenOptions::new().read(true).write(true).open(path) {
+/// runs again), keeping the cut bytes in `side` when given.
+fn repair_torn_tail(path: &Path, side: Option<&Path>) -> anyhow::Result<()> {
+    let mut file = match crate::files::open_rw(path, false, false) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => return Err(e).with_context(|| format!("cannot open {}", path.display())),
@@ -196,13 +202,62 @@ fn repair_torn_tail(path: &Path) -> anyhow::Result<()> {
         file.seek(SeekFrom::End(0))?;
         file.write_all(b"\n")?;
     } else {
+        if let Some(side) = side {
+            let mut kept = crate::files::open_rw(side, true, true)
+                .with_context(|| format!("cannot open {}", side.display()))?;
+            let mut line = bytes[start..].to_vec();
+            line.push(b'\n');
+            crate::files::append_line(&mut kept, &line)
+                .with_context(|| format!("cannot append to {}", side.display()))?;
+        }
         file.set_len(start as u64)?;
         crate::say!(
-            "note: dropped an incomplete last line of {} (left by a killed run)",
-            path.display()
+            "note: dropped an incomplete last line of {} (left by a killed run){}",
+            path.display(),
+            side.map_or(String::new(), |s| format!("; kept it in {}", s.display()))
         );
     }
     file.sync_data()?;
+    Ok(())
+}
+
+/// Move every line of the trial log of `dir` that is not a trial record
+/// into [`QUARANTINE`] (appended there first, so a crash loses nothing),
+/// rewrite the log without them, and say so. Their trials run again.
+fn quarantine(dir: &Path) -> anyhow::Result<()> {
+    let path = dir.join(TRIALS);
+    let (_, bad, _) = read_lines(&path)?;
+    if bad.is_empty() {
+        return Ok(());
+    }
+    let bytes = crate::files::read_own(&path, u64::MAX)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let side = dir.join(QUARANTINE);
+    let mut kept = crate::files::open_rw(&side, true, true)
+        .with_context(|| format!("cannot open {}", side.display()))?;
+    let mut good = Vec::with_capacity(bytes.len());
+    let mut numbers = Vec::new();
+    for (i, line) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+        if bad.contains(&(i + 1)) {
+            let mut line = line.to_vec();
+            if !line.ends_with(b"\n") {
+                line.push(b'\n');
+            }
+            crate::files::append_line(&mut kept, &line)
+                .with_context(|| format!("cannot append to {}", side.display()))?;
+            numbers.push((i + 1).to_string());
+        } else {
+            good.extend_from_slice(line);
+        }
+    }
+    crate::files::write_atomic(&path, &good)?;
+    crate::say!(
+        "warning: {}: line(s) {} are not trial records (cut short, glued together or added by \
+         hand); moved them to {} and kept the rest; their trials run again",
+        path.display(),
+        numbers.join(", "),
+        side.display()
+    );
     Ok(())
 }
 
@@ -214,24 +269,47 @@ pub fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
 
 /// The records with their 1-based line numbers.
 fn read_numbered(path: &Path) -> anyhow::Result<Vec<(usize, TrialRecord)>> {
-    let file = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+    let (records, bad, lines) = read_lines(path)?;
+    match bad.iter().find(|&&n| n != lines) {
+        Some(&n) => {
+            let line = crate::files::read_own(path, u64::MAX)
+                .ok()
+                .and_then(|b| b.split(|&c| c == b'\n').nth(n - 1).map(<[u8]>::to_vec))
+                .unwrap_or_default();
+            let e = serde_json::from_slice::<TrialRecord>(&line)
+                .err()
+                .map_or("unreadable".to_string(), |e| e.to_string());
+            bail!("{}:{n}: not a trial record: {e}", path.display())
+        }
+        None => Ok(records),
+    }
+}
+
+/// The records of a log with their 1-based line numbers, the numbers of
+/// the non-empty lines that are not records, and the number of lines.
+type Lines = (Vec<(usize, TrialRecord)>, Vec<usize>, usize);
+
+fn read_lines(path: &Path) -> anyhow::Result<Lines> {
+    let bytes = match crate::files::read_own(path, u64::MAX) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Ok((Vec::new(), Vec::new(), 0))
+        }
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     };
-    let lines: Vec<String> = BufReader::new(file).lines().collect::<Result<_, _>>()?;
+    let lines: Vec<&[u8]> = bytes.split_inclusive(|&b| b == b'\n').collect();
     let mut records = Vec::with_capacity(lines.len());
+    let mut bad = Vec::new();
     for (i, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
+        if line.trim_ascii().is_empty() {
             continue;
         }
-        match serde_json::from_str::<TrialRecord>(line) {
+        match serde_json::from_slice::<TrialRecord>(line) {
             Ok(r) => records.push((i + 1, r)),
-            Err(_) if i + 1 == lines.len() => {}
-            Err(e) => bail!("{}:{}: not a trial record: {e}", path.display(), i + 1),
+            Err(_) => bad.push(i + 1),
         }
     }
-    Ok(records)
+    Ok((records, bad, lines.len()))
 }
 
 /// Read the trial log of the output folder `dir`, refusing it if any
@@ -241,6 +319,9 @@ fn read_numbered(path: &Path) -> anyhow::Result<Vec<(usize, TrialRecord)>> {
 /// replaces are dropped (see [`settle`]).
 pub fn read_log(dir: &Path) -> anyhow::Result<Vec<TrialRecord>> {
     let path = dir.join(TRIALS);
+    // Every caller holds the folder lock, so the log can be cleaned here.
+    repair_torn_tail(&path, Some(&dir.join(QUARANTINE)))?;
+    quarantine(dir)?;
     let records = read_numbered(&path)?;
     if let Some((name, hash)) = existing_scenario(dir)? {
         check_hashes(&path, &records, &name, &hash)?;
@@ -324,18 +405,18 @@ mod tests {
         let dir = scratch("torn");
         let file = dir.join("log.jsonl");
         std::fs::write(&file, "{\"a\":1}\n{\"b\":").unwrap();
-        repair_torn_tail(&file).unwrap();
+        repair_torn_tail(&file, None).unwrap();
         assert_eq!(std::fs::read_to_string(&file).unwrap(), "{\"a\":1}\n");
         std::fs::write(&file, "{\"a\":1}\n{\"b\":2}").unwrap();
-        repair_torn_tail(&file).unwrap();
+        repair_torn_tail(&file, None).unwrap();
         assert_eq!(
             std::fs::read_to_string(&file).unwrap(),
             "{\"a\":1}\n{\"b\":2}\n"
         );
         std::fs::write(&file, "{\"a").unwrap();
-        repair_torn_tail(&file).unwrap();
+        repair_torn_tail(&file, None).unwrap();
         assert_eq!(std::fs::read_to_string(&file).unwrap(), "");
-        repair_torn_tail(&dir.join("missing.jsonl")).unwrap();
+        repair_torn_tail(&dir.join("missing.jsonl"), None).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -74,12 +74,11 @@ pub fn write(dir: &Path, table: &Table, series: &[Series]) -> anyhow::Result<Vec
 /// Write `figures` into `dir/figures/`.
 pub fn save(dir: &Path, figures: &[Figure]) -> anyhow::Result<()> {
     let folder = dir.join(FOLDER);
-    std::fs::create_dir_all(&folder)
+    // The output folder is not trusted: no link is followed (files.rs).
+    crate::files::ensure_dir(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
     for f in figures {
-        let path = dir.join(&f.file);
-        std::fs::write(&path, &f.svg)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::files::write_atomic(&dir.join(&f.file), f.svg.as_bytes())?;
     }
     Ok(())
 }
