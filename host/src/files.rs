@@ -16,6 +16,11 @@ use std::io::{Read, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// The largest scenario file read.
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+/// The largest data file (CSV table) read.
+pub const MAX_DATA_BYTES: u64 = 1 << 30;
+
 fn invalid(reason: String) -> std::io::Error {
     std::io::Error::new(std::io::ErrorKind::InvalidInput, reason)
 }
@@ -303,6 +308,23 @@ pub fn read_own(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     #[cfg(unix)]
     set_blocking(&file)?;
     read_capped(file, limit, &path.display().to_string())
+}
+
+/// Whether process `pid` still runs (temporary files named by a pid are
+/// removed only when their writer is gone).
+#[cfg(unix)]
+pub fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = i32::try_from(pid) else {
+        return false;
+    };
+    // SAFETY: signal 0 only asks whether the process exists.
+    let rc = unsafe { libc::kill(pid, 0) };
+    rc == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+#[cfg(not(unix))]
+pub fn process_alive(_pid: u32) -> bool {
+    true
 }
 
 /// Create the folder `path` if missing; refuse a link or a non-folder there.

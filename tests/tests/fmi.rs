@@ -557,3 +557,208 @@ fn an_fmu_without_variable_steps_refuses_a_step_size_change() {
     inst.get_i64(&[steps_vr], &mut steps).unwrap();
     assert_eq!(steps, [2]);
 }
+
+/// `physrc ARGS`, killed after `limit` (a hang is a failure, not a stuck test).
+fn run_within(args: &[&str], limit: std::time::Duration) -> physrc_tests::Output {
+    let mut child = physrc_tests::physrc()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("physrc {args:?} ran longer than {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    physrc_tests::Output {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+fn mkfifo(path: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+#[test]
+fn hostile_fmus_and_inputs_are_refused_at_once_with_one_located_line() {
+    let dir = scratch("fmi-hostile");
+    let xml = std::fs::read_to_string(workspace_root().join("tests/fmu/shift3.xml")).unwrap();
+    // A binary outside the FMU, reached through `..` in modelIdentifier:
+    // it is a working FMU binary, so only the refusal keeps it from running.
+    let outside = compile_c("tests/fmu/shift3.c", "outside.so", &["-shared", "-fPIC"]);
+    let outside = outside.display().to_string();
+    let escape = format!(
+        "{}{}",
+        "../".repeat(16),
+        outside.trim_start_matches('/').trim_end_matches(".so")
+    );
+    let traversal = c_fmu(
+        &dir,
+        "shift3",
+        &[],
+        Some(xml.replace(
+            "modelIdentifier=\"shift3\"",
+            &format!("modelIdentifier=\"{escape}\""),
+        )),
+        "traversal.fmu",
+    );
+    let huge = c_fmu(
+        &dir,
+        "shift3",
+        &[],
+        Some(xml.replace(
+            "<Dimension start=\"20\"/>",
+            "<Dimension start=\"1000000000\"/>",
+        )),
+        "huge.fmu",
+    );
+    let overflow = c_fmu(
+        &dir,
+        "shift3",
+        &[],
+        Some(xml.replace(
+            "<Dimension start=\"20\"/>",
+            "<Dimension start=\"4294967296\"/><Dimension start=\"4294967296\"/>",
+        )),
+        "overflow.fmu",
+    );
+    let duplicate = c_fmu(
+        &dir,
+        "shift3",
+        &[],
+        Some(xml.replace("valueReference=\"4\"", "valueReference=\"3\"")),
+        "duplicate.fmu",
+    );
+    let fifo = dir.join("fifo.fmu");
+    mkfifo(&fifo);
+    let zero = dir.join("zero.fmu");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let cases: Vec<(PathBuf, &str)> = vec![
+        (traversal, "modelIdentifier"),
+        (huge, "limit of 16777216 elements"),
+        (overflow, "limit of 16777216 elements"),
+        (duplicate, "'x' and 'steps' share valueReference 3"),
+        (fifo, "a FIFO, not a regular file"),
+        (zero, "a device, not a regular file"),
+    ];
+    for (fmu, problem) in cases {
+        let path = fmu.display().to_string();
+        for command in ["inspect", "simulate"] {
+            let mut args = vec![command, path.as_str()];
+            if command == "simulate" {
+                args.extend(["--stop-time", "1", "--step", "0.1"]);
+            }
+            let r = run_within(&args, std::time::Duration::from_secs(20));
+            assert_eq!(
+                r.code,
+                Some(2),
+                "{command} {path}: {}{}",
+                r.stdout,
+                r.stderr
+            );
+            let lines: Vec<&str> = r.stderr.lines().collect();
+            assert_eq!(lines.len(), 1, "{path}: not one line: {}", r.stderr);
+            assert!(lines[0].contains(&path), "{path}: {}", lines[0]);
+            assert!(
+                lines[0].contains(problem),
+                "{path}: expected '{problem}' in: {}",
+                lines[0]
+            );
+        }
+    }
+    // The same for a scenario file that is a device or a FIFO.
+    let fifo = dir.join("fifo.toml");
+    mkfifo(&fifo);
+    for (scenario, problem) in [
+        ("/dev/zero".to_string(), "a device"),
+        (fifo.display().to_string(), "a FIFO"),
+    ] {
+        let out = dir.join("out").display().to_string();
+        let r = run_within(
+            &["run", &scenario, "--output", &out],
+            std::time::Duration::from_secs(20),
+        );
+        assert_eq!(r.code, Some(2), "{scenario}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(&scenario) && r.stderr.contains(problem),
+            "{}",
+            r.stderr
+        );
+    }
+}
+
+#[test]
+fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
+    let dir = scratch("fmi-export-refusals");
+    let good = export(&dir, "delay-line", 3, &["taps=4"], "good.fmu");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let link = dir.join("link.fmu");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let fifo = dir.join("fifo.fmu");
+    mkfifo(&fifo);
+    let good_text = good.display().to_string();
+    let cases: Vec<(String, Vec<String>, &str)> = vec![
+        (
+            "delay-line".into(),
+            vec![link.display().to_string()],
+            "a symbolic link",
+        ),
+        (
+            "delay-line".into(),
+            vec![fifo.display().to_string()],
+            "a FIFO",
+        ),
+        ("delay-line".into(), vec!["/dev/null".into()], "a device"),
+        (
+            "esn".into(),
+            vec![
+                dir.join("nan.fmu").display().to_string(),
+                "--set".into(),
+                "spectral_radius=NaN".into(),
+            ],
+            "'spectral_radius' is not a finite number",
+        ),
+        (
+            good_text.clone(),
+            vec![dir.join("again.fmu").display().to_string()],
+            "is an FMU",
+        ),
+    ];
+    for (component, rest, problem) in cases {
+        let mut args = vec!["fmu", "export", component.as_str(), "-o"];
+        args.extend(rest.iter().map(String::as_str));
+        let r = run_within(&args, std::time::Duration::from_secs(30));
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{args:?}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(problem),
+            "{args:?}: expected '{problem}' in {}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("ZipWriter"), "{}", r.stderr);
+    }
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let mut left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["fifo.fmu", "good.fmu", "link.fmu", "victim.txt"]);
+}

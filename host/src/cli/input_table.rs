@@ -20,8 +20,8 @@ pub struct InputTable {
 
 impl InputTable {
     pub fn read(path: &Path, desc: &ComponentDesc) -> anyhow::Result<InputTable> {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let bytes = crate::files::read_regular(path, crate::files::MAX_DATA_BYTES)
+            .with_context(|| format!("cannot read {}", path.display()))?;
         InputTable::parse(path, &bytes, desc)
     }
 

@@ -99,8 +99,8 @@ impl NumberTable {
 
     /// Read and parse the file at `path`.
     pub fn read(path: &Path) -> anyhow::Result<NumberTable> {
-        let bytes =
-            std::fs::read(path).map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
+        let bytes = crate::files::read_regular(path, crate::files::MAX_DATA_BYTES)
+            .map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
         NumberTable::parse(path, &bytes)
     }
 }

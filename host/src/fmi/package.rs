@@ -135,6 +135,47 @@ pub fn find_adapter(search: &crate::plugin::SearchPath) -> Result<PathBuf, Strin
         })
 }
 
+/// Refuse start values the FMU could never start from: not finite, or
+/// outside a variable's declared range.
+fn check_starts(desc: &crate::plugin::ComponentDesc) -> Result<(), String> {
+    for v in &desc.variables {
+        let bad = |i: usize, x: String, why: &str| {
+            let at = if v.length > 1 {
+                format!("{}[{i}]", v.name)
+            } else {
+                v.name.clone()
+            };
+            Err(format!(
+                "the start value {x} of '{at}' {why}; the FMU could not start from it"
+            ))
+        };
+        match &v.start {
+            Start::F64(xs) => {
+                for (i, x) in xs.iter().enumerate() {
+                    if !x.is_finite() {
+                        return bad(i, format!("{x}"), "is not a finite number");
+                    }
+                    if let Some((lo, hi)) = v.range {
+                        if *x < lo as f64 || *x > hi as f64 {
+                            return bad(i, format!("{x}"), &format!("is outside {lo}..={hi}"));
+                        }
+                    }
+                }
+            }
+            Start::I64(xs) => {
+                for (i, x) in xs.iter().enumerate() {
+                    if let Some((lo, hi)) = v.range {
+                        if !(lo..=hi).contains(x) {
+                            return bad(i, x.to_string(), &format!("is outside {lo}..={hi}"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Write `component` (with `sets` applied) as an FMI 3.0 (`v3`) or 2.0 FMU to `out`.
 pub fn export(
     component: &Component,
@@ -143,6 +184,17 @@ pub fn export(
     adapter: &Path,
     out: &Path,
 ) -> Result<(), String> {
+    // An imported FMU's binary is the FMU's, not a physrc plugin the adapter could load.
+    let source = component.library().path();
+    if super::is_fmu(source) {
+        return Err(format!(
+            "{} is an FMU; physrc exports physrc plugins only (export the plugin it was made from)",
+            source.display()
+        ));
+    }
+    // Before any work: a link, device or FIFO at `out` is never replaced.
+    crate::files::check_replaceable(out).map_err(|e| e.to_string())?;
+    remove_stale_temporaries(out);
     // Structural parameters first: they give the arrays their lengths.
     let (structural, others) = structural_sets(component, sets)?;
     let component = component.with_structure(&structural)?;
@@ -153,10 +205,12 @@ pub fn export(
             changed.push(vr);
         }
     }
-    let plugin_path = component.library().path();
-    let plugin_bytes = std::fs::read(plugin_path)
+    check_starts(&desc)?;
+    let plugin_path = source;
+    let limit = super::archive::MAX_UNPACKED_BYTES;
+    let plugin_bytes = crate::files::read_regular(plugin_path, limit)
         .map_err(|e| format!("cannot read {}: {e}", plugin_path.display()))?;
-    let adapter_bytes = std::fs::read(adapter)
+    let adapter_bytes = crate::files::read_regular(adapter, limit)
         .map_err(|e| format!("cannot read the adapter {}: {e}", adapter.display()))?;
     let plugin_file = plugin_path
         .file_name()
@@ -194,10 +248,9 @@ pub fn export(
         std::env::consts::DLL_SUFFIX
     );
 
-    let partial = out.with_extension(format!("fmu.partial-{}", std::process::id()));
-    let file = std::fs::File::create(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
+    // Zipped in memory (an FMU is a few MB), so only the final write can
+    // fail on disk, and that write is atomic: no partial file is left.
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let text = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
     let library = text.unix_permissions(0o755);
@@ -207,14 +260,44 @@ pub fn export(
         (&format!("resources/{plugin_file}"), &plugin_bytes, library),
         (&format!("resources/{CONFIG_FILE}"), config.as_bytes(), text),
     ];
-    let written: Result<(), String> = (|| {
-        for (name, bytes, options) in entries {
-            zip.start_file(name, options).map_err(|e| e.to_string())?;
-            zip.write_all(bytes).map_err(|e| e.to_string())?;
+    for (name, bytes, options) in entries {
+        zip.start_file(name, options)
+            .and_then(|()| zip.write_all(bytes).map_err(Into::into))
+            .map_err(|e| format!("cannot pack {name}: {e}"))?;
+    }
+    let bytes = zip
+        .finish()
+        .map_err(|e| format!("cannot pack {}: {e}", out.display()))?
+        .into_inner();
+    crate::files::write_atomic(out, &bytes).map_err(|e| e.to_string())
+}
+
+/// Remove temporary files an export killed by a signal left beside `out`.
+fn remove_stale_temporaries(out: &Path) {
+    let (Some(dir), Some(name)) = (out.parent(), out.file_name()) else {
+        return;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let prefix = format!(".{}.partial-", name.to_string_lossy());
+    let Ok(list) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in list.flatten() {
+        let file = entry.file_name();
+        let Some(pid) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&prefix))
+            .and_then(|rest| rest.split('-').next())
+            .and_then(|pid| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if !crate::files::process_alive(pid) {
+            let _ = std::fs::remove_file(entry.path());
         }
-        zip.finish().map_err(|e| e.to_string())?;
-        Ok(())
-    })();
-    written.map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
-    std::fs::rename(&partial, out).map_err(|e| format!("cannot write {}: {e}", out.display()))
+    }
 }

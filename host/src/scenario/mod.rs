@@ -37,12 +37,14 @@ pub struct Scenario {
 
 impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.to_path_buf(),
-            position: None,
-            key: String::new(),
-            reason: format!("cannot read the file: {e}"),
-        })?;
+        // Regular files only, and not without end: `/dev/zero` or a FIFO is refused at once.
+        let text = crate::files::read_regular_text(path, crate::files::MAX_SCENARIO_BYTES)
+            .map_err(|e| ScenarioError {
+                file: path.to_path_buf(),
+                position: None,
+                key: String::new(),
+                reason: format!("cannot read the file: {e}"),
+            })?;
         Scenario::parse(path, &text)
     }
 
