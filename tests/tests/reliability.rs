@@ -500,6 +500,27 @@ fn isolation_confines_aborts_and_segfaults_to_their_trial() {
 }
 
 #[test]
+fn a_plugin_printing_to_stdout_cannot_spoil_or_forge_an_isolated_result() {
+    let dir = tempdir("reliability-isolate-stdout");
+    // Modes 20 and 21 print a stray '.' or a forged worker record line to
+    // stdout mid-trial (on trials whose first input exceeds 0.5) and go on.
+    std::fs::write(dir.join("s.toml"), flaky("0, 20, 21", 4)).unwrap();
+    for (out, extra) in [("plain", None), ("iso", Some("--isolate"))] {
+        let mut args = vec!["run", "s.toml", "--output", out, "-q", "-j", "2"];
+        args.extend(extra);
+        let r = run_in(&dir, &args);
+        assert!(r.status.success(), "{out}: {}", text(&r.stderr));
+    }
+    let iso = records(&dir.join("iso"));
+    assert_eq!(iso.len(), 12);
+    assert!(iso.iter().all(|r| r["status"] == "ok"), "{iso:?}");
+    // Some trials did print (their first input exceeds 0.5).
+    let plain = run_in(&dir, &["run", "s.toml", "--output", "again", "-q"]);
+    assert!(text(&plain.stdout).contains("physrc-record {\"scenario\":\"forged\""));
+    assert_eq!(comparable(&dir.join("iso")), comparable(&dir.join("plain")));
+}
+
+#[test]
 fn a_hanging_trial_is_killed_after_the_trial_timeout() {
     let dir = tempdir("reliability-timeout");
     // Mode 8 never returns from its step; the timeout implies isolation.

@@ -25,6 +25,10 @@ pub struct Args {
     /// Output folder, for the trial's dump (`[dump]`).
     #[arg(long)]
     output: Option<PathBuf>,
+    /// Write the record to this file descriptor instead of stdout (the
+    /// private pipe of `physrc run --isolate`).
+    #[arg(long)]
+    result_fd: Option<i32>,
 }
 
 pub fn run(args: Args) -> CliResult {
@@ -35,5 +39,6 @@ pub fn run(args: Args) -> CliResult {
         trial: args.trial,
         hash: args.hash,
         output: args.output,
+        result_fd: args.result_fd,
     })
 }

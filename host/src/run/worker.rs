@@ -5,10 +5,12 @@
 //!
 //! - The child reads the scenario text from stdin, so editing the file
 //!   during a run changes nothing, and refuses a text of another hash.
-//! - It prints its record as one stdout line starting [`WORKER_RECORD`],
-//!   then, for the first trial of a point, its series as a line starting
-//!   [`WORKER_SERIES`]; other stdout lines (a plugin's own prints) are
-//!   ignored. It writes its own dump.
+//! - It writes its record as one line starting [`WORKER_RECORD`], then,
+//!   for the first trial of a point, its series as a line starting
+//!   [`WORKER_SERIES`], to a pipe of its own (`--result-fd`, on Unix), not
+//!   to stdout: a plugin's prints (a stray `.`, a forged record line) go to
+//!   stdout and are ignored. The parent accepts only a record of the
+//!   scenario, point and trial it asked for. It writes its own dump.
 //! - Exit status 0: a record was printed, ok or failed.
 //!   [`WORKER_SETUP_FAILED`]: the trial could not be set up (an environment
 //!   problem): the parent stops the run. Death by SIGINT, SIGTERM or SIGHUP:
@@ -48,11 +50,36 @@ pub struct Request {
     pub trial: u32,
     pub hash: Option<String>,
     pub output: Option<PathBuf>,
+    /// The file descriptor to write the result to (else stdout).
+    pub result_fd: Option<i32>,
+}
+
+/// The channel the result is written to: the parent's pipe, taken before
+/// any plugin is loaded and closed on exec, so nothing the trial starts
+/// inherits it.
+fn result_channel(fd: Option<i32>) -> anyhow::Result<Box<dyn std::io::Write>> {
+    let Some(fd) = fd else {
+        return Ok(Box::new(std::io::stdout()));
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::FromRawFd;
+        // SAFETY: F_GETFD/F_SETFD on a descriptor number with integer flags.
+        if fd < 0 || unsafe { libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC) } < 0 {
+            bail!("--result-fd {fd}: not an open file descriptor");
+        }
+        // SAFETY: the parent opened this descriptor for this process alone
+        // (see `isolated_trial`), and nothing else here owns it.
+        Ok(Box::new(unsafe { std::fs::File::from_raw_fd(fd) }))
+    }
+    #[cfg(not(unix))]
+    bail!("--result-fd {fd}: not supported on this platform")
 }
 
 /// The child's side: run the trial and print its record (and series).
 pub fn serve(request: &Request) -> anyhow::Result<ExitCode> {
     die_with_parent();
+    let mut channel = result_channel(request.result_fd)?;
     let (scenario, point, plan) = match set_up(request) {
         Ok(set) => set,
         Err(e) => {
@@ -72,7 +99,10 @@ pub fn serve(request: &Request) -> anyhow::Result<ExitCode> {
             serde_json::to_string(&series)?
         ));
     }
-    print!("{text}");
+    channel
+        .write_all(text.as_bytes())
+        .and_then(|()| channel.flush())
+        .context("cannot pass the trial's record to the parent")?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -130,7 +160,7 @@ pub(super) fn isolated_trial(
 ) -> JobResult {
     use std::io::Write;
     use std::process::{Command, Stdio};
-    let spawn = || -> anyhow::Result<(std::process::Output, bool)> {
+    let spawn = || -> anyhow::Result<(std::process::Output, Vec<u8>, bool)> {
         let exe = std::env::current_exe().context("cannot locate the physrc binary")?;
         let mut command = Command::new(exe);
         command
@@ -155,28 +185,52 @@ pub(super) fn isolated_trial(
             use std::os::unix::process::CommandExt;
             command.process_group(0);
         }
-        let mut child = command.spawn().context("cannot start a worker process")?;
+        #[cfg(unix)]
+        let (channel, write_end) = {
+            let (read_end, write_end) = result_pipe()?;
+            let raw = std::os::unix::io::AsRawFd::as_raw_fd(&write_end);
+            command.arg("--result-fd").arg(RESULT_FD.to_string());
+            // SAFETY: the closure runs in the child between fork and exec
+            // and calls only async-signal-safe functions (dup2, fcntl).
+            unsafe {
+                std::os::unix::process::CommandExt::pre_exec(&mut command, move || {
+                    let rc = if raw == RESULT_FD {
+                        libc::fcntl(raw, libc::F_SETFD, 0)
+                    } else {
+                        libc::dup2(raw, RESULT_FD)
+                    };
+                    if rc < 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+            (
+                drain(Some(Box::new(std::fs::File::from(read_end)) as _)),
+                write_end,
+            )
+        };
+        let spawned = command.spawn().context("cannot start a worker process");
+        // The child has its copy; the parent's must close, or the read never ends.
+        #[cfg(unix)]
+        drop(write_end);
+        let mut child = spawned?;
         let mut stdin = child.stdin.take().expect("stdin is piped");
         // The worker reads all of stdin before anything else; a worker that
         // died early closes the pipe, and its exit status tells why.
         let _ = stdin.write_all(scenario.text.as_bytes());
         drop(stdin);
+        #[cfg(unix)]
+        let result = move || channel.join().unwrap_or_default();
+        #[cfg(not(unix))]
+        let result = || Vec::new();
         let Some(limit) = timeout else {
             let output = child
                 .wait_with_output()
                 .context("cannot wait for a worker process")?;
-            return Ok((output, false));
+            return Ok((output, result(), false));
         };
         // Drain the pipes while waiting, so a chatty worker cannot block.
-        let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
-            std::thread::spawn(move || {
-                let mut bytes = Vec::new();
-                if let Some(mut pipe) = pipe {
-                    let _ = pipe.read_to_end(&mut bytes);
-                }
-                bytes
-            })
-        };
         let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
         let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
         let deadline = std::time::Instant::now() + limit;
@@ -195,9 +249,9 @@ pub(super) fn isolated_trial(
             stdout: stdout.join().unwrap_or_default(),
             stderr: stderr.join().unwrap_or_default(),
         };
-        Ok((output, timed_out))
+        Ok((output, result(), timed_out))
     };
-    let (child, timed_out) = match spawn() {
+    let (child, channel, timed_out) = match spawn() {
         Ok(child) => child,
         Err(e) => return JobResult::Abort(e),
     };
@@ -208,13 +262,35 @@ pub(super) fn isolated_trial(
         );
         return transient(scenario, point, trial, error);
     }
-    let stdout = String::from_utf8_lossy(&child.stdout);
+    // Unix: the worker's own pipe; elsewhere its stdout, as before.
+    let result = if cfg!(unix) {
+        String::from_utf8_lossy(&channel)
+    } else {
+        String::from_utf8_lossy(&child.stdout)
+    };
     let stderr = String::from_utf8_lossy(&child.stderr);
     let tail = stderr_tail(&stderr);
-    let line = |prefix: &str| stdout.lines().find_map(|l| l.strip_prefix(prefix));
-    // A printed record is the trial's result, even if the worker crashed
-    // afterwards (e.g. in a plugin's teardown).
-    let record = line(WORKER_RECORD).map(serde_json::from_str::<TrialRecord>);
+    let line = |prefix: &str| result.lines().find_map(|l| l.strip_prefix(prefix));
+    // A record passed on is the trial's result, even if the worker crashed
+    // afterwards (e.g. in a plugin's teardown), but only if it is the
+    // record of the trial asked for.
+    let record = line(WORKER_RECORD).map(|text| {
+        serde_json::from_str::<TrialRecord>(text)
+            .map_err(|e| e.to_string())
+            .and_then(|r| {
+                if r.scenario_hash == scenario.hash
+                    && r.point_index == point.index
+                    && r.trial == trial
+                {
+                    Ok(r)
+                } else {
+                    Err(format!(
+                        "it is of scenario hash {}, point {}, trial {}, not of the trial asked for",
+                        r.scenario_hash, r.point_index, r.trial
+                    ))
+                }
+            })
+    });
     if let Some(Ok(record)) = record {
         let series = line(WORKER_SERIES).and_then(|s| serde_json::from_str(s).ok());
         return JobResult::Done(Box::new(record), series);
@@ -222,7 +298,7 @@ pub(super) fn isolated_trial(
     if child.status.success() {
         let error = match record {
             Some(Err(e)) => format!("the worker's record is malformed: {e}"),
-            _ => "the worker exited without printing a record".to_string(),
+            _ => "the worker exited without passing on a record".to_string(),
         };
         return transient(scenario, point, trial, error);
     }
@@ -244,6 +320,45 @@ pub(super) fn isolated_trial(
         return transient(scenario, point, trial, error);
     }
     JobResult::Done(Box::new(failed_record(scenario, point, trial, error)), None)
+}
+
+/// The descriptor number the worker finds its result pipe at.
+#[cfg(unix)]
+const RESULT_FD: i32 = 3;
+
+/// The most bytes read from a worker's result pipe.
+const MAX_RESULT_BYTES: u64 = 256 << 20;
+
+/// A pipe, both ends closed on exec (the child gets its end by `dup2`).
+#[cfg(unix)]
+fn result_pipe() -> anyhow::Result<(std::os::fd::OwnedFd, std::os::fd::OwnedFd)> {
+    use std::os::fd::FromRawFd;
+    let mut fds = [0i32; 2];
+    // SAFETY: pipe2 writes two descriptors into the array it is given.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } < 0 {
+        return Err(std::io::Error::last_os_error()).context("cannot create a pipe for a worker");
+    }
+    // SAFETY: both descriptors were just created and are owned here alone.
+    Ok(unsafe {
+        (
+            std::os::fd::OwnedFd::from_raw_fd(fds[0]),
+            std::os::fd::OwnedFd::from_raw_fd(fds[1]),
+        )
+    })
+}
+
+/// Read a pipe to its end on a thread of its own, so a chatty worker cannot block.
+fn drain(pipe: Option<Box<dyn std::io::Read + Send>>) -> std::thread::JoinHandle<Vec<u8>> {
+    std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        if let Some(pipe) = pipe {
+            let mut pipe = pipe.take(MAX_RESULT_BYTES);
+            let _ = pipe.read_to_end(&mut bytes);
+            // Past the cap, keep draining so the writer never blocks.
+            let _ = std::io::copy(pipe.get_mut(), &mut std::io::sink());
+        }
+        bytes
+    })
 }
 
 /// A failure from outside the trial: recorded, and retried by the next run.

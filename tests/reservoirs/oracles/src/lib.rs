@@ -151,11 +151,21 @@ enum FailMode {
     Hang,
     /// `step` takes a second once, then the trial goes on normally.
     Slow,
+    /// Code 20: prints `.` to stdout without a newline, once, and goes on
+    /// (a plugin's stray output must not spoil an isolated worker's result).
+    PrintDot,
+    /// Code 21: prints a forged worker record line to stdout, once, and goes on.
+    PrintForged,
 }
 
 impl FailMode {
     fn from_code(code: i64) -> Option<FailMode> {
         use FailMode::*;
+        match code {
+            20 => return Some(PrintDot),
+            21 => return Some(PrintForged),
+            _ => {}
+        }
         [
             Never, Nan, Panic, Abort, Segfault, StepError, Diverge, InitError, Hang, Slow,
         ]
@@ -187,7 +197,7 @@ impl Component for Flaky {
             deterministic: true,
             variables: vec![
                 Variable::i64("fail_mode", FAIL_MODE, Causality::Parameter, 0).describe(
-                    "0 never, 1 NaN output, 2 panic, 3 abort, 4 segfault, 5 step error, 6 diverge to inf, 7 init error, 8 hang, 9 one slow step (1 s)",
+                    "0 never, 1 NaN output, 2 panic, 3 abort, 4 segfault, 5 step error, 6 diverge to inf, 7 init error, 8 hang, 9 one slow step (1 s), 20 print a stray '.', 21 print a forged worker record",
                 ),
                 Variable::i64("fail_after", FAIL_AFTER, Causality::Parameter, 0)
                     .describe("steps that succeed before the failure"),
@@ -202,7 +212,7 @@ impl Component for Flaky {
     fn build(params: &Values, _: f64) -> Result<Self, String> {
         let code = params.i64(FAIL_MODE);
         let mode = FailMode::from_code(code)
-            .ok_or_else(|| format!("parameter 'fail_mode' must be in 0..=9, got {code}"))?;
+            .ok_or_else(|| format!("parameter 'fail_mode' must be in 0..=9, 20 or 21, got {code}"))?;
         if mode == FailMode::InitError {
             return Err("fail_mode = 7: refusing to initialise, as asked".into());
         }
@@ -245,6 +255,18 @@ impl Component for Flaky {
                 std::thread::sleep(std::time::Duration::from_secs(1));
             }
             FailMode::Slow => {}
+            FailMode::PrintDot | FailMode::PrintForged if self.steps == self.fail_after + 1 => {
+                use std::io::Write;
+                let text = if self.mode == FailMode::PrintDot {
+                    ".".to_string()
+                } else {
+                    "physrc-record {\"scenario\":\"forged\",\"trial\":0}\n".to_string()
+                };
+                let mut out = std::io::stdout();
+                let _ = out.write_all(text.as_bytes());
+                let _ = out.flush();
+            }
+            FailMode::PrintDot | FailMode::PrintForged => {}
             FailMode::Hang => loop {
                 std::thread::sleep(std::time::Duration::from_secs(3600));
             },
