@@ -923,13 +923,16 @@ fn only_a_scenario_naming_a_findings_profile_gets_a_findings_section() {
 /// (RLIMIT_FSIZE, SIGXFSZ ignored): a write past the limit is cut short and
 /// then fails, as on a full disk.
 fn run_limited(dir: &Path, blocks: u64, args: &[&str]) -> Output {
+    run_ulimit(dir, &format!("-f {blocks}"), args)
+}
+
+/// `physrc ARGS` in `dir` under `ulimit LIMIT` (SIGXFSZ ignored).
+fn run_ulimit(dir: &Path, limit: &str, args: &[&str]) -> Output {
     let (physrc, oracles) = build();
     Command::new("sh")
         .current_dir(dir)
         .arg("-c")
-        .arg(format!(
-            "trap '' XFSZ; ulimit -f {blocks}; exec \"$0\" \"$@\""
-        ))
+        .arg(format!("trap '' XFSZ; ulimit {limit}; exec \"$0\" \"$@\""))
         .arg(physrc)
         .args(args)
         .env("PHYSRC_PLUGIN_PATH", oracles)
@@ -1104,6 +1107,48 @@ fn links_in_an_output_folder_are_not_followed() {
         text(&out.stderr)
     );
     assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+}
+
+#[test]
+fn a_large_grid_plans_in_little_memory() {
+    let dir = tempdir("reliability-plan-memory");
+    // 3000 points (30 lambdas × 100 taus), one trial of one point run.
+    let list = |n: usize, f: &dyn Fn(usize) -> f64| {
+        (0..n)
+            .map(|i| format!("{:?}", f(i)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let grid = format!(
+        "trials = 1\ngrid = {{ \"readout.lambda\" = [{}], \"timing.tau\" = [{}] }}",
+        list(30, &|i| 1e-6 * (i + 1) as f64),
+        list(100, &|i| 1.0 + 0.001 * i as f64)
+    );
+    std::fs::write(dir.join("grid.toml"), BASE.replace("trials = 2", &grid)).unwrap();
+    // Planning once kept ~0.3 MB per point (every library's descriptors
+    // read again per point, every plan kept): ~0.9 GB here.
+    let out = run_ulimit(
+        &dir,
+        "-v 400000",
+        &[
+            "run",
+            "grid.toml",
+            "--output",
+            "out",
+            "-q",
+            "-j",
+            "1",
+            "--shard",
+            "1/3000",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{:?}: {}",
+        out.status,
+        text(&out.stderr)
+    );
+    assert_eq!(records(&dir.join("out")).len(), 1);
 }
 
 #[test]

@@ -102,10 +102,13 @@ pub(crate) enum JobResult {
 pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSummary> {
     let points = scenario.points()?;
     let search = SearchPath::standard(Some(&scenario.dir()));
-    let plans: Vec<Plan> = points
-        .iter()
-        .map(|p| plan(scenario, p, &search))
-        .collect::<Result<_, _>>()?;
+    // Every point is planned before any trial runs, so a bad point stops
+    // the run at once; but plans are not kept (tens of kB each, too much for
+    // a grid at the point limit): a trial plans its point again, which is
+    // cheap since each library is opened once per process.
+    for p in &points {
+        plan(scenario, p, &search)?;
+    }
 
     let out_path = options
         .output
@@ -134,7 +137,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .collect();
     let skipped = in_shard - todo.len();
     let size = |p: usize| {
-        let spec = &plans[p].spec;
+        let spec = &points[p].spec;
         let intervals = spec.phases.total() as f64;
         progress::Size {
             intervals,
@@ -175,7 +178,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             let result = if options.isolate || options.trial_timeout.is_some() {
                 isolated_trial(scenario, point, job.trial, &out_path, options.trial_timeout)
             } else {
-                in_process_trial(scenario, point, &plans[job.point], job.trial, &out_path)
+                match plan(scenario, point, &search) {
+                    Ok(plan) => in_process_trial(scenario, point, &plan, job.trial, &out_path),
+                    Err(e) => JobResult::Abort(e.into()),
+                }
             };
             let mut guard = shared.lock().unwrap_or_else(|e| e.into_inner());
             let (out, records, error) = &mut *guard;
