@@ -105,9 +105,9 @@ fn set_blocking(file: &File) -> std::io::Result<()> {
 /// A byte count for messages: `1 GiB`, `64 MiB`, else bytes.
 pub fn bytes_text(n: u64) -> String {
     const MIB: u64 = 1 << 20;
-    if n >= 1 << 30 && n % (1 << 30) == 0 {
+    if n >= 1 << 30 && n & ((1 << 30) - 1) == 0 {
         format!("{} GiB", n >> 30)
-    } else if n >= MIB && n % MIB == 0 {
+    } else if n >= MIB && n & (MIB - 1) == 0 {
         format!("{} MiB", n / MIB)
     } else {
         format!("{n} bytes")
