@@ -678,6 +678,17 @@ fn hostile_fmus_and_inputs_are_refused_at_once_with_one_located_line() {
             );
         }
     }
+    // A plugin library that is a FIFO: dlopen would wait for a writer.
+    let plugin = dir.join("fifo.so");
+    mkfifo(&plugin);
+    let plugin = plugin.display().to_string();
+    let r = run_within(&["inspect", &plugin], std::time::Duration::from_secs(20));
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&plugin) && r.stderr.contains("a FIFO"),
+        "{}",
+        r.stderr
+    );
     // The same for a scenario file that is a device or a FIFO.
     let fifo = dir.join("fifo.toml");
     mkfifo(&fifo);

@@ -14,6 +14,17 @@ pub struct NumberTable {
     pub rows: Vec<(u64, Vec<f64>)>,
 }
 
+/// A cell as an error shows it: a huge one (a corrupt file) is cut, so
+/// the message stays one readable line.
+fn shown(cell: &str) -> String {
+    const MAX: usize = 60;
+    if cell.chars().count() <= MAX {
+        return cell.to_string();
+    }
+    let cut: String = cell.chars().take(MAX).collect();
+    format!("{cut}… ({} bytes)", cell.len())
+}
+
 impl NumberTable {
     /// Parse `bytes`, the contents of `path` (named in errors). Every row has
     /// as many cells as the header, and every cell is a number.
@@ -72,6 +83,18 @@ impl NumberTable {
             bail!("{}: the table is empty", path.display());
         };
         let header: Vec<String> = header.iter().map(str::to_string).collect();
+        // Two columns of one name would set (or plot) one variable twice.
+        for (col, name) in header.iter().enumerate() {
+            if let Some(first) = header[..col].iter().position(|h| h == name) {
+                bail!(
+                    "{} column {}: '{}' repeats column {}",
+                    at(header_line),
+                    col + 1,
+                    shown(name),
+                    first + 1
+                );
+            }
+        }
         let mut rows = Vec::new();
         while let Some((line, record)) = next()? {
             if record.len() != header.len() {
@@ -85,7 +108,12 @@ impl NumberTable {
             let mut values = Vec::with_capacity(record.len());
             for (col, cell) in record.iter().enumerate() {
                 values.push(cell.parse::<f64>().map_err(|_| {
-                    anyhow!("{} column {}: '{cell}' is not a number", at(line), col + 1)
+                    anyhow!(
+                        "{} column {}: '{}' is not a number",
+                        at(line),
+                        col + 1,
+                        shown(cell)
+                    )
                 })?);
             }
             rows.push((line, values));
@@ -131,5 +159,21 @@ mod tests {
             word.err().unwrap().to_string(),
             "u.csv:2 column 2: 'one' is not a number"
         );
+    }
+
+    #[test]
+    fn a_repeated_column_is_refused_and_a_huge_cell_is_cut_in_the_error() {
+        let twice = NumberTable::parse(Path::new("u.csv"), b"time,u,u\n0,1,2\n");
+        assert_eq!(
+            twice.err().unwrap().to_string(),
+            "u.csv:1 column 3: 'u' repeats column 2"
+        );
+        let huge = format!("time,u\n0,{}\n", "x".repeat(1 << 20));
+        let e = NumberTable::parse(Path::new("u.csv"), huge.as_bytes())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.len() < 200, "{} bytes", e.len());
+        assert!(e.contains("(1048576 bytes)' is not a number"), "{e}");
     }
 }

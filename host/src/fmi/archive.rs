@@ -170,7 +170,10 @@ struct Entry {
 
 /// The archive's entries, refused if one is a link or leaves the folder,
 /// or if together they unpack to more than [`MAX_UNPACKED_BYTES`].
-fn entries(zip: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>) -> Result<Vec<Entry>, String> {
+fn entries(
+    zip: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>,
+    limit: u64,
+) -> Result<Vec<Entry>, String> {
     if zip.len() > MAX_ENTRIES {
         return Err(format!(
             "the archive holds {} files, more than the limit of {MAX_ENTRIES}",
@@ -194,11 +197,11 @@ fn entries(zip: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>) -> Result<Vec<Entr
         }
         total = total
             .checked_add(file.size())
-            .filter(|t| *t <= MAX_UNPACKED_BYTES)
+            .filter(|t| *t <= limit)
             .ok_or_else(|| {
                 format!(
                     "the archive unpacks to more than the limit of {} (at entry '{name}')",
-                    files::bytes_text(MAX_UNPACKED_BYTES)
+                    files::bytes_text(limit)
                 )
             })?;
         out.push(Entry {
@@ -220,7 +223,7 @@ pub fn unpack(path: &Path) -> Result<Unpacked, String> {
         .map_err(|e| format!("cannot read the file: {e}"))?;
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&bytes[..]))
         .map_err(|e| format!("not a zip archive ({e})"))?;
-    let entries = entries(&mut zip)?;
+    let entries = entries(&mut zip, MAX_UNPACKED_BYTES)?;
     let model_description = {
         let file = zip
             .by_name("modelDescription.xml")
@@ -607,6 +610,21 @@ mod tests {
         zip.finish().unwrap();
         let e = with_cache(&cache, || unpack(&archive)).err().unwrap();
         assert!(e.contains("is a symbolic link"), "{e}");
+        // The unpacked total is checked on the sizes the archive records,
+        // before anything is written (here at a limit a test can reach).
+        let bomb = vec![0u8; 3 << 20];
+        fmu(
+            &archive,
+            &[("modelDescription.xml", XML), ("a", &bomb), ("b", &bomb)],
+        );
+        let bytes = std::fs::read(&archive).unwrap();
+        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&bytes[..])).unwrap();
+        let e = entries(&mut zip, 5 << 20).err().unwrap();
+        assert!(
+            e.contains("more than the limit of 5 MiB (at entry 'b')"),
+            "{e}"
+        );
+        assert!(entries(&mut zip, 7 << 20).is_ok());
         let big = vec![b' '; (MAX_XML_BYTES + 1) as usize];
         fmu(&archive, &[("modelDescription.xml", &big)]);
         let e = with_cache(&cache, || unpack(&archive)).err().unwrap();
