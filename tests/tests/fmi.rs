@@ -761,6 +761,21 @@ fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
         );
         assert!(!r.stderr.contains("ZipWriter"), "{}", r.stderr);
     }
+    // A disk that fills up mid-write (RLIMIT_FSIZE, SIGXFSZ ignored): an
+    // error naming the file, and nothing half-written left.
+    let program = physrc_tests::physrc().get_program().to_owned();
+    let full = dir.join("full.fmu").display().to_string();
+    let r = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 64; exec \"$0\" \"$@\"")
+        .arg(&program)
+        .args(["fmu", "export", "cc-arm", "-o", &full])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&full), "{stderr}");
+    assert!(!stderr.contains("ZipWriter"), "{stderr}");
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()

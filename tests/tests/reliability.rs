@@ -786,6 +786,14 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once_naming_the_first() {
         assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
         assert!(text(&out.stderr).contains("is in use by pid"));
     }
+    // Nor is a folder still being written merged.
+    let out = run_in(&dir, &["merge", "out", "--output", "merged"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains(&format!("out is in use by pid {} (run,", first.id())),
+        "{}",
+        text(&out.stderr)
+    );
     first.kill().unwrap();
     first.wait().unwrap();
     // The killed run's lock is stale: the next run takes it over and

@@ -49,6 +49,15 @@ pub fn run(args: Args) -> CliResult {
         if shards.iter().any(|s| same(&s.dir, d)) {
             continue;
         }
+        // A shard still being run would be merged half-written.
+        if !same(d, &args.output) {
+            if let Some(who) = crate::run::lock::holder(d)? {
+                bail!(
+                    "{} is in use by {who}; wait for it to finish before merging it",
+                    d.display()
+                );
+            }
+        }
         shards.push(merge::load(d)?);
     }
     let out = &args.output;

@@ -72,6 +72,52 @@ impl FolderLock {
     }
 }
 
+/// Who holds the lock of `dir`, if anyone: for readers that must not read a
+/// folder being written (`merge` of a shard still running) but do not write
+/// it themselves. Creates nothing; a folder without a lock file is free.
+#[cfg(unix)]
+pub fn holder(dir: &Path) -> anyhow::Result<Option<String>> {
+    use std::os::unix::io::AsRawFd;
+    let path = dir.join(LOCK);
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
+    }
+    let mut file = match options.open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(e).with_context(|| format!("cannot open the lock file {}", path.display()))
+        }
+    };
+    if !file.metadata()?.is_file() {
+        bail!("the lock file {} is not a regular file", path.display());
+    }
+    // SAFETY: flock takes a file descriptor we own and an integer flag.
+    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_SH | libc::LOCK_NB) };
+    if rc == 0 {
+        return Ok(None);
+    }
+    if std::io::Error::last_os_error().raw_os_error() != Some(libc::EWOULDBLOCK) {
+        return Ok(None);
+    }
+    let mut text = String::new();
+    let _ = (&mut file).take(4096).read_to_string(&mut text);
+    let text = text.trim();
+    Ok(Some(if text.is_empty() {
+        "another physrc process".to_string()
+    } else {
+        text.to_string()
+    }))
+}
+
+#[cfg(not(unix))]
+pub fn holder(_dir: &Path) -> anyhow::Result<Option<String>> {
+    Ok(None)
+}
+
 impl Drop for FolderLock {
     fn drop(&mut self) {
         // Emptied while still locked: a finished holder is not "stale".
