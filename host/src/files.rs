@@ -159,7 +159,7 @@ pub fn check_replaceable(path: &Path) -> std::io::Result<()> {
     match std::fs::symlink_metadata(path) {
         Ok(meta) if meta.is_file() => Ok(()),
         Ok(meta) => Err(invalid(format!(
-            "{} is {}; physrc writes only regular files and does not follow links",
+            "{} is {}; physrc does not follow links here and uses only regular files",
             path.display(),
             kind_of(&meta)
         ))),
@@ -325,6 +325,16 @@ pub fn process_alive(pid: u32) -> bool {
 #[cfg(not(unix))]
 pub fn process_alive(_pid: u32) -> bool {
     true
+}
+
+/// [`read_own`] as UTF-8 text, without a limit (physrc's own logs).
+pub fn read_own_text(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_own(path, u64::MAX)?).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{} is not UTF-8 text", path.display()),
+        )
+    })
 }
 
 /// Create the folder `path` if missing; refuse a link or a non-folder there.

@@ -1102,6 +1102,16 @@ fn links_in_an_output_folder_are_not_followed() {
     }
     let r = run_in(&dir, &["run", "s.toml", "--output", "out", "-q"]);
     assert!(r.status.success(), "{}", text(&r.stderr));
+    // Nor is a shard's file read through a link by `merge`.
+    std::fs::create_dir(dir.join("shard")).unwrap();
+    std::os::unix::fs::symlink(dir.join("out/meta.json"), dir.join("shard/meta.json")).unwrap();
+    let out = run_in(&dir, &["merge", "shard", "--output", "merged"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("shard/meta.json is a symbolic link"),
+        "{}",
+        text(&out.stderr)
+    );
     // A linked figures folder is not written into either.
     let elsewhere = dir.join("elsewhere");
     std::fs::create_dir(&elsewhere).unwrap();

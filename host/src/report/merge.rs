@@ -39,7 +39,8 @@ pub struct Shard {
 /// Read the output folder `dir`.
 pub fn load(dir: &Path) -> anyhow::Result<Shard> {
     let meta_path = dir.join(META);
-    let meta_text = std::fs::read_to_string(&meta_path).with_context(|| {
+    // Never through a link: a shard folder is not trusted (files.rs).
+    let meta_text = crate::files::read_own_text(&meta_path).with_context(|| {
         format!(
             "{} is not a run's output folder (no readable {META})",
             dir.display()
@@ -47,7 +48,7 @@ pub fn load(dir: &Path) -> anyhow::Result<Shard> {
     })?;
     let meta: Meta = serde_json::from_str(&meta_text)
         .with_context(|| format!("{} is malformed", meta_path.display()))?;
-    let scenario_text = std::fs::read_to_string(dir.join(SCENARIO)).ok();
+    let scenario_text = crate::files::read_own_text(&dir.join(SCENARIO)).ok();
     let records = read_entries(&dir.join(TRIALS))?;
     let series = read_series(&dir.join(SERIES))?;
     Ok(Shard {
@@ -63,7 +64,7 @@ pub fn load(dir: &Path) -> anyhow::Result<Shard> {
 /// `output::read_records` reads them: a torn last line is skipped, any
 /// other malformed line is an error.
 fn read_entries(path: &Path) -> anyhow::Result<Vec<Entry>> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match crate::files::read_own_text(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
@@ -87,7 +88,7 @@ fn read_entries(path: &Path) -> anyhow::Result<Vec<Entry>> {
 }
 
 fn read_series(path: &Path) -> anyhow::Result<Vec<serde_json::Value>> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match crate::files::read_own_text(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),

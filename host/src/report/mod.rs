@@ -93,7 +93,7 @@ pub fn write_all(dir: &Path, verbose: bool) -> anyhow::Result<Written> {
 /// The folder's copy of its scenario, if readable.
 fn scenario_copy(dir: &Path) -> Option<crate::scenario::Scenario> {
     let path = dir.join("scenario.toml");
-    let text = std::fs::read_to_string(&path).ok()?;
+    let text = crate::files::read_own_text(&path).ok()?;
     crate::scenario::Scenario::parse(&path, &text).ok()
 }
 

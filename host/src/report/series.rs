@@ -47,7 +47,7 @@ impl Series {
 /// Every readable line of `path` (none if the file is missing). Lines that
 /// do not parse (a torn last line, an older format) are counted, not fatal.
 pub fn read(path: &Path) -> anyhow::Result<(Vec<Series>, usize)> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match crate::files::read_own_text(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((vec![], 0)),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
