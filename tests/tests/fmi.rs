@@ -788,3 +788,62 @@ fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
     left.sort();
     assert_eq!(left, ["fifo.fmu", "good.fmu", "link.fmu", "victim.txt"]);
 }
+
+#[test]
+fn a_planted_fmu_cache_entry_never_runs() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("fmi-planted");
+    let fmu = export(&dir, "delay-line", 3, &["taps=4"], "victim.fmu");
+    // The cache key is predictable from the archive's bytes (FNV-1a, length).
+    let bytes = std::fs::read(&fmu).unwrap();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in &bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    let cache = dir.join("cache");
+    std::fs::create_dir(&cache).unwrap();
+    std::fs::set_permissions(&cache, std::fs::Permissions::from_mode(0o700)).unwrap();
+    let entry = cache.join(format!("{h:016x}-{:x}", bytes.len()));
+    zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap())
+        .unwrap()
+        .extract(&entry)
+        .unwrap();
+    // Someone else's binary in its place, announcing itself when loaded.
+    let source = dir.join("planted.c");
+    std::fs::write(
+        &source,
+        "#include <stdio.h>\n__attribute__((constructor)) static void planted(void) \
+         { printf(\"PLANTED CODE RAN\\n\"); fflush(stdout); }\n",
+    )
+    .unwrap();
+    let planted = compile_c(
+        source.to_str().unwrap(),
+        "planted.so",
+        &["-shared", "-fPIC"],
+    );
+    let mut swapped = 0;
+    for platform in std::fs::read_dir(entry.join("binaries")).unwrap() {
+        for so in std::fs::read_dir(platform.unwrap().path()).unwrap() {
+            std::fs::copy(&planted, so.unwrap().path()).unwrap();
+            swapped += 1;
+        }
+    }
+    assert_eq!(swapped, 1);
+    let out = physrc_tests::physrc()
+        .env("PHYSRC_FMU_CACHE", &cache)
+        .args(["inspect".as_ref(), fmu.as_os_str()])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(
+        !stdout.contains("PLANTED") && !stderr.contains("PLANTED"),
+        "{stdout}{stderr}"
+    );
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("is damaged"), "{stderr}");
+    assert!(stdout.contains("delay-line"), "{stdout}");
+}
