@@ -139,7 +139,10 @@ impl Binary {
             use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
             // SAFETY: loading runs the FMU's initializers; an FMU is trusted code.
             unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
-                .map_err(|e| format!("cannot load the binary: {e}"))?
+                .map_err(|e| {
+                    let e = crate::plugin::explain_load_error(path, e.to_string());
+                    format!("cannot load the binary: {e}")
+                })?
                 .into()
         };
         #[cfg(not(unix))]

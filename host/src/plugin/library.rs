@@ -71,6 +71,56 @@ fn identity(path: &Path) -> Option<(PathBuf, Vec<u64>)> {
     Some((path.to_path_buf(), id))
 }
 
+/// The ELF machine code of this build's target, where known.
+fn host_machine() -> Option<u16> {
+    match std::env::consts::ARCH {
+        "x86_64" => Some(62),
+        "x86" => Some(3),
+        "aarch64" => Some(183),
+        "arm" => Some(40),
+        "riscv64" => Some(243),
+        "powerpc64" => Some(21),
+        "s390x" => Some(22),
+        _ => None,
+    }
+}
+
+/// A loader's error, made clear when the file is an ELF library of another
+/// architecture or word size (the loader may only say "No such file or
+/// directory" or "wrong ELF class").
+pub(crate) fn explain_load_error(path: &Path, error: String) -> String {
+    let mut head = [0u8; 20];
+    let read =
+        std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
+    if read.is_err() || head[..4] != *b"\x7fELF" {
+        return error;
+    }
+    let bits = match head[4] {
+        1 => 32,
+        2 => 64,
+        _ => return error,
+    };
+    let machine = if head[5] == 2 {
+        u16::from_be_bytes([head[18], head[19]])
+    } else {
+        u16::from_le_bytes([head[18], head[19]])
+    };
+    let host_bits = if cfg!(target_pointer_width = "64") {
+        64
+    } else {
+        32
+    };
+    match host_machine() {
+        Some(host) if host != machine || bits != host_bits => format!(
+            "{} is a {bits}-bit library for another architecture (ELF machine {machine}; this \
+             physrc is {}, ELF machine {host}): {error}",
+            path.display(),
+            std::env::consts::ARCH
+        ),
+        _ => error,
+    }
+}
+
 impl Library {
     /// Load the library at `path` and read its components, or return the
     /// one this process already loaded from the same file.
@@ -120,7 +170,7 @@ impl Library {
             // SAFETY: loading runs the library's initializers; plugins are
             // trusted code by definition.
             unsafe { UnixLibrary::open(Some(load_path), RTLD_NOW | RTLD_LOCAL) }
-                .map_err(|e| fail(e.to_string()))?
+                .map_err(|e| fail(explain_load_error(load_path, e.to_string())))?
                 .into()
         };
         #[cfg(not(unix))]
@@ -317,5 +367,34 @@ impl std::fmt::Debug for Component {
             self.id(),
             self.library.path.display()
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_library_for_another_architecture_is_named_as_such() {
+        let dir = std::env::temp_dir().join(format!("physrc-elf-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("libother.so");
+        let mut elf = vec![0u8; 64];
+        elf[..4].copy_from_slice(b"\x7fELF");
+        elf[4] = 2;
+        elf[5] = 1;
+        let other: u16 = if std::env::consts::ARCH == "aarch64" {
+            62
+        } else {
+            183
+        };
+        elf[18..20].copy_from_slice(&other.to_le_bytes());
+        std::fs::write(&file, &elf).unwrap();
+        let e = match super::Library::open(&file) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("a foreign ELF file loaded"),
+        };
+        assert!(e.contains("for another architecture"), "{e}");
+        assert!(e.contains(&format!("ELF machine {other}")), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

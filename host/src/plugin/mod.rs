@@ -8,6 +8,7 @@ pub mod probe;
 
 pub use descriptor::{parse_address, ComponentDesc, Dimension, LengthFrom, Start, VarDesc};
 pub use instance::{CallError, CallResult, Instance};
+pub(crate) use library::explain_load_error;
 pub use library::{Component, Library};
 
 use std::path::{Path, PathBuf};
