@@ -761,6 +761,9 @@ fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
         );
         assert!(!r.stderr.contains("ZipWriter"), "{}", r.stderr);
     }
+    // The temporary file of an export killed by a signal is removed by the next.
+    std::fs::write(dir.join(".again.fmu.partial-999999999-0"), "half").unwrap();
+    export(&dir, "delay-line", 2, &[], "again.fmu");
     // A disk that fills up mid-write (RLIMIT_FSIZE, SIGXFSZ ignored): an
     // error naming the file, and nothing half-written left.
     let program = physrc_tests::physrc().get_program().to_owned();
@@ -786,7 +789,16 @@ fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     left.sort();
-    assert_eq!(left, ["fifo.fmu", "good.fmu", "link.fmu", "victim.txt"]);
+    assert_eq!(
+        left,
+        [
+            "again.fmu",
+            "fifo.fmu",
+            "good.fmu",
+            "link.fmu",
+            "victim.txt"
+        ]
+    );
 }
 
 #[test]

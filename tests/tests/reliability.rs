@@ -1128,6 +1128,31 @@ fn links_in_an_output_folder_are_not_followed() {
 }
 
 #[test]
+fn a_record_with_a_hand_edited_seed_is_refused() {
+    let dir = tempdir("reliability-edited-seed");
+    std::fs::write(dir.join("s.toml"), BASE).unwrap();
+    let r = run_in(&dir, &["run", "s.toml", "--output", "out", "-q"]);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    let log = dir.join("out/trials.jsonl");
+    let text_now = std::fs::read_to_string(&log).unwrap();
+    let mut lines: Vec<String> = text_now.lines().map(str::to_string).collect();
+    let mut record: Value = serde_json::from_str(&lines[1]).unwrap();
+    let seed = record["seed"].as_u64().unwrap();
+    record["seed"] = Value::from(seed ^ 1);
+    lines[1] = record.to_string();
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let out = run_in(&dir, &["run", "s.toml", "--output", "out", "-q"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("out/trials.jsonl"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("has seed {}", seed ^ 1)),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the log was edited"), "{stderr}");
+}
+
+#[test]
 fn a_large_grid_plans_in_little_memory() {
     let dir = tempdir("reliability-plan-memory");
     // 3000 points (30 lambdas × 100 taus), one trial of one point run.

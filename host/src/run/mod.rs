@@ -116,6 +116,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .unwrap_or_else(|| scenario.output_dir());
     let mut out = OutputDir::open(&out_path, scenario, options.force)?;
     let previous = output::read_log(&out_path)?;
+    check_seeds(scenario, &points, &previous, &out_path)?;
     let done = output::finished(&previous);
     let attempts = output::attempts(&previous);
 
@@ -265,6 +266,38 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         records,
         lock: out.into_lock(),
     })
+}
+
+/// Refuse a log whose record carries another seed than the scenario gives
+/// its trial: it was edited by hand (or copied from elsewhere), and would be
+/// skipped as done with results no run of this scenario produced. Records
+/// of points no longer in the grid are not checked.
+fn check_seeds(
+    scenario: &Scenario,
+    points: &[Point],
+    records: &[TrialRecord],
+    out_path: &Path,
+) -> anyhow::Result<()> {
+    let by_label: std::collections::HashMap<String, &Point> =
+        points.iter().map(|p| (p.label(), p)).collect();
+    for r in records {
+        let Some(point) = by_label.get(&r.point_label) else {
+            continue;
+        };
+        let expected = scenario.trial_seed(point, r.trial);
+        if r.seed != expected {
+            anyhow::bail!(
+                "{}: the record of trial {} at {} has seed {}, but the scenario gives that \
+                 trial seed {expected}: the log was edited; move that line out or run into \
+                 another folder",
+                out_path.join(output::TRIALS).display(),
+                r.trial,
+                r.point_label,
+                r.seed
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The order the trials run in: in rounds, each taking the next trial of
