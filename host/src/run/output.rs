@@ -158,6 +158,7 @@ fn archive(dir: &Path, hash: &str) -> anyhow::Result<PathBuf> {
     let names = [
         META,
         TRIALS,
+        QUARANTINE,
         SERIES,
         "scenario.toml",
         "summary.csv",
@@ -423,7 +424,14 @@ mod tests {
     #[test]
     fn archiving_moves_every_run_file_and_keeps_earlier_archives() {
         let dir = scratch("archive");
-        for name in [META, TRIALS, SERIES, "scenario.toml", "report.md"] {
+        for name in [
+            META,
+            TRIALS,
+            QUARANTINE,
+            SERIES,
+            "scenario.toml",
+            "report.md",
+        ] {
             std::fs::write(dir.join(name), name).unwrap();
         }
         std::fs::create_dir(dir.join("figures")).unwrap();
@@ -431,6 +439,7 @@ mod tests {
         assert_eq!(first, dir.join("previous-abc"));
         assert_eq!(std::fs::read_to_string(first.join(TRIALS)).unwrap(), TRIALS);
         assert!(first.join("figures").is_dir() && !dir.join(TRIALS).exists());
+        assert!(first.join(QUARANTINE).is_file() && !dir.join(QUARANTINE).exists());
         std::fs::write(dir.join(TRIALS), "again").unwrap();
         assert_eq!(archive(&dir, "abc").unwrap(), dir.join("previous-abc-2"));
         let _ = std::fs::remove_dir_all(&dir);
