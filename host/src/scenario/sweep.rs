@@ -62,6 +62,11 @@ impl Scenario {
                 e.reason = format!("{} (at grid point {key_label})", e.reason);
                 e
             })?;
+            // The grid is the scenario's (`base.sweep`), not the point's:
+            // a copy in every point made a grid's memory grow with its
+            // square (tens of kB per point at the point limit).
+            let mut spec = spec;
+            spec.sweep.grid.clear();
             points.push(Point {
                 index,
                 values,
