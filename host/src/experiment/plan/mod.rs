@@ -3,7 +3,9 @@
 //! (driven inputs and weights), [`nodes`] (readout outputs), [`input`] (the
 //! generator), [`tasks`] (selected targets) and [`budget`] (memory and
 //! feature limits). Every mismatch is reported at the scenario key that
-//! caused it. A plan is built once per point and shared by its trials.
+//! caused it. `physrc run` plans every point before any trial runs but
+//! keeps no plan: each trial plans its point again (cheap, libraries are
+//! opened once per process), so memory does not grow with the grid.
 
 mod assign;
 mod budget;
