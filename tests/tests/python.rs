@@ -35,5 +35,8 @@ fn the_python_packages_pytest_suite_passes() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(stdout.contains(" passed"), "{stdout}");
-    assert!(!stdout.contains("skipped"), "a pytest case was skipped: {stdout}");
+    assert!(
+        !stdout.contains("skipped"),
+        "a pytest case was skipped: {stdout}"
+    );
 }

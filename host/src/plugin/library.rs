@@ -41,9 +41,108 @@ pub struct Component {
     resolved: Option<Arc<ComponentDesc>>,
 }
 
+/// Libraries already opened by this process, by file identity. Planning
+/// resolves every component of every grid point, and each resolution by id
+/// scans the whole search path: without this, every point re-read every
+/// library's descriptors (and re-unpacked and re-verified every FMU), about
+/// 0.3 MB and several ms per point, so grids inside the documented limit
+/// could not be planned.
+type Opened = std::collections::HashMap<(PathBuf, Vec<u64>), Arc<Library>>;
+static OPENED: std::sync::Mutex<Option<Opened>> = std::sync::Mutex::new(None);
+
+/// What identifies the file at `path`: the path as given (a library keeps
+/// the path it was opened by, which messages show), and the file's device,
+/// inode, size and modification time, so a rebuilt library is opened anew.
+fn identity(path: &Path) -> Option<(PathBuf, Vec<u64>)> {
+    let meta = std::fs::metadata(path).ok()?;
+    let mtime = meta
+        .modified()
+        .ok()?
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?
+        .as_nanos() as u64;
+    #[cfg(unix)]
+    let id = {
+        use std::os::unix::fs::MetadataExt;
+        vec![meta.dev(), meta.ino(), meta.len(), mtime]
+    };
+    #[cfg(not(unix))]
+    let id = vec![meta.len(), mtime];
+    Some((path.to_path_buf(), id))
+}
+
+/// The ELF machine code of this build's target, where known.
+fn host_machine() -> Option<u16> {
+    match std::env::consts::ARCH {
+        "x86_64" => Some(62),
+        "x86" => Some(3),
+        "aarch64" => Some(183),
+        "arm" => Some(40),
+        "riscv64" => Some(243),
+        "powerpc64" => Some(21),
+        "s390x" => Some(22),
+        _ => None,
+    }
+}
+
+/// A loader's error, made clear when the file is an ELF library of another
+/// architecture or word size (the loader may only say "No such file or
+/// directory" or "wrong ELF class").
+pub(crate) fn explain_load_error(path: &Path, error: String) -> String {
+    let mut head = [0u8; 20];
+    let read =
+        std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
+    if read.is_err() || head[..4] != *b"\x7fELF" {
+        return error;
+    }
+    let bits = match head[4] {
+        1 => 32,
+        2 => 64,
+        _ => return error,
+    };
+    let machine = if head[5] == 2 {
+        u16::from_be_bytes([head[18], head[19]])
+    } else {
+        u16::from_le_bytes([head[18], head[19]])
+    };
+    let host_bits = if cfg!(target_pointer_width = "64") {
+        64
+    } else {
+        32
+    };
+    match host_machine() {
+        Some(host) if host != machine || bits != host_bits => format!(
+            "{} is a {bits}-bit library for another architecture (ELF machine {machine}; this \
+             physrc is {}, ELF machine {host}): {error}",
+            path.display(),
+            std::env::consts::ARCH
+        ),
+        _ => error,
+    }
+}
+
 impl Library {
-    /// Load the library at `path` and read its components.
+    /// Load the library at `path` and read its components, or return the
+    /// one this process already loaded from the same file.
     pub fn open(path: &Path) -> Result<Arc<Library>, PluginError> {
+        let key = identity(path);
+        if let Some(key) = &key {
+            let opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(library) = opened.as_ref().and_then(|m| m.get(key)) {
+                return Ok(library.clone());
+            }
+        }
+        let library = Library::open_file(path)?;
+        if let Some(key) = key {
+            let mut opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
+            opened
+                .get_or_insert_with(Default::default)
+                .insert(key, library.clone());
+        }
+        Ok(library)
+    }
+
+    fn open_file(path: &Path) -> Result<Arc<Library>, PluginError> {
         if crate::fmi::is_fmu(path) {
             return crate::fmi::open_library(path);
         }
@@ -60,13 +159,18 @@ impl Library {
         } else {
             path
         };
+        // dlopen would block for ever on a FIFO; a missing file keeps
+        // dlopen's own message.
+        if load_path.exists() {
+            crate::files::check_regular(load_path).map_err(|e| fail(e.to_string()))?;
+        }
         #[cfg(unix)]
         let lib: libloading::Library = {
             use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
             // SAFETY: loading runs the library's initializers; plugins are
             // trusted code by definition.
             unsafe { UnixLibrary::open(Some(load_path), RTLD_NOW | RTLD_LOCAL) }
-                .map_err(|e| fail(e.to_string()))?
+                .map_err(|e| fail(explain_load_error(load_path, e.to_string())))?
                 .into()
         };
         #[cfg(not(unix))]
@@ -263,5 +367,34 @@ impl std::fmt::Debug for Component {
             self.id(),
             self.library.path.display()
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_library_for_another_architecture_is_named_as_such() {
+        let dir = std::env::temp_dir().join(format!("physrc-elf-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("libother.so");
+        let mut elf = vec![0u8; 64];
+        elf[..4].copy_from_slice(b"\x7fELF");
+        elf[4] = 2;
+        elf[5] = 1;
+        let other: u16 = if std::env::consts::ARCH == "aarch64" {
+            62
+        } else {
+            183
+        };
+        elf[18..20].copy_from_slice(&other.to_le_bytes());
+        std::fs::write(&file, &elf).unwrap();
+        let e = match super::Library::open(&file) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("a foreign ELF file loaded"),
+        };
+        assert!(e.contains("for another architecture"), "{e}");
+        assert!(e.contains(&format!("ELF machine {other}")), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

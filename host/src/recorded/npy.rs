@@ -266,12 +266,11 @@ pub fn read_npz(bytes: &[u8]) -> Result<Vec<(String, Array)>, String> {
     Ok(arrays)
 }
 
-/// Writes `arrays` as an uncompressed `.npz`, via a partial file renamed
-/// into place so a reader never sees half an archive.
+/// Writes `arrays` as an uncompressed `.npz`, built in memory and written
+/// whole through the output folder's atomic write (no link followed, a
+/// reader never sees half an archive).
 pub fn write_npz(path: &std::path::Path, arrays: &[(&str, Array)]) -> std::io::Result<()> {
-    let partial = path.with_extension(format!("npz.partial-{}", std::process::id()));
-    let file = std::fs::File::create(&partial)?;
-    let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(file));
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options =
         zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     for (name, array) in arrays {
@@ -279,8 +278,8 @@ pub fn write_npz(path: &std::path::Path, arrays: &[(&str, Array)]) -> std::io::R
             .map_err(std::io::Error::other)?;
         zip.write_all(&encode(array))?;
     }
-    zip.finish().map_err(std::io::Error::other)?.flush()?;
-    std::fs::rename(&partial, path)
+    let bytes = zip.finish().map_err(std::io::Error::other)?.into_inner();
+    crate::files::write_atomic(path, &bytes)
 }
 
 #[cfg(test)]

@@ -143,13 +143,12 @@ pub fn path(dir: &Path, point_label: &str, trial: u32) -> PathBuf {
     ))
 }
 
-/// Writes `saved` to [`path`], via a partial file renamed into place.
+/// Writes `saved` to [`path`] whole, through the output folder's atomic
+/// write (no link followed).
 pub fn write(dir: &Path, saved: &SavedReadout) -> std::io::Result<PathBuf> {
     let path = path(dir, &saved.point_label, saved.trial);
-    std::fs::create_dir_all(path.parent().expect("readouts/ is a folder"))?;
-    let partial = path.with_extension(format!("json.partial-{}", std::process::id()));
+    crate::files::ensure_dir(path.parent().expect("readouts/ is a folder"))?;
     let text = serde_json::to_string_pretty(saved).map_err(std::io::Error::other)?;
-    std::fs::write(&partial, text)?;
-    std::fs::rename(&partial, &path)?;
+    crate::files::write_atomic(&path, text.as_bytes())?;
     Ok(path)
 }

@@ -16,7 +16,7 @@ pub mod stats;
 pub mod summary;
 
 use crate::run::output::{SERIES, TRIALS};
-use anyhow::{bail, Context};
+use anyhow::bail;
 use std::path::{Path, PathBuf};
 
 /// What [`write_all`] wrote.
@@ -72,8 +72,8 @@ pub fn write_with(
     }
 
     let summary_path = dir.join(summary::FILE);
-    std::fs::write(&summary_path, summary::csv(&table))
-        .with_context(|| format!("cannot write {}", summary_path.display()))?;
+    // Atomic and never through a link: a full disk keeps the old summary.
+    crate::files::write_atomic(&summary_path, summary::csv(&table).as_bytes())?;
     let mut figures = figures::write(dir, &table, &series)?;
     let mut confidence = None;
     if let Some(profile) = profile.as_deref() {
@@ -94,7 +94,7 @@ pub fn write_with(
         variants: &others,
     });
     let report = dir.join(markdown::FILE);
-    std::fs::write(&report, text).with_context(|| format!("cannot write {}", report.display()))?;
+    crate::files::write_atomic(&report, text.as_bytes())?;
     let written = Written {
         report,
         summary: summary_path,
@@ -119,7 +119,7 @@ pub fn write_with(
 /// The folder's copy of its scenario, if readable.
 fn scenario_copy(dir: &Path) -> Option<crate::scenario::Scenario> {
     let path = dir.join("scenario.toml");
-    let text = std::fs::read_to_string(&path).ok()?;
+    let text = crate::files::read_own_text(&path).ok()?;
     crate::scenario::Scenario::parse(&path, &text).ok()
 }
 

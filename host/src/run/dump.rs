@@ -127,7 +127,9 @@ pub fn write_layout(
     data: &TrialData,
 ) -> std::io::Result<PathBuf> {
     let dumps = dir.join("dumps");
-    std::fs::create_dir_all(&dumps)?;
+    // The output folder is not trusted: no link followed, each file whole or
+    // not at all.
+    crate::files::ensure_dir(&dumps)?;
     let samples = layout.spec.timing.samples_per_step as usize;
     let features = feature_names(layout.node_names, samples);
     let targets = target_columns(&layout.target_names(), &features);
@@ -167,19 +169,21 @@ pub fn write_layout(
         return Ok(path);
     }
     let path = dumps.join(format!("{stem}.csv"));
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
-    let mut header = vec!["k".to_string(), "phase".into(), "u".into()];
-    header.extend(features);
-    header.extend(targets);
-    writeln!(out, "{}", header.join(","))?;
-    for k in 0..data.u.len() {
-        write!(out, "{k},{},{:?}", phase_of(&layout, k), data.u[k])?;
-        for v in data.nodes.row(k).iter().chain(data.targets.row(k).iter()) {
-            write!(out, ",{v:?}")?;
+    crate::files::write_atomic_with(&path, |file| {
+        let mut out = std::io::BufWriter::new(file);
+        let mut header = vec!["k".to_string(), "phase".into(), "u".into()];
+        header.extend(features);
+        header.extend(targets);
+        writeln!(out, "{}", header.join(","))?;
+        for k in 0..data.u.len() {
+            write!(out, "{k},{},{:?}", phase_of(&layout, k), data.u[k])?;
+            for v in data.nodes.row(k).iter().chain(data.targets.row(k).iter()) {
+                write!(out, ",{v:?}")?;
+            }
+            writeln!(out)?;
         }
-        writeln!(out)?;
-    }
-    out.flush()?;
+        out.flush()
+    })?;
     Ok(path)
 }
 

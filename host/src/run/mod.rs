@@ -105,10 +105,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     }
     let points = scenario.points()?;
     let search = SearchPath::standard(Some(&scenario.dir()));
-    let plans: Vec<Plan> = points
-        .iter()
-        .map(|p| plan(scenario, p, &search))
-        .collect::<Result<_, _>>()?;
+    // Every point is planned before any trial runs, so a bad point stops
+    // the run at once; but plans are not kept (tens of kB each, too much for
+    // a grid at the point limit): a trial plans its point again, which is
+    // cheap since each library is opened once per process.
+    for p in &points {
+        plan(scenario, p, &search)?;
+    }
 
     let out_path = options
         .output
@@ -116,6 +119,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .unwrap_or_else(|| scenario.output_dir());
     let mut out = OutputDir::open(&out_path, scenario, options.force)?;
     let previous = output::read_log(&out_path)?;
+    check_seeds(scenario, &points, &previous, &out_path)?;
     let done = output::finished(&previous);
     let attempts = output::attempts(&previous);
 
@@ -137,7 +141,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         .collect();
     let skipped = in_shard - todo.len();
     let size = |p: usize| {
-        let spec = &plans[p].spec;
+        let spec = &points[p].spec;
         let intervals = spec.phases.total() as f64;
         progress::Size {
             intervals,
@@ -178,7 +182,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             let result = if options.isolate || options.trial_timeout.is_some() {
                 isolated_trial(scenario, point, job.trial, &out_path, options.trial_timeout)
             } else {
-                in_process_trial(scenario, point, &plans[job.point], job.trial, &out_path)
+                match plan(scenario, point, &search) {
+                    Ok(plan) => in_process_trial(scenario, point, &plan, job.trial, &out_path),
+                    Err(e) => JobResult::Abort(e.into()),
+                }
             };
             let mut guard = shared.lock().unwrap_or_else(|e| e.into_inner());
             let (out, records, error) = &mut *guard;
@@ -262,6 +269,38 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         records,
         lock: out.into_lock(),
     })
+}
+
+/// Refuse a log whose record carries another seed than the scenario gives
+/// its trial: it was edited by hand (or copied from elsewhere), and would be
+/// skipped as done with results no run of this scenario produced. Records
+/// of points no longer in the grid are not checked.
+fn check_seeds(
+    scenario: &Scenario,
+    points: &[Point],
+    records: &[TrialRecord],
+    out_path: &Path,
+) -> anyhow::Result<()> {
+    let by_label: std::collections::HashMap<String, &Point> =
+        points.iter().map(|p| (p.label(), p)).collect();
+    for r in records {
+        let Some(point) = by_label.get(&r.point_label) else {
+            continue;
+        };
+        let expected = scenario.trial_seed(point, r.trial);
+        if r.seed != expected {
+            anyhow::bail!(
+                "{}: the record of trial {} at {} has seed {}, but the scenario gives that \
+                 trial seed {expected}: the log was edited; move that line out or run into \
+                 another folder",
+                out_path.join(output::TRIALS).display(),
+                r.trial,
+                r.point_label,
+                r.seed
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The order the trials run in: in rounds, each taking the next trial of
