@@ -73,7 +73,7 @@ impl SavedReadout {
 
     /// Reads and checks a saved readout.
     pub fn load(path: &Path) -> anyhow::Result<SavedReadout> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::files::read_regular_text(path, crate::files::MAX_DATA_BYTES)
             .map_err(|e| anyhow::anyhow!("{}: cannot read the readout: {e}", path.display()))?;
         let saved: SavedReadout = serde_json::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}: not a saved readout: {e}", path.display()))?;

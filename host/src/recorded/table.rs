@@ -72,7 +72,10 @@ impl Table {
             row: None,
             reason,
         };
-        let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+        // Only a regular file within the data limit: a FIFO or /dev/zero is
+        // refused at once (files.rs).
+        let bytes = crate::files::read_regular(path, crate::files::MAX_DATA_BYTES)
+            .map_err(|e| fail(format!("cannot read the file: {e}")))?;
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_lowercase())
