@@ -17,7 +17,7 @@ mod validate;
 
 pub use error::ScenarioError;
 use error::{one_line, plain_serde};
-pub use seeds::fnv1a;
+pub use seeds::{fnv1a, UNHASHED};
 pub use spec::*;
 pub use sweep::Point;
 

@@ -6,7 +6,7 @@
 use super::{Point, Scenario};
 
 /// The parts of a scenario file that do not decide results.
-const UNHASHED: &[&str] = &[
+pub const UNHASHED: &[&str] = &[
     "output",
     "sweep",
     "name",

@@ -41,17 +41,9 @@ const MODELLING: &[&str] = &["readout.nodes", "readout.noise"];
 /// Task parameters that set the NARMA input range (plugin `narma`).
 const NARMA_RANGE: &[&str] = &["u_range", "scale"];
 
-/// Top-level keys that do not decide results (the scenario hash leaves
-/// the same ones out); `sweep` sets A and τ, which are not variant axes.
-const UNCOMPARED: &[&str] = &[
-    "output",
-    "sweep",
-    "name",
-    "description",
-    "run",
-    "dump",
-    "report",
-];
+/// Top-level keys that do not decide results: the ones the scenario hash
+/// leaves out; `sweep` sets A and τ, which are not variant axes.
+const UNCOMPARED: &[&str] = crate::scenario::UNHASHED;
 
 /// A setting's value as compared and shown; [`UNSET`] when a scenario
 /// leaves the key at its default.
