@@ -255,29 +255,7 @@ pub fn open_rw(path: &Path, create: bool, append: bool) -> std::io::Result<File>
     } else {
         options.write(true);
     }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
-    }
-    let file = options.open(path).map_err(|e| {
-        if let Err(refused) = check_replaceable(path) {
-            refused
-        } else {
-            e
-        }
-    })?;
-    let meta = file.metadata()?;
-    if !meta.is_file() {
-        return Err(invalid(format!(
-            "{} is {}; physrc writes only regular files",
-            path.display(),
-            kind_of(&meta)
-        )));
-    }
-    #[cfg(unix)]
-    set_blocking(&file)?;
-    Ok(file)
+    open_no_link(options, path, "; physrc writes only regular files")
 }
 
 /// The bytes of `path` inside an output folder: like [`read_regular`] but
@@ -285,6 +263,15 @@ pub fn open_rw(path: &Path, create: bool, append: bool) -> std::io::Result<File>
 pub fn read_own(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     let mut options = OpenOptions::new();
     options.read(true);
+    let file = open_no_link(options, path, ", not a regular file")?;
+    read_capped(file, limit, &path.display().to_string())
+}
+
+/// Opens `path` with `options`, never through a link and without blocking
+/// on a FIFO, and keeps it only if it is a regular file (`refusal` ends the
+/// error that names what it is instead). Blocking is restored after the
+/// check, so reads and writes behave as usual.
+fn open_no_link(mut options: OpenOptions, path: &Path, refusal: &str) -> std::io::Result<File> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::OpenOptionsExt;
@@ -300,14 +287,14 @@ pub fn read_own(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     let meta = file.metadata()?;
     if !meta.is_file() {
         return Err(invalid(format!(
-            "{} is {}, not a regular file",
+            "{} is {}{refusal}",
             path.display(),
             kind_of(&meta)
         )));
     }
     #[cfg(unix)]
     set_blocking(&file)?;
-    read_capped(file, limit, &path.display().to_string())
+    Ok(file)
 }
 
 /// Whether process `pid` still runs (temporary files named by a pid are
