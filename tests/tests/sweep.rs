@@ -264,3 +264,73 @@ fn a_seed_axis_and_the_narma_input_range_sweep_and_feed_the_robustness_table() {
         "{err}"
     );
 }
+
+/// A grid over how a simulation is read (λ, sensor noise, the NARMA input
+/// range) at two amplitudes: 8 readings of each simulation.
+fn readings_sweep() -> String {
+    common::esn_scenario(
+        5,
+        20,
+        (50, 300, 300),
+        r#"[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = { degrees = 10, delays = 51 }
+[sweep]
+trials = 2
+grid = { "readout.lambda" = ["auto", 1e-4], "readout.noise" = [{ relative = 0.0 }, { relative = 1e-3 }], "task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }
+"#,
+    )
+    .replacen(
+        "nodes = [\"x[0..20]\"]",
+        "nodes = [\"x[0..20]\"]\nlambda = \"auto\"\nnoise = { relative = 0.0 }",
+        1,
+    )
+}
+
+#[test]
+fn readout_and_task_variants_are_paired_and_simulated_once_with_the_same_results() {
+    let dir = tempdir("sweep-readings");
+    let scenario = dir.join("readings.toml");
+    std::fs::write(&scenario, readings_sweep()).unwrap();
+    run_scenario(&scenario, &dir.join("shared"), &["--jobs", "2"]);
+    // Each trial in its own worker process: nothing can be shared.
+    run_scenario(&scenario, &dir.join("alone"), &["--jobs", "2", "--isolate"]);
+    let (mut shared, alone) = (records(&dir.join("shared")), records(&dir.join("alone")));
+    assert_eq!(shared.len(), 8 * 2 * 2);
+    assert!(shared.iter().all(|r| r["status"] == "ok"), "{shared:?}");
+    // One simulation per (amplitude, trial): the first reading of it
+    // simulated, the 7 others say whose simulation they read.
+    let readers: Vec<&serde_json::Value> = shared
+        .iter()
+        .filter(|r| r.get("simulated_at").is_some())
+        .collect();
+    assert_eq!(readers.len(), 7 * 2 * 2);
+    assert!(alone.iter().all(|r| r.get("simulated_at").is_none()));
+    // Paired: every reading of (amplitude, trial) has one seed; the
+    // amplitudes (which decide the simulation) have their own.
+    let seed_of = |a: f64, t: u64| -> std::collections::BTreeSet<String> {
+        shared
+            .iter()
+            .filter(|r| r["point"]["drive.amplitude"] == a && r["trial"] == t)
+            .map(|r| r["seed"].to_string())
+            .collect()
+    };
+    for t in 0..2 {
+        assert_eq!(seed_of(0.5, t).len(), 1);
+        assert_eq!(seed_of(1.0, t).len(), 1);
+        assert_ne!(seed_of(0.5, t), seed_of(1.0, t));
+    }
+    // The readings differ (so the comparison below means something) ...
+    let nmse = |r: &serde_json::Value| r["targets"][0]["readout"]["nmse_paper"].as_f64().unwrap();
+    let first = nmse(&shared[0]);
+    assert!(shared
+        .iter()
+        .any(|r| (nmse(r) - first).abs() > 1e-6 * first));
+    // ... and each is bit for bit what its trial gives alone.
+    for r in &mut shared {
+        r.as_object_mut().unwrap().remove("simulated_at");
+    }
+    assert_eq!(shared, alone, "a shared simulation changed a result");
+}

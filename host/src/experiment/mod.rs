@@ -26,26 +26,77 @@ pub struct TrialOutcome {
 
 /// Run trial `trial` of `point` with its derived seed.
 pub fn run_trial(scenario: &Scenario, point: &Point, plan: &Plan, trial: u32) -> TrialOutcome {
-    let seed = scenario.trial_seed(point, trial);
-    let mut record = failed_record(scenario, point, trial, String::new());
-    record.error = None;
-    let started = Instant::now();
-    let data = match simulate(plan, seed) {
-        Ok(data) => data,
-        Err(e) => {
-            record.error = Some(format!("simulation failed {e}"));
-            record.timings.simulate_s = started.elapsed().as_secs_f64();
-            return TrialOutcome {
-                record,
-                data: None,
-                scores: None,
-            };
-        }
+    let mut outcomes = run_shared_trial(scenario, &[(point, plan)], trial);
+    outcomes.pop().expect("one outcome per member")
+}
+
+/// Run trial `trial` of points that differ only in how a simulation is
+/// read (one [`Point::simulation_key`]): the first point's plan is
+/// simulated once, and each point adds its own sensor noise, computes its
+/// own targets where its tasks differ, and fits and scores its readout.
+/// The outcomes are those that running each point alone would give: the
+/// points share their trial seed and their nodes (docs/architecture.md
+/// "Paired variants").
+pub fn run_shared_trial(
+    scenario: &Scenario,
+    members: &[(&Point, &Plan)],
+    trial: u32,
+) -> Vec<TrialOutcome> {
+    let Some(&(lead, lead_plan)) = members.first() else {
+        return Vec::new();
     };
-    record.timings.simulate_s = started.elapsed().as_secs_f64();
-    record.input_seed = plan.input_seed_vr.map(|_| data.input_seed);
-    record.weights = data.weights.clone();
-    score_trial(&plan.spec, &plan.readout, &plan.tasks, data, record)
+    let seed = scenario.trial_seed(lead, trial);
+    let started = Instant::now();
+    let simulated = simulate(lead_plan, seed);
+    let simulate_s = started.elapsed().as_secs_f64();
+    members
+        .iter()
+        .enumerate()
+        .map(|(i, &(point, plan))| {
+            let mut record = failed_record(scenario, point, trial, String::new());
+            record.error = None;
+            if i > 0 {
+                record.simulated_at = Some(lead.label());
+            } else {
+                record.timings.simulate_s = simulate_s;
+            }
+            let mut data = match &simulated {
+                Ok(data) => data.clone(),
+                Err(e) => {
+                    record.error = Some(format!("simulation failed {e}"));
+                    return TrialOutcome {
+                        record,
+                        data: None,
+                        scores: None,
+                    };
+                }
+            };
+            if i > 0 && !same_tasks(&point.spec, &lead.spec) {
+                match task_targets(&plan.tasks, &data.u, point.spec.timing.tau) {
+                    Ok(targets) => data.targets = targets,
+                    Err(e) => {
+                        record.error = Some(format!("simulation failed {e}"));
+                        return TrialOutcome {
+                            record,
+                            data: None,
+                            scores: None,
+                        };
+                    }
+                }
+            }
+            if let Some(noise) = &plan.noise {
+                noise::add(&mut data.nodes, noise, plan.nodes_per_sample(), seed);
+            }
+            record.input_seed = plan.input_seed_vr.map(|_| data.input_seed);
+            record.weights = data.weights.clone();
+            score_trial(&plan.spec, &plan.readout, &plan.tasks, data, record)
+        })
+        .collect()
+}
+
+/// Whether two points' tasks give the same targets for the same input.
+fn same_tasks(a: &crate::scenario::ScenarioSpec, b: &crate::scenario::ScenarioSpec) -> bool {
+    serde_json::to_value(&a.tasks).ok() == serde_json::to_value(&b.tasks).ok()
 }
 
 /// Fit and score a trial's data (and analyse its capacity with
@@ -119,6 +170,7 @@ pub fn failed_record(scenario: &Scenario, point: &Point, trial: u32, error: Stri
         capacities: Vec::new(),
         ipc: None,
         timings: Default::default(),
+        simulated_at: None,
         physrc_version: env!("CARGO_PKG_VERSION").to_string(),
     }
 }

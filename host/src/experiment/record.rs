@@ -113,6 +113,12 @@ pub struct TrialRecord {
     pub ipc: Option<crate::capacity::Ipc>,
     #[serde(default)]
     pub timings: Timings,
+    /// The label of the point whose simulation this trial read, when that
+    /// was another point of the grid (a paired readout or task variant,
+    /// simulated once: docs/architecture.md "Paired variants"); its own
+    /// `simulate_s` is then 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulated_at: Option<String>,
     pub physrc_version: String,
 }
 

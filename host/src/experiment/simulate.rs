@@ -58,7 +58,9 @@ fn start(inst: &mut Instance, assignments: &[Assignment]) -> Result<(), CallErro
 }
 
 /// Run the whole trial. `seed` decides the input weights and the input
-/// generator's stream; nothing else is random on the host side.
+/// generator's stream; nothing else is random on the host side. The nodes
+/// are as the model gives them: sensor noise is the reader's, added by
+/// [`super::run_shared_trial`].
 pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
     let setup = |error| SimError { step: None, error };
     let spec = &plan.spec;
@@ -175,9 +177,6 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
         if let Some(input) = &mut input {
             input.do_step(k as f64 * tau, tau).map_err(at)?;
         }
-    }
-    if let Some(noise) = &plan.noise {
-        super::noise::add(&mut nodes, noise, per_sample, seed);
     }
     Ok(TrialData {
         u,

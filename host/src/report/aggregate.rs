@@ -422,6 +422,7 @@ pub(crate) mod tests {
             },
             ipc: None,
             timings: Timings::default(),
+            simulated_at: None,
             physrc_version: "test".into(),
         }
     }

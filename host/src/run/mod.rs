@@ -18,7 +18,7 @@ pub use interrupt::INTERRUPTED_EXIT;
 use worker::isolated_trial;
 pub use worker::{WORKER_RECORD, WORKER_SERIES, WORKER_SETUP_FAILED};
 
-use crate::experiment::{plan, run_trial, Plan, TrialRecord, TrialStatus};
+use crate::experiment::{plan, run_shared_trial, Plan, TrialRecord, TrialStatus};
 use crate::plugin::SearchPath;
 use crate::scenario::{Point, Scenario};
 use output::OutputDir;
@@ -81,11 +81,18 @@ pub struct RunSummary {
     pub lock: lock::FolderLock,
 }
 
-/// One unit of work.
+/// One unit of work: trial `trial` of one point, or of points that share
+/// their simulation (the first is simulated, see [`share_simulations`]).
 #[derive(Clone)]
 struct Job {
-    point: usize,
+    points: Vec<usize>,
     trial: u32,
+}
+
+impl Job {
+    fn lead(&self) -> usize {
+        self.points[0]
+    }
 }
 
 /// What one job produced.
@@ -125,7 +132,12 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
 
     let trials = scenario.base.sweep.trials;
     let all: Vec<Job> = (0..points.len())
-        .flat_map(|p| (0..trials).map(move |t| Job { point: p, trial: t }))
+        .flat_map(|p| {
+            (0..trials).map(move |t| Job {
+                points: vec![p],
+                trial: t,
+            })
+        })
         .collect();
     let total = all.len();
     let mine: Vec<Job> = all
@@ -137,9 +149,14 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     let in_shard = mine.len();
     let todo: Vec<Job> = mine
         .into_iter()
-        .filter(|j| !done.contains(&(points[j.point].label(), j.trial)))
+        .filter(|j| !done.contains(&(points[j.lead()].label(), j.trial)))
         .collect();
     let skipped = in_shard - todo.len();
+    let todo = if options.isolate || options.trial_timeout.is_some() {
+        todo
+    } else {
+        share_simulations(todo, &points)
+    };
     let size = |p: usize| {
         let spec = &points[p].spec;
         let intervals = spec.phases.total() as f64;
@@ -153,7 +170,18 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     let interrupt = install_interrupt_flag();
     // Set when the run must stop for a reason of its own (a write error).
     let stop = AtomicBool::new(false);
-    let sizes: Vec<progress::Size> = todo.iter().map(|j| size(j.point)).collect();
+    // A shared simulation is charged to its first point; the other points
+    // of the job cost only their fit.
+    let nothing = progress::Size {
+        intervals: 0.0,
+        seconds: 0.0,
+    };
+    let sizes: Vec<progress::Size> = todo
+        .iter()
+        .flat_map(|j| {
+            std::iter::once(size(j.lead())).chain(std::iter::repeat_n(nothing, j.points.len() - 1))
+        })
+        .collect();
     let jobs = options.jobs.max(1).min(todo.len().max(1));
     let progress = progress::Progress::new(&sizes, jobs, skipped, options.quiet);
     let next = AtomicUsize::new(0);
@@ -178,44 +206,58 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
             let Some(job) = todo.get(i) else { break };
             in_flight.fetch_add(1, Ordering::SeqCst);
             let started = std::time::Instant::now();
-            let point = &points[job.point];
-            let result = if options.isolate || options.trial_timeout.is_some() {
-                isolated_trial(scenario, point, job.trial, &out_path, options.trial_timeout)
+            let results = if options.isolate || options.trial_timeout.is_some() {
+                let point = &points[job.lead()];
+                vec![isolated_trial(
+                    scenario,
+                    point,
+                    job.trial,
+                    &out_path,
+                    options.trial_timeout,
+                )]
             } else {
-                match plan(scenario, point, &search) {
-                    Ok(plan) => in_process_trial(scenario, point, &plan, job.trial, &out_path),
-                    Err(e) => JobResult::Abort(e.into()),
-                }
+                let members: Vec<&Point> = job.points.iter().map(|&p| &points[p]).collect();
+                in_process_trials(scenario, &members, &search, job.trial, &out_path)
             };
+            let took = started.elapsed().as_secs_f64();
             let mut guard = shared.lock().unwrap_or_else(|e| e.into_inner());
             let (out, records, error) = &mut *guard;
-            match result {
-                JobResult::Done(mut record, series) => {
-                    let key = (point.label(), job.trial);
-                    record.attempts = attempts.get(&key).map_or(1, |n| n + 1);
-                    if let Err(e) = out.append(&record) {
-                        error.get_or_insert(
-                            e.context(format!("writing the trial log in {}", out_path.display())),
-                        );
+            for (i, result) in results.into_iter().enumerate() {
+                let point = &points[job.points[i]];
+                let (cost, took) = if i == 0 {
+                    (size(job.lead()), took)
+                } else {
+                    (nothing, 0.0)
+                };
+                match result {
+                    JobResult::Done(mut record, series) => {
+                        let key = (point.label(), job.trial);
+                        record.attempts = attempts.get(&key).map_or(1, |n| n + 1);
+                        if let Err(e) = out.append(&record) {
+                            error.get_or_insert(e.context(format!(
+                                "writing the trial log in {}",
+                                out_path.display()
+                            )));
+                            stop.store(true, Ordering::SeqCst);
+                        }
+                        if let Some(series) = series {
+                            if let Err(e) = out.append_series(&series) {
+                                progress.message(&format!(
+                                    "warning: cannot append to {}: {e:#}",
+                                    output::SERIES
+                                ));
+                            }
+                        }
+                        progress.finished(&record, cost, took);
+                        records.push(*record);
+                    }
+                    JobResult::Interrupted => {
+                        interrupt.store(true, Ordering::SeqCst);
+                    }
+                    JobResult::Abort(e) => {
+                        error.get_or_insert(e);
                         stop.store(true, Ordering::SeqCst);
                     }
-                    if let Some(series) = series {
-                        if let Err(e) = out.append_series(&series) {
-                            progress.message(&format!(
-                                "warning: cannot append to {}: {e:#}",
-                                output::SERIES
-                            ));
-                        }
-                    }
-                    progress.finished(&record, size(job.point), started.elapsed().as_secs_f64());
-                    records.push(*record);
-                }
-                JobResult::Interrupted => {
-                    interrupt.store(true, Ordering::SeqCst);
-                }
-                JobResult::Abort(e) => {
-                    error.get_or_insert(e);
-                    stop.store(true, Ordering::SeqCst);
                 }
             }
             in_flight.fetch_sub(1, Ordering::SeqCst);
@@ -247,7 +289,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     if let Some(e) = error {
         return Err(e);
     }
-    let not_started = todo.len() - new_records.len();
+    let not_started = todo.iter().map(|j| j.points.len()).sum::<usize>() - new_records.len();
     let interrupted = not_started > 0;
     let failed = new_records
         .iter()
@@ -291,8 +333,9 @@ fn check_seeds(
         if r.seed != expected {
             anyhow::bail!(
                 "{}: the record of trial {} at {} has seed {}, but the scenario gives that \
-                 trial seed {expected}: the log was edited; move that line out or run into \
-                 another folder",
+                 trial seed {expected}: the log was edited, or written before readout and \
+                 task axes had paired seeds (docs/architecture.md \"Paired variants\"); \
+                 move that line out or run into another folder",
                 out_path.join(output::TRIALS).display(),
                 r.trial,
                 r.point_label,
@@ -316,7 +359,7 @@ fn in_rounds(todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
     let mut keyed: Vec<(usize, f64, Job)> = todo
         .into_iter()
         .map(|j| {
-            let size = simulated(j.point);
+            let size = simulated(j.lead());
             let round = match seen.iter_mut().find(|(s, _)| *s == size) {
                 Some((_, n)) => {
                     *n += 1;
@@ -332,6 +375,27 @@ fn in_rounds(todo: Vec<Job>, simulated: impl Fn(usize) -> f64) -> Vec<Job> {
         .collect();
     keyed.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
     keyed.into_iter().map(|(_, _, j)| j).collect()
+}
+
+/// Join the jobs of one trial index whose points share a
+/// [`Point::simulation_key`] (a grid over readout or task settings: their
+/// trial seeds are paired, and so their simulations are equal), in grid
+/// order, the first point's job taking the others. Each record stays its
+/// own: resumption, shards and the log see trials as before.
+fn share_simulations(todo: Vec<Job>, points: &[Point]) -> Vec<Job> {
+    let mut by_key: std::collections::HashMap<(String, u32), usize> = Default::default();
+    let mut shared: Vec<Job> = Vec::with_capacity(todo.len());
+    for job in todo {
+        let key = (points[job.lead()].simulation_key(), job.trial);
+        match by_key.get(&key) {
+            Some(&i) => shared[i].points.extend(job.points),
+            None => {
+                by_key.insert(key, shared.len());
+                shared.push(job);
+            }
+        }
+    }
+    shared
 }
 
 /// Whether the dumps of `[dump]` cover this trial.
@@ -350,25 +414,27 @@ pub fn run_in_process(
     trial: u32,
     out_path: &Path,
 ) -> (TrialRecord, Option<serde_json::Value>) {
+    let mut done = run_shared_in_process(scenario, &[(point, plan)], trial, out_path);
+    done.pop().expect("one result per point")
+}
+
+/// [`run_in_process`] for points that share a simulation
+/// ([`crate::experiment::run_shared_trial`]): one result per point, in order.
+pub fn run_shared_in_process(
+    scenario: &Scenario,
+    members: &[(&Point, &Plan)],
+    trial: u32,
+    out_path: &Path,
+) -> Vec<(TrialRecord, Option<serde_json::Value>)> {
     let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let outcome = run_trial(scenario, point, plan, trial);
-        if wants_dump(point, trial) {
-            if let Some(data) = &outcome.data {
-                if let Err(e) = dump::write(out_path, &point.label(), trial, plan, data) {
-                    crate::say!(
-                        "warning: cannot write the dump of trial {trial} at {}: {e}",
-                        point.label()
-                    );
-                }
-            }
-        }
-        save_readout(scenario, point, trial, plan.layout(), &outcome, out_path);
-        let series = if trial == 0 {
-            series::extract(plan, &outcome)
-        } else {
-            None
-        };
-        (outcome.record, series)
+        let outcomes = run_shared_trial(scenario, members, trial);
+        members
+            .iter()
+            .zip(outcomes)
+            .map(|(&(point, plan), outcome)| {
+                finish(scenario, point, plan, trial, out_path, outcome)
+            })
+            .collect::<Vec<_>>()
     }));
     caught.unwrap_or_else(|payload| {
         let message = payload
@@ -379,8 +445,39 @@ pub fn run_in_process(
         let error = format!(
             "physrc itself panicked during this trial (a bug, please report it): {message}"
         );
-        (failed_record(scenario, point, trial, error), None)
+        members
+            .iter()
+            .map(|(point, _)| (failed_record(scenario, point, trial, error.clone()), None))
+            .collect()
     })
+}
+
+/// A trial's dump, saved readout and series.
+fn finish(
+    scenario: &Scenario,
+    point: &Point,
+    plan: &Plan,
+    trial: u32,
+    out_path: &Path,
+    outcome: crate::experiment::TrialOutcome,
+) -> (TrialRecord, Option<serde_json::Value>) {
+    if wants_dump(point, trial) {
+        if let Some(data) = &outcome.data {
+            if let Err(e) = dump::write(out_path, &point.label(), trial, plan, data) {
+                crate::say!(
+                    "warning: cannot write the dump of trial {trial} at {}: {e}",
+                    point.label()
+                );
+            }
+        }
+    }
+    save_readout(scenario, point, trial, plan.layout(), &outcome, out_path);
+    let series = if trial == 0 {
+        series::extract(plan, &outcome)
+    } else {
+        None
+    };
+    (outcome.record, series)
 }
 
 /// With `[dump] readouts = true`, write the trial's fitted readout (a
@@ -413,15 +510,27 @@ pub(crate) fn save_readout(
     }
 }
 
-fn in_process_trial(
+/// Plan the job's points and run its trial in this process: one result
+/// per point (a point that cannot be planned aborts the run).
+fn in_process_trials(
     scenario: &Scenario,
-    point: &Point,
-    plan: &Plan,
+    members: &[&Point],
+    search: &SearchPath,
     trial: u32,
     out_path: &Path,
-) -> JobResult {
-    let (record, series) = run_in_process(scenario, point, plan, trial, out_path);
-    JobResult::Done(Box::new(record), series)
+) -> Vec<JobResult> {
+    let mut plans = Vec::with_capacity(members.len());
+    for point in members {
+        match plan(scenario, point, search) {
+            Ok(plan) => plans.push(plan),
+            Err(e) => return vec![JobResult::Abort(e.into())],
+        }
+    }
+    let pairs: Vec<(&Point, &Plan)> = members.iter().copied().zip(plans.iter()).collect();
+    run_shared_in_process(scenario, &pairs, trial, out_path)
+        .into_iter()
+        .map(|(record, series)| JobResult::Done(Box::new(record), series))
+        .collect()
 }
 
 pub use crate::signals::describe_exit;
@@ -432,14 +541,17 @@ mod tests {
 
     #[test]
     fn the_queue_runs_in_rounds_longest_first_ending_on_the_shortest() {
-        let job = |point, trial| Job { point, trial };
+        let job = |point, trial| Job {
+            points: vec![point],
+            trial,
+        };
         // Points 0..4 with hold times 0.5, 4, 0.5, 1 s (5000 steps each), 2 trials.
         let tau = [0.5, 4.0, 0.5, 1.0];
         let todo: Vec<Job> = (0..4)
             .flat_map(|p| (0..2).map(move |t| job(p, t)))
             .collect();
         let order = in_rounds(todo, |p| 5000.0 * tau[p]);
-        let got: Vec<(usize, u32)> = order.iter().map(|j| (j.point, j.trial)).collect();
+        let got: Vec<(usize, u32)> = order.iter().map(|j| (j.lead(), j.trial)).collect();
         // Round k holds the k-th trial of each size in grid order: sizes 4, 1,
         // 0.5 s, where 0.5 s has four trials (points 0 and 2).
         let expect = [

@@ -21,13 +21,64 @@ impl Point {
         label_of(self.values.iter())
     }
 
-    /// The label without a `seed` axis: with the point's seed, the input
-    /// of its trial seeds. So the slice `seed = S` of a grid over `seed`
-    /// draws the trial seeds of the same scenario with `seed = S` and no
-    /// seed axis: a seed set swept in one run reproduces separate runs.
+    /// The label over the axes that decide what is simulated: with the
+    /// point's seed, the input of its trial seeds. A `seed` axis is left
+    /// out, so the slice `seed = S` of a grid over `seed` draws the trial
+    /// seeds of the same scenario with `seed = S` and no seed axis (a seed
+    /// set swept in one run reproduces separate runs). Axes that only
+    /// decide how a simulation is read ([`reads_only`]) are left out too,
+    /// so the points of a readout or task variant are paired: trial t sees
+    /// the same inputs at every value of such an axis (and the run
+    /// simulates it once, docs/architecture.md "Paired variants").
     pub fn seed_label(&self) -> String {
-        label_of(self.values.iter().filter(|(k, _)| k != SEED_AXIS))
+        label_of(
+            self.values
+                .iter()
+                .filter(|(k, _)| k != SEED_AXIS && !reads_only(k)),
+        )
     }
+}
+
+impl Point {
+    /// What decides this point's simulation, as text: two points of one
+    /// grid with the same key simulate the same thing in every trial (the
+    /// same trial seeds, body, input, drive, timing, phases and nodes), so
+    /// a run simulates each trial of them once and reads it per point.
+    pub fn simulation_key(&self) -> String {
+        let mut spec = serde_json::to_value(&self.spec).unwrap_or_default();
+        if let Some(table) = spec.as_object_mut() {
+            let nodes = table
+                .get("readout")
+                .and_then(|r| r.get("nodes"))
+                .cloned()
+                .unwrap_or_default();
+            for reader in [
+                "readout",
+                "task",
+                "capacity",
+                "sweep",
+                "dump",
+                "run",
+                "report",
+                "name",
+                "description",
+                "output",
+            ] {
+                table.remove(reader);
+            }
+            table.insert("nodes".into(), nodes);
+        }
+        format!("{}|{spec}", self.seed_label())
+    }
+}
+
+/// Whether a grid key only decides how a trial's simulation is read
+/// (the readout, the tasks' targets, the capacity analysis), not what is
+/// simulated: model, input, drive, timing and phases are all outside.
+pub fn reads_only(key: &str) -> bool {
+    ["readout", "task", "capacity"]
+        .iter()
+        .any(|table| key == *table || key.starts_with(&format!("{table}.")))
 }
 
 /// The grid axis that replaces the scenario's seed.

@@ -544,3 +544,56 @@ fn a_seed_axis_draws_the_trial_seeds_of_separate_scenarios() {
         swept.trial_seed(&points[2], 0)
     );
 }
+
+#[test]
+fn readout_and_task_axes_keep_the_trial_seeds_and_share_the_simulation() {
+    let grid = "grid = { \"timing.tau\" = [0.5, 1.0], \"model.parameters.taps\" = [4, 8] }";
+    let swept = parse(&BASE.replacen(
+        grid,
+        "grid = { \"timing.tau\" = [0.5, 1.0], \"readout.lambda\" = [1e-6, 1e-3], \
+         \"task.0.parameters.order\" = [2, 3], \"readout.nodes\" = [[\"y\"], [\"taps[0..2]\"]] }",
+        1,
+    ))
+    .unwrap();
+    let alone = parse(&BASE.replacen(grid, "grid = { \"timing.tau\" = [0.5, 1.0] }", 1)).unwrap();
+    let points = swept.points().unwrap();
+    let alone_points = alone.points().unwrap();
+    assert_eq!(points.len(), 16);
+    for p in &points {
+        // Only τ decides the seeds: each point draws those of the plain
+        // scenario's point at its τ.
+        let q = alone_points
+            .iter()
+            .find(|q| q.spec.timing.tau == p.spec.timing.tau)
+            .unwrap();
+        assert_eq!(p.seed_label(), q.label());
+        for trial in 0..4 {
+            assert_eq!(swept.trial_seed(p, trial), alone.trial_seed(q, trial));
+        }
+    }
+    // The simulation is shared along λ and the task's order, not along
+    // the nodes (other outputs are read) or τ.
+    let key = |tau: f64, lambda: f64, order: i64, nodes: &str| {
+        points
+            .iter()
+            .find(|p| {
+                p.spec.timing.tau == tau
+                    && p.values
+                        .iter()
+                        .any(|(k, v)| k == "readout.lambda" && v.as_float() == Some(lambda))
+                    && p.values.iter().any(|(k, v)| {
+                        k == "task.0.parameters.order" && v.as_integer() == Some(order)
+                    })
+                    && p.spec.readout.nodes[0] == nodes
+            })
+            .unwrap()
+            .simulation_key()
+    };
+    let base = key(0.5, 1e-6, 2, "y");
+    assert_eq!(base, key(0.5, 1e-3, 2, "y"));
+    assert_eq!(base, key(0.5, 1e-3, 3, "y"));
+    assert_ne!(base, key(0.5, 1e-6, 2, "taps[0..2]"));
+    assert_ne!(base, key(1.0, 1e-6, 2, "y"));
+    assert!(super::sweep::reads_only("readout.noise.relative"));
+    assert!(!super::sweep::reads_only("readouts.x") && !super::sweep::reads_only("timing.tau"));
+}
