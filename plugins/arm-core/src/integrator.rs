@@ -39,8 +39,8 @@
 //! capped by `max_step`. Steps end exactly on communication points (the
 //! remaining interval is split into equal steps), and after an input change
 //! the next step starts at `JUMP_STEP` (`JUMP_STEP_W6S4OS` when W6S4OS takes
-//! it), which resolves the boundary layer without rejected steps. With the
-//! default tolerance 10⁻³ ROS34PW2 alone takes ~260 steps per simulated
+//! it), which resolves the boundary layer without rejected steps. With
+//! tolerance 10⁻³ (the default until the convergence study) ROS34PW2 alone takes ~260 steps per simulated
 //! second at τ = 0.125 s (~70 at τ = 1 s) for a worst-node error of
 //! ~5·10⁻⁴, the hybrid below ~140 and ~55 (see `tests/accuracy.rs`,
 //! `examples/profile.rs` and docs/arm-profile.md). A per-coordinate RMS norm

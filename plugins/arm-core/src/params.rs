@@ -111,9 +111,12 @@ impl Default for ArmParams {
 /// Default step cap (s): 0.025 before the hybrid method; 0.03 saves 5–10 %
 /// of the evaluations at τ ≥ 2 s within the accuracy bound (docs/arm-profile.md).
 pub const DEFAULT_MAX_STEP: f64 = 0.03;
-/// Default local error tolerance (integral model): see the `accuracy` test
-/// for what it buys.
-pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// Default local error tolerance (integral model): the loosest at which the
+/// paper sweep's capacities and NARMA errors lie within one standard error
+/// of a converged run (tolerance 1e-7, same seeds). 1e-3 does not: C_3 at
+/// τ = 0.25 s moved 1.3 standard errors (docs/convergence/README.md); see
+/// the `accuracy` test for the trajectory error it buys.
+pub const DEFAULT_TOLERANCE: f64 = 3e-4;
 /// Default local error tolerance of the CoG model (see [`ArmParams::for_model`]).
 pub const DEFAULT_TOLERANCE_COG: f64 = 1.2e-4;
 
