@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Scale-out on a real Slurm: a single-node cluster on this machine (munge,
 # slurmctld, slurmd; generated config in a temp dir, everything on 127.0.0.1),
-# the README's job-array script for scenarios/quick.toml sharded 4 ways,
+# the job-array script of docs/cluster.md for scenarios/quick.toml sharded 4 ways,
 # `physrc merge`, and the merged summary compared with an unsharded run's.
 #
 # Run by .ci/run; runnable by hand from anywhere (as root, or with Slurm and
@@ -114,9 +114,9 @@ done
 [ -n "$up" ] || skip "the node never became idle (state '${state:-none}'): $(tail -n 3 "$T/slurmd.log" "$T/slurmctld.log" 2>/dev/null | tr '\n' ' ')"
 echo "slurm: single-node cluster up ($NODE, $CPUS CPUs, ports $CTLD_PORT/$SLURMD_PORT)"
 
-# 3. The README's job-array script, for quick.toml sharded 4 ways.
-sed -n '/A Slurm job array for the paper sweep/,/^```$/p' "$REPO/README.md" | sed -n '/^#!/,/^```$/p' | sed '$d' >"$T/readme-job.sh"
-grep -q -- '--shard' "$T/readme-job.sh" || fail "could not find the job-array script in README.md"
+# 3. The job-array script of docs/cluster.md, for quick.toml sharded 4 ways.
+sed -n '/A Slurm job array for the paper sweep/,/^```$/p' "$REPO/docs/cluster.md" | sed -n '/^#!/,/^```$/p' | sed '$d' >"$T/readme-job.sh"
+grep -q -- '--shard' "$T/readme-job.sh" || fail "could not find the job-array script in docs/cluster.md"
 sed -e "s|--array=1-20|--array=1-$SHARDS|" \
     -e "s|--cpus-per-task=4|--cpus-per-task=1|" \
     -e "s|scenarios/paper.toml|scenarios/quick.toml|" \
@@ -124,7 +124,7 @@ sed -e "s|--array=1-20|--array=1-$SHARDS|" \
     -e "s|runs/paper-shard-|$T/runs/quick-shard-|" \
     -e "s|srun target/release/physrc |srun $PHYSRC |" \
     "$T/readme-job.sh" >"$T/job.sh"
-grep -q "quick.toml" "$T/job.sh" && grep -q "/$SHARDS\"" "$T/job.sh" || fail "the README's job script did not take the substitutions: $(cat "$T/job.sh")"
+grep -q "quick.toml" "$T/job.sh" && grep -q "/$SHARDS\"" "$T/job.sh" || fail "the job script of docs/cluster.md did not take the substitutions: $(cat "$T/job.sh")"
 JOB="$(cd "$REPO" && sbatch --parsable --chdir="$REPO" --output="$T/runs/slurm-%A_%a.out" "$T/job.sh")" \
     || fail "sbatch refused the job script"
 echo "slurm: submitted array job $JOB ($SHARDS tasks)"

@@ -1,5 +1,5 @@
 //! Scale-out on a real Slurm: `tests/slurm/run.sh` starts a single-node
-//! cluster on 127.0.0.1, runs the README's job array for `quick.toml` in four
+//! cluster on 127.0.0.1, runs the job array of `docs/cluster.md` for `quick.toml` in four
 //! shards, merges them and compares the summary with an unsharded run's.
 //! Here it runs as part of `cargo test`; `.ci/run` installs Slurm and munge
 //! first. A machine that cannot run Slurm fails this test with the script's

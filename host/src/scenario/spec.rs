@@ -1,5 +1,5 @@
 //! The typed contents of a scenario file (one grid point of it). Field docs
-//! here are the reference for the file format; README's scenario section
+//! here are the reference for the file format; docs/scenarios.md
 //! mirrors them.
 
 use serde::{Deserialize, Serialize};
