@@ -1,5 +1,5 @@
-//! Opening and writing files physrc does not trust (see the README's
-//! "Security" section): FMU archives, scenario and data files, and every
+//! Opening and writing files physrc does not trust (see docs/user-guide.md,
+//! "Security"): FMU archives, scenario and data files, and every
 //! file of an output folder.
 //!
 //! - Inputs are opened only when they are regular files: a FIFO is refused

@@ -3,7 +3,7 @@
 Every number comes from physrc itself: this module only moves numpy arrays
 to and from the files physrc's commands read and write (a temporary folder
 per call), and runs those commands in-process through the native module
-(README "From Python").
+(docs/python.md).
 """
 
 import csv

@@ -2,7 +2,7 @@
 //! line run in-process, and a component's variable table. The Python layer
 //! (`physrc/__init__.py`) only moves numpy arrays to and from the files
 //! those commands read and write, so every number is computed by the same
-//! code as the CLI's (README "From Python").
+//! code as the CLI's (docs/python.md).
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;

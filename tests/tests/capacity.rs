@@ -182,7 +182,7 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot = {total} > r = {r} + {}",
         ipc["noise"]
     );
-    // README "Information processing capacity": C_tot = 38.9 of r = 69
+    // docs/method.md, "Information processing capacity": C_tot = 38.9 of r = 69
     // here (r not well defined: the spectrum runs smoothly through the
     // floor, so the record's `ratio` is null; the band is wide for that).
     assert!(

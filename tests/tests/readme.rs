@@ -277,17 +277,23 @@ fn every_relative_link_names_an_existing_file() {
     for page in pages() {
         let dir = page.parent().unwrap();
         for target in link_targets(&read(&page)) {
-            if target.is_empty()
-                || target.starts_with('#')
-                || target.contains("://")
-                || target.starts_with("mailto:")
-            {
+            if target.is_empty() || target.contains("://") || target.starts_with("mailto:") {
                 continue;
             }
-            let file = target.split('#').next().unwrap();
+            let (file, anchor) = target.split_once('#').unwrap_or((&target, ""));
             checked += 1;
-            if !dir.join(file).exists() {
+            let path = if file.is_empty() {
+                page.clone()
+            } else {
+                dir.join(file)
+            };
+            if !path.exists() {
                 broken.push(format!("{}: {target}", page.display()));
+            } else if !anchor.is_empty()
+                && path.extension().is_some_and(|e| e == "md")
+                && !anchors(&read(&path)).iter().any(|a| a == anchor)
+            {
+                broken.push(format!("{}: {target} (no such heading)", page.display()));
             }
         }
     }
@@ -299,11 +305,62 @@ fn every_relative_link_names_an_existing_file() {
     );
 }
 
+/// The anchors GitHub gives the headings of `markdown`: lower case, code
+/// marks and punctuation dropped, blanks as `-`, and `-1`, `-2` … after
+/// repeats.
+fn anchors(markdown: &str) -> Vec<String> {
+    let mut bases: Vec<String> = Vec::new();
+    let mut seen: Vec<String> = Vec::new();
+    let mut fenced = false;
+    for line in markdown.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+        }
+        let Some(heading) = line.strip_prefix('#') else {
+            continue;
+        };
+        if fenced {
+            continue;
+        }
+        let text = heading.trim_start_matches('#').trim();
+        let base: String = text
+            .to_lowercase()
+            .chars()
+            .filter_map(|c| match c {
+                ' ' => Some('-'),
+                '-' | '_' => Some(c),
+                c if c.is_alphanumeric() => Some(c),
+                _ => None,
+            })
+            .collect();
+        let repeats = bases.iter().filter(|b| **b == base).count();
+        seen.push(if repeats == 0 {
+            base.clone()
+        } else {
+            format!("{base}-{repeats}")
+        });
+        bases.push(base);
+    }
+    seen
+}
+
 #[test]
 fn the_link_check_sees_links() {
     let md =
         "See [a](a.md), ![fig](figures/x.svg) and `[no](code.md)`.\n```\n[no](block.md)\n```\n";
     assert_eq!(link_targets(md), ["a.md", "figures/x.svg"]);
+    let headings = "# physrc\n## What happens when …\n### … a run is stopped\n## `[capacity]`: IPC\n## Notes\n## Notes\n";
+    assert_eq!(
+        anchors(headings),
+        [
+            "physrc",
+            "what-happens-when-",
+            "-a-run-is-stopped",
+            "capacity-ipc",
+            "notes",
+            "notes-1"
+        ]
+    );
 }
 
 /// Does `command` call the `physrc` binary by its bare name?

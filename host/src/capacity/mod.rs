@@ -4,8 +4,8 @@
 //! variance the best linear readout of the nodes explains. The node matrix
 //! is orthonormalized once ([`nodes`]), basis functions are enumerated by
 //! degree and depth ([`basis`]) and searched ([`search`]), and each
-//! capacity counts only if it is significant ([`significance`]). The README
-//! section "Information processing capacity" says which data it uses, its
+//! capacity counts only if it is significant ([`significance`]). docs/method.md,
+//! "Information processing capacity", says which data it uses, its
 //! bias and its noise.
 
 pub mod basis;

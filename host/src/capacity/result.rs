@@ -1,5 +1,5 @@
 //! What the analysis reports for one trial (the `ipc` field of the trial
-//! record; README "Trial records" documents it). Non-finite numbers are
+//! record; docs/user-guide.md, "Trial records", documents it). Non-finite numbers are
 //! written as JSON `null` and read back as NaN, as in the rest of the record.
 
 use super::basis::Factor;

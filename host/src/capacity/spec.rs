@@ -1,6 +1,6 @@
 //! The scenario's `[capacity]` section: which basis functions the analysis
-//! searches and how it decides that a capacity is significant. The README
-//! section "Information processing capacity" mirrors these docs.
+//! searches and how it decides that a capacity is significant. docs/method.md,
+//! "Information processing capacity", mirrors these docs.
 
 use serde::{Deserialize, Serialize};
 

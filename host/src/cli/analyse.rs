@@ -1,8 +1,7 @@
 //! `physrc analyse`: a recording made outside physrc, analysed as `physrc
 //! run` analyses a simulation. The arguments become the `[data]` section
 //! of a scenario (the tasks file's, or NARMA and Legendre by default), so
-//! the two ways give the same results and the same output folder (README
-//! "Your own recordings").
+//! the two ways give the same results and the same output folder (docs/recordings.md).
 
 use super::CliResult;
 use crate::recorded::Table;

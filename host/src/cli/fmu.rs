@@ -1,5 +1,5 @@
 //! `physrc fmu export`: package a component as an FMI 3.0 or 2.0
-//! co-simulation FMU (see README, "FMI").
+//! co-simulation FMU (see docs/fmi.md).
 
 use super::CliResult;
 use crate::fmi::package;

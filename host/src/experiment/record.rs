@@ -1,5 +1,5 @@
 //! The trial record: one JSON object per trial, appended to the output
-//! folder's `trials.jsonl`. Its fields are documented in the README
+//! folder's `trials.jsonl`. Its fields are documented in docs/user-guide.md
 //! ("Trial records"); keep the two in step.
 //!
 //! JSON has no NaN or infinity: serde_json writes a non-finite score (e.g.

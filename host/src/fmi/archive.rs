@@ -2,7 +2,7 @@
 //! into a cache folder named by the archive's content hash, so every process
 //! (sweep workers included) loads the same files and nothing is unpacked twice.
 //!
-//! An FMU archive is untrusted input (README, "Security"), and the cache
+//! An FMU archive is untrusted input (docs/user-guide.md, "Security"), and the cache
 //! holds the code physrc will load, so:
 //! - the cache is private to the user: `PHYSRC_FMU_CACHE`, else
 //!   `$XDG_CACHE_HOME/physrc/fmu` or `~/.cache/physrc/fmu`, else

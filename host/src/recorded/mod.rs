@@ -1,5 +1,5 @@
 //! Recordings analysed in place of a simulated body (`[data]`, `physrc
-//! analyse`; README "Your own recordings"): each file is one trial whose
+//! analyse`; docs/recordings.md): each file is one trial whose
 //! input and node columns take the place of the simulation, the task
 //! plugins compute the targets from the recorded input, and the readout,
 //! scores, capacity analysis and output folder are those of `physrc run`

@@ -1,6 +1,6 @@
 //! The NumPy `.npy` format (versions 1–3) and `.npz` archives of them, read
 //! and written by the host itself so recordings, dumps and saved readouts
-//! need no Python to produce or consume (README "Your own recordings").
+//! need no Python to produce or consume (docs/recordings.md).
 //! Only what numpy writes for plain arrays is read: little-endian floats
 //! and integers, booleans, fixed-width unicode strings, C or Fortran order.
 

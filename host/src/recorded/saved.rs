@@ -1,6 +1,6 @@
 //! Saved readouts (`[dump] readouts = true`): a trial's trained ridge
 //! readout as JSON in `<out>/readouts/`, and applying one to new node data
-//! (`physrc predict`). The format is documented in README "Saved readouts":
+//! (`physrc predict`). The format is documented in docs/recordings.md, "Saved readouts":
 //! y_p = intercept_p + Σ_f (x_f − mean_f) / scale_f · weights_f,p, every
 //! number written with its shortest exact decimal, so a reader gets the
 //! fitted readout bit for bit.

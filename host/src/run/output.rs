@@ -5,7 +5,7 @@
 //! Appending is the only write, so a killed run loses at most the trials in
 //! flight.
 //!
-//! The folder is not trusted (README, "Security"): its files are opened
+//! The folder is not trusted (docs/user-guide.md, "Security"): its files are opened
 //! without following links and replaced only when regular
 //! ([`crate::files`]); each record is appended whole or not at all; a line
 //! of the log that is not a record (cut short, glued to another, added by

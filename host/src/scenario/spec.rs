@@ -37,7 +37,7 @@ pub struct ScenarioSpec {
     #[serde(default)]
     pub readout: Readout,
     /// A recording analysed in place of a simulated body: takes the place
-    /// of `[model]`, `[input]` and `[drive]` (README "Your own recordings").
+    /// of `[model]`, `[input]` and `[drive]` (docs/recordings.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub data: Option<DataSpec>,
     #[serde(default)]
@@ -343,8 +343,8 @@ pub struct Dump {
     /// `target_names`); setting it turns the dump on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub format: Option<String>,
-    /// Save every trial's trained readout to `readouts/` (format in README
-    /// "Saved readouts"), for `physrc predict`.
+    /// Save every trial's trained readout to `readouts/` (format in
+    /// docs/recordings.md, "Saved readouts"), for `physrc predict`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub readouts: bool,
 }

@@ -1,5 +1,5 @@
 //! Linearization at the hanging rest pose: mass-matrix eigenvalues, undamped
-//! frequencies and d/M decay rates (checks the numbers quoted in README.md, "The arm model").
+//! frequencies and d/M decay rates (checks the numbers quoted in docs/arm.md).
 //!
 //! `cargo run --release -p physrc-arm --example modes`
 

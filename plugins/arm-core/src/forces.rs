@@ -121,7 +121,7 @@ mod tests {
         let f = actuation_force(&p, 600e3);
         assert!((f - std::f64::consts::PI * 64e-6 * 500e3).abs() < 1e-9);
         assert_eq!(actuation_force(&p, 900e3), f);
-        // Default stiffness: 0.065 m extension at 500 kPa above the dead zone (README.md, "The arm model").
+        // Default stiffness: 0.065 m extension at 500 kPa above the dead zone (docs/arm.md).
         assert!((f / p.stiffness - 0.065).abs() < 1e-3);
     }
 }

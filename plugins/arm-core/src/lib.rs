@@ -1,7 +1,7 @@
 //! Physics of the pneumatically actuated multisection continuum arm of
 //! Torres, Nakajima & Godage (2018), shared by the `cc-arm` (integral
 //! Lagrangian, [`Model::Integral`]) and `cog-arm` (lumped CoG masses,
-//! [`Model::Cog`]) plugins. See docs/architecture.md, "The arm model", and README.md.
+//! [`Model::Cog`]) plugins. See docs/architecture.md, "The arm model", and docs/arm.md.
 //!
 //! ```
 //! use physrc_arm::{Arm, ArmParams, Model};

@@ -1,5 +1,5 @@
 //! Physical constants and solver settings of the arm, with the defaults of
-//! README.md, "The arm model" (Torres, Nakajima & Godage 2018; Godage et al. 2016), and their
+//! docs/arm.md (Torres, Nakajima & Godage 2018; Godage et al. 2016), and their
 //! validation.
 
 use crate::error::ArmError;

@@ -167,7 +167,7 @@ fn cog_and_integral_models_share_statics_and_differ_in_dynamics() {
         .map(|(x, y)| max_abs(&[x[6] - y[6], x[7] - y[7], x[8] - y[8]]))
         .fold(0.0, f64::max);
     println!("cog vs integral, 3 s step response: relative RMS tip difference {rel:.3e}, peak distal-tip difference {:.2} mm", peak * 1e3);
-    // The README states 14 %; a factor of two either way means the models
+    // docs/arm.md states 14 %; a factor of two either way means the models
     // changed, not the integrator's noise.
     assert!(
         rel > 0.07 && rel < 0.28,

@@ -1,5 +1,5 @@
 //! `narma`: the NARMA emulation targets of the paper (Torres, Nakajima &
-//! Godage 2018; see README.md). Driven by the same input stream u_k as the body,
+//! Godage 2018; see docs/method.md). Driven by the same input stream u_k as the body,
 //! it produces the nine targets NARMA2, NARMA3, ..., NARMA10 that the
 //! readout is trained to reproduce.
 //!
