@@ -41,8 +41,9 @@ impl Component for LowPassBank {
         if gain <= 0.0 {
             return Err(format!("parameter 'gain' must be > 0, got {gain}"));
         }
-        let n = params.i64(N) as usize; // within 1..=64: the export layer checked it
-        Ok(LowPassBank { gain, y: vec![0.0; n] })
+        // Within 1..=64: the export layer refuses any other value of `n`.
+        let y = vec![0.0; params.i64(N) as usize];
+        Ok(LowPassBank { gain, y })
     }
 
     fn step(&mut self, vars: &Values, _t: f64, h: f64) -> Result<(), String> {
