@@ -5,8 +5,10 @@
 //!   tour); the second command, `cargo test --workspace --release`, is the
 //!   one running this test, so it is checked to be what `.ci/run` runs
 //!   instead of being run again;
+//! - the shell blocks of the book's pages that run in seconds (the user
+//!   guide, the arm, recordings, FMI export) run as written too;
 //! - every relative link of `README.md` and `docs/*.md` names an existing
-//!   file;
+//!   file, and every `#anchor` a heading;
 //! - every `physrc` command of a shell block finds the binary: it is
 //!   `target/release/physrc`, or the page exports `target/release` onto
 //!   `PATH` at the top of its first block that calls `physrc`;
@@ -179,6 +181,58 @@ fn the_readme_commands_run_as_written() {
             "the first command left no {left}"
         );
     }
+}
+
+/// Run one shell block as a script in `dir`: a block with a here-document
+/// as a whole under `set -e`, any other command by command as
+/// [`run_commands`] does.
+fn run_block(dir: &Path, block: &str) {
+    if !block.contains("<<") {
+        run_commands(dir, &commands(block));
+        return;
+    }
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!("set -euo pipefail\n{block}"))
+        .current_dir(dir)
+        .env_remove("PHYSRC_PLUGIN_PATH")
+        .output()
+        .expect("bash runs");
+    assert!(
+        out.status.success(),
+        "a documented block failed in {}:\n{block}\nstdout:\n{}\nstderr:\n{}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Pages whose every shell block runs in seconds; a block that needs FMPy
+/// (which only the FMI tests' virtual environment has) is left to
+/// `tests/tests/fmi.rs`, which checks the same numbers.
+const QUICK_PAGES: [&str; 4] = [
+    "docs/user-guide.md",
+    "docs/arm.md",
+    "docs/recordings.md",
+    "docs/fmi.md",
+];
+
+#[test]
+fn the_quick_examples_of_the_book_run_as_written() {
+    common::build();
+    let root = common::workspace_root();
+    let mut ran = 0;
+    for page in QUICK_PAGES {
+        let copy = fresh_copy(&format!("book-{}", page.replace(['/', '.'], "-")));
+        for block in shell_blocks(&read(&root.join(page))) {
+            if block.contains("fmpy") {
+                continue;
+            }
+            run_block(&copy, &block);
+            ran += 1;
+        }
+    }
+    assert!(ran >= 4, "only {ran} blocks ran");
 }
 
 #[test]
