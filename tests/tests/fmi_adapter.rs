@@ -139,15 +139,31 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
     // taps = 3: y holds 3 values (a structural length since ABI 1.1).
     let mut y = [0.0f64; 3];
     let read = |y: &mut [f64; 3]| unsafe { get(inst, &2, 1, y.as_mut_ptr(), 3) };
-    // Illegal in Instantiated: stepping, reading; illegal always: event mode.
+    let reset = f!(Plain, b"fmi3Reset");
+    // Illegal in Instantiated: stepping. An error leaves the FMU in
+    // Terminated (FMI 3.0), where reading is legal and only reset leads on.
     assert_eq!(step(0.0), 3);
-    assert_eq!(read(&mut y), 3);
-    assert_eq!(unsafe { enter_event(inst) }, 3);
     assert!(log
         .lock()
         .unwrap()
         .iter()
         .any(|(_, m)| m.contains("fmi3DoStep is illegal in state Instantiated")));
+    assert_eq!(read(&mut y), 0, "reading is legal in Terminated");
+    assert_eq!(
+        unsafe { enter(inst, false, 0.0, 0.0, false, 0.0) },
+        3,
+        "no initialization from Terminated"
+    );
+    assert_eq!(unsafe { reset(inst) }, 0);
+    assert_eq!(
+        read(&mut y),
+        0,
+        "reading start values is legal in Instantiated"
+    );
+    assert_eq!(y, [0.0; 3]);
+    // Event mode is illegal in every state.
+    assert_eq!(unsafe { enter_event(inst) }, 3);
+    assert_eq!(unsafe { reset(inst) }, 0);
     unsafe {
         assert_eq!(enter(inst, false, 0.0, 0.0, false, 0.0), 0);
         assert_eq!(
@@ -155,6 +171,8 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
             3,
             "entering twice"
         );
+        assert_eq!(reset(inst), 0);
+        assert_eq!(enter(inst, false, 0.0, 0.0, false, 0.0), 0);
         assert_eq!(exit(inst), 0);
     }
     let mut k = 0.0;
@@ -186,10 +204,11 @@ fn the_adapter_refuses_illegal_calls_logs_them_and_restores_states() {
     assert_eq!(&y[..], &[3.0, 2.0, 1.0]);
     assert_eq!(unsafe { free_state(inst, &mut state) }, 0);
     assert!(state.is_null());
-    // Outputs cannot be set; nothing steps after termination.
-    assert_eq!(unsafe { set(inst, &2, 1, &1.0, 1) }, 3);
+    // Nothing steps after termination; outputs cannot be set.
     assert_eq!(unsafe { terminate(inst) }, 0);
     assert_eq!(step(k), 3);
+    assert_eq!(unsafe { reset(inst) }, 0);
+    assert_eq!(unsafe { set(inst, &2, 1, &1.0, 1) }, 3);
     unsafe { free(inst) };
 }
 

@@ -10,6 +10,7 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 
 pub const OK: c_int = 0;
+pub const DISCARD: c_int = 2;
 pub const ERROR: c_int = 3;
 pub const FATAL: c_int = 4;
 
@@ -25,17 +26,34 @@ pub enum Logger {
     V2(Option<Log2>, *mut c_void),
 }
 
+/// The log categories of every physrc FMU (the model description's
+/// `LogCategories`), one per status, in status order.
+pub const CATEGORIES: [&str; 5] = [
+    "logStatusOK",
+    "logStatusWarning",
+    "logStatusDiscard",
+    "logStatusError",
+    "logStatusFatal",
+];
+pub const ALL_CATEGORIES: u8 = 0b1_1111;
+
 /// Where messages go; boxed so the plugin can hold a pointer to it.
 pub struct Sink {
     pub logger: Logger,
     pub name: CString,
-    pub logging_on: Cell<bool>,
+    /// Bit k: category `CATEGORIES[k]` is enabled.
+    pub enabled: Cell<u8>,
 }
 
 impl Sink {
-    /// Log unless it is a debug message while logging is off.
+    /// Log if the message's category is enabled; errors are always logged,
+    /// as both standards require.
     pub fn log(&self, status: c_int, category: &CStr, message: &str) {
-        if status == OK && !self.logging_on.get() {
+        let bit = CATEGORIES
+            .iter()
+            .position(|c| c.as_bytes() == category.to_bytes())
+            .map_or(0, |k| 1u8 << k);
+        if status < ERROR && self.enabled.get() & bit == 0 {
             return;
         }
         let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
@@ -43,17 +61,47 @@ impl Sink {
         unsafe {
             match self.logger {
                 Logger::V3(Some(f), env) => f(env, status, category.as_ptr(), text.as_ptr()),
-                Logger::V2(Some(f), env) => f(
-                    env,
-                    self.name.as_ptr(),
-                    status,
-                    category.as_ptr(),
-                    c"%s".as_ptr(),
-                    text.as_ptr(),
-                ),
+                // The message is the format itself, '%' escaped, with no
+                // arguments: importers that cannot read C variadic
+                // arguments still get the text.
+                Logger::V2(Some(f), env) => {
+                    let format = CString::new(text.as_bytes().iter().fold(
+                        Vec::with_capacity(text.as_bytes().len()),
+                        |mut v, b| {
+                            v.push(*b);
+                            if *b == b'%' {
+                                v.push(b'%');
+                            }
+                            v
+                        },
+                    ))
+                    .unwrap_or_default();
+                    f(
+                        env,
+                        self.name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        format.as_ptr(),
+                    )
+                }
                 _ => {}
             }
         }
+    }
+
+    pub fn set_all(&self, on: bool) {
+        self.enabled.set(if on { ALL_CATEGORIES } else { 0 });
+    }
+
+    /// Enable or disable one category; false if there is no such category.
+    pub fn set_category(&self, name: &str, on: bool) -> bool {
+        let Some(k) = CATEGORIES.iter().position(|c| *c == name) else {
+            return false;
+        };
+        let bits = self.enabled.get();
+        self.enabled
+            .set(if on { bits | 1 << k } else { bits & !(1 << k) });
+        true
     }
 }
 
@@ -81,15 +129,22 @@ pub fn category(status: c_int) -> &'static CStr {
     }
 }
 
-/// FMI states of a co-simulation FMU without event mode.
+/// FMI states of a co-simulation FMU without event mode (sequence.rs has
+/// the standard's names and which calls each allows).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     Instantiated,
     /// FMI 3.0 configuration mode: structural parameters may be set.
     Configuration,
     Initialization,
+    /// FMI 3.0 step mode; FMI 2.0 stepComplete.
     Step,
+    /// FMI 2.0 stepFailed: doStep returned Discard.
+    StepFailed,
     Terminated,
+    /// FMI 2.0 error: a call returned fmi2Error. (FMI 3.0 goes to Terminated.)
+    Error,
+    /// A call returned FATAL: only freeing the instance is legal.
     Broken,
 }
 
@@ -131,6 +186,19 @@ pub struct Adapter {
     pub time_vr: u32,
     pub buf_f: Vec<f64>,
     pub buf_i: Vec<i64>,
+    /// FMI 3.0 (else 2.0): which call table and state names apply.
+    pub v3: bool,
+    /// The stop time the importer declared; no step may pass it.
+    pub stop_time: Option<f64>,
+}
+
+/// How far `currentCommunicationPoint` may be from the FMU's time, and a
+/// step's end from the stop time: 1e-12 relative to the time (at least 1e-12
+/// s). Importers that compute each point as `start + k * h` instead of
+/// adding `h` to the last one differ from the FMU's time by a few units in
+/// the last place; any real gap or overlap is many orders larger.
+pub fn time_tolerance(t: f64) -> f64 {
+    1e-12 * t.abs().max(1.0)
 }
 
 /// The resources folder from FMI 2.0's `file:` URI.
@@ -242,7 +310,10 @@ impl Adapter {
             time_vr,
             buf_f: Vec::new(),
             buf_i: Vec::new(),
+            v3: false,
+            stop_time: None,
         });
+        adapter.v3 = matches!(adapter.sink.logger, Logger::V3(..));
         if adapter.apply_starts() > 1 {
             adapter.fail(ERROR, "the start values set at export were refused");
             return None;
@@ -310,16 +381,71 @@ impl Adapter {
         status
     }
 
-    /// Refuse a call illegal in the current state.
-    pub fn require(&self, allowed: &[Phase], function: &str) -> Result<(), c_int> {
+    /// Refuse a call the standard's table (sequence.rs) does not allow in
+    /// the current state: function, state and the states that would allow it.
+    pub fn require(&self, function: &str) -> Result<(), c_int> {
+        let allowed = crate::sequence::states(function);
         if allowed.contains(&self.phase) {
-            Ok(())
-        } else {
-            Err(self.fail(
-                ERROR,
-                &format!("{function} is illegal in state {:?}", self.phase),
-            ))
+            return Ok(());
         }
+        let names: Vec<&str> = allowed
+            .iter()
+            .map(|p| crate::sequence::name(*p, self.v3))
+            .collect();
+        let version = if self.v3 { "FMI 3.0" } else { "FMI 2.0" };
+        Err(self.fail(
+            ERROR,
+            &format!(
+                "{function} is illegal in state {}: {version} allows it only in {}",
+                crate::sequence::name(self.phase, self.v3),
+                names.join(", ")
+            ),
+        ))
+    }
+
+    /// The per-variable rule for setting `vr` in this state (sequence.rs).
+    pub fn require_settable(&self, function: &str, vr: u32) -> Result<(), c_int> {
+        let Some(var) = self.plugin.vars.iter().find(|v| v.value_ref == vr) else {
+            return Ok(()); // the plugin names the unknown reference
+        };
+        match crate::sequence::may_set(var, self.phase, self.v3) {
+            None => Ok(()),
+            Some(why) => Err(self.fail(
+                ERROR,
+                &format!(
+                    "{function}: value reference {vr} cannot be set in state {}: {why}",
+                    crate::sequence::name(self.phase, self.v3)
+                ),
+            )),
+        }
+    }
+
+    /// The communication-point rule of doStep: the step starts at the
+    /// FMU's time, has a positive finite size and ends by the stop time.
+    pub fn check_step(&self, function: &str, t: f64, h: f64) -> Result<(), c_int> {
+        let state = crate::sequence::name(self.phase, self.v3);
+        let refuse =
+            |why: String| Err(self.fail(ERROR, &format!("{function} in state {state}: {why}")));
+        if !(t.is_finite() && h.is_finite() && h > 0.0) {
+            return refuse(format!(
+                "currentCommunicationPoint {t} and communicationStepSize {h} must be finite and the step size > 0"
+            ));
+        }
+        if (t - self.time).abs() > time_tolerance(self.time) {
+            return refuse(format!(
+                "currentCommunicationPoint {t} is not the FMU's time {} (the previous step ended there; tolerance {:e})",
+                self.time,
+                time_tolerance(self.time)
+            ));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + time_tolerance(stop) {
+                return refuse(format!(
+                    "the step from {t} by {h} ends after the stop time {stop} the importer declared"
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The plugin's status; the reason was logged through the plugin's callback.
@@ -343,7 +469,7 @@ impl Adapter {
         }
     }
 
-    pub fn enter_initialization(&mut self, start: f64) -> c_int {
+    pub fn enter_initialization(&mut self, start: f64, stop: Option<f64>) -> c_int {
         let f = self
             .plugin
             .table
@@ -352,6 +478,7 @@ impl Adapter {
         let code = self.status(unsafe { f(self.raw, start) });
         if code <= 1 {
             self.time = start;
+            self.stop_time = stop;
             self.phase = Phase::Initialization;
         }
         code
@@ -379,6 +506,8 @@ impl Adapter {
         let code = self.status(unsafe { f(self.raw, t, h) });
         if code <= 1 {
             self.time = t + h;
+        } else if code == DISCARD && !self.v3 {
+            self.phase = Phase::StepFailed;
         }
         code
     }
@@ -406,12 +535,13 @@ impl Adapter {
         if code <= 1 {
             self.phase = Phase::Instantiated;
             self.time = 0.0;
+            self.stop_time = None;
             return self.apply_starts();
         }
         code
     }
 
-    /// A snapshot: the time, then the plugin's own state bytes.
+    /// A snapshot in the checked format of state.rs.
     pub fn snapshot(&mut self) -> Result<Vec<u8>, c_int> {
         let t = self.plugin.table;
         let (Some(size_fn), Some(get_fn)) = (t.state_size, t.get_state) else {
@@ -422,25 +552,40 @@ impl Adapter {
         if code > 1 {
             return Err(code);
         }
-        let mut bytes = vec![0u8; 8 + size];
-        bytes[..8].copy_from_slice(&self.time.to_le_bytes());
-        let code = self.status(unsafe { get_fn(self.raw, bytes[8..].as_mut_ptr(), size) });
+        let mut bytes = vec![0u8; size];
+        let code = self.status(unsafe { get_fn(self.raw, bytes.as_mut_ptr(), size) });
         if code > 1 {
             return Err(code);
         }
-        Ok(bytes)
+        Ok(crate::state::encode(
+            &self.config.token,
+            self.phase,
+            self.time,
+            &bytes,
+        ))
     }
 
-    pub fn restore(&mut self, bytes: &[u8]) -> c_int {
+    /// Check `bytes` as a state of this FMU (state.rs); the reason names `function`.
+    pub fn check_state(&self, function: &str, bytes: &[u8]) -> Result<(), c_int> {
+        match crate::state::decode(bytes, &self.config.token) {
+            Ok(_) => Ok(()),
+            Err(why) => Err(self.fail(ERROR, &format!("{function}: the FMU state {why}"))),
+        }
+    }
+
+    pub fn restore(&mut self, function: &str, bytes: &[u8]) -> c_int {
         let Some(set_fn) = self.plugin.table.set_state else {
             return self.fail(ERROR, "the component does not support state snapshots");
         };
-        if bytes.len() < 8 {
-            return self.fail(ERROR, "the FMU state is too short");
-        }
-        let code = self.status(unsafe { set_fn(self.raw, bytes[8..].as_ptr(), bytes.len() - 8) });
+        let decoded = match crate::state::decode(bytes, &self.config.token) {
+            Ok(d) => d,
+            Err(why) => return self.fail(ERROR, &format!("{function}: the FMU state {why}")),
+        };
+        let (phase, time, plugin) = (decoded.phase, decoded.time, decoded.plugin);
+        let code = self.status(unsafe { set_fn(self.raw, plugin.as_ptr(), plugin.len()) });
         if code <= 1 {
-            self.time = f64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+            self.time = time;
+            self.phase = phase;
         }
         code
     }
@@ -456,7 +601,10 @@ impl Drop for Adapter {
 }
 
 /// Run an exported function's body with the instance, catching panics (a
-/// panic must not cross into the importer): FATAL, and the instance is broken.
+/// panic must not cross into the importer): FATAL, and the instance is
+/// broken. An ERROR moves the instance to the state the standard
+/// prescribes: Terminated (FMI 3.0) or error (FMI 2.0), from which only
+/// reading, state restore, reset and freeing are legal.
 pub unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Adapter) -> c_int) -> c_int {
     let Some(adapter) = (instance as *mut Adapter).as_mut() else {
         return ERROR;
@@ -469,7 +617,17 @@ pub unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Adapter) -> c_int)
     }
     let ptr = adapter as *mut Adapter;
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut *ptr))) {
-        Ok(code) => code,
+        Ok(code) => {
+            let adapter = &mut *ptr;
+            if code == ERROR && adapter.phase != Phase::Broken {
+                adapter.phase = if adapter.v3 {
+                    Phase::Terminated
+                } else {
+                    Phase::Error
+                };
+            }
+            code
+        }
         Err(_) => {
             let adapter = &mut *ptr;
             adapter.phase = Phase::Broken;

@@ -3,14 +3,14 @@
 //! rewrites the whole physrc variable with one element changed.
 
 use crate::adapter::{
-    own_resources, slice, slice_mut, uri_path, with, Adapter, Logger, Phase, Sink, ERROR, OK,
+    own_resources, slice, slice_mut, uri_path, with, Adapter, Logger, Sink, ALL_CATEGORIES,
+    DISCARD, ERROR, OK,
 };
 use crate::fmi3;
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 
 type Component = *mut c_void;
-const DISCARD: c_int = 2;
 
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
@@ -36,13 +36,10 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: Component,
     on: c_int,
-    _n: usize,
-    _categories: *const *const c_char,
+    n: usize,
+    categories: *const *const c_char,
 ) -> c_int {
-    with(c, |a| {
-        a.sink.logging_on.set(on != 0);
-        OK
-    })
+    fmi3::set_debug_logging(c, "fmi2SetDebugLogging", on != 0, n, categories)
 }
 
 #[no_mangle]
@@ -63,7 +60,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let sink = Box::new(Sink {
         logger: Logger::V2(logger, environment),
         name: CString::new(text(name).unwrap_or_default()).unwrap_or_default(),
-        logging_on: Cell::new(logging_on != 0),
+        enabled: Cell::new(if logging_on != 0 { ALL_CATEGORIES } else { 0 }),
     });
     if kind != 1 {
         sink.log(
@@ -104,55 +101,64 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _tolerance_defined: c_int,
     _tolerance: f64,
     start: f64,
-    _stop_defined: c_int,
-    _stop: f64,
+    stop_defined: c_int,
+    stop: f64,
 ) -> c_int {
     with(c, |a| {
-        match a.require(&[Phase::Instantiated], "fmi2SetupExperiment") {
-            Ok(()) => {
-                a.time = start;
-                OK
-            }
-            Err(code) => code,
+        if let Err(code) = a.require("fmi2SetupExperiment") {
+            return code;
         }
+        if !start.is_finite() || (stop_defined != 0 && (stop.is_nan() || stop < start)) {
+            return a.fail(
+                ERROR,
+                &format!("fmi2SetupExperiment in state instantiated: startTime {start} must be finite and stopTime {stop} not before it"),
+            );
+        }
+        a.time = start;
+        a.stop_time = (stop_defined != 0).then_some(stop);
+        OK
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
-    with(c, |a| {
-        match a.require(&[Phase::Instantiated], "fmi2EnterInitializationMode") {
-            Ok(()) => a.enter_initialization(a.time),
-            Err(code) => code,
-        }
+    with(c, |a| match a.require("fmi2EnterInitializationMode") {
+        Ok(()) => a.enter_initialization(a.time, a.stop_time),
+        Err(code) => code,
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
-    fmi3::fmi3ExitInitializationMode(c)
+    fmi3::lifecycle(
+        c,
+        "fmi2ExitInitializationMode",
+        Adapter::exit_initialization,
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
-    fmi3::fmi3Terminate(c)
+    fmi3::lifecycle(c, "fmi2Terminate", Adapter::terminate)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
-    fmi3::fmi3Reset(c)
+    fmi3::lifecycle(c, "fmi2Reset", Adapter::reset)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: Component, t: f64, h: f64, _new_step: c_int) -> c_int {
-    with(c, |a| match a.require(&[Phase::Step], "fmi2DoStep") {
-        Ok(()) => a.do_step(t, h),
-        Err(code) => code,
+    with(c, |a| {
+        match a
+            .require("fmi2DoStep")
+            .and_then(|()| a.check_step("fmi2DoStep", t, h))
+        {
+            Ok(()) => a.do_step(t, h),
+            Err(code) => code,
+        }
     })
 }
-
-const READABLE: &[Phase] = &[Phase::Initialization, Phase::Step, Phase::Terminated];
-const WRITABLE: &[Phase] = &[Phase::Instantiated, Phase::Initialization, Phase::Step];
 
 /// The physrc type behind an FMI 2.0 scalar type: the adapter's buffer for
 /// one whole variable, and the plugin's get/set.
@@ -215,7 +221,7 @@ unsafe fn get_scalars<T: Wide, U>(
     narrow: impl Fn(&Adapter, u32, T) -> Result<U, c_int>,
 ) -> c_int {
     with(c, |a| {
-        if let Err(code) = a.require(READABLE, function) {
+        if let Err(code) = a.require(function) {
             return code;
         }
         let (Some(vrs), Some(out)) = (slice(vrs, n), slice_mut(out, n)) else {
@@ -225,6 +231,15 @@ unsafe fn get_scalars<T: Wide, U>(
             );
         };
         for (vr, out) in vrs.iter().zip(out) {
+            if let Some((i, _)) = a.scalars.get(*vr as usize) {
+                let state = crate::sequence::name(a.phase, false);
+                if let Some(why) = crate::sequence::may_get2(&a.plugin.vars[*i], a.phase) {
+                    let message = format!(
+                        "{function}: value reference {vr} cannot be read in state {state}: {why}"
+                    );
+                    return a.fail(ERROR, &message);
+                }
+            }
             let value = match read::<T>(a, *vr) {
                 Ok((_, e)) => T::buffer(a)[e],
                 Err(code) => return code,
@@ -249,7 +264,7 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
     widen: impl Fn(U) -> T,
 ) -> c_int {
     with(c, |a| {
-        if let Err(code) = a.require(WRITABLE, function) {
+        if let Err(code) = a.require(function) {
             return code;
         }
         let (Some(vrs), Some(values)) = (slice(vrs, n), slice(values, n)) else {
@@ -263,9 +278,10 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
                 Ok(x) => x,
                 Err(code) => return code,
             };
-            if a.plugin.vars[i].structural {
+            let state = crate::sequence::name(a.phase, false);
+            if let Some(why) = crate::sequence::may_set(&a.plugin.vars[i], a.phase, false) {
                 let message = format!(
-                    "{function}: {vr} is a structural parameter, fixed when the FMU was exported"
+                    "{function}: value reference {vr} cannot be set in state {state}: {why}"
                 );
                 return a.fail(ERROR, &message);
             }
@@ -353,17 +369,17 @@ no_variables! {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut *mut c_void) -> c_int {
-    fmi3::fmi3GetFMUState(c, state)
+    fmi3::get_state(c, "fmi2GetFMUstate", state)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: *mut c_void) -> c_int {
-    fmi3::fmi3SetFMUState(c, state)
+    fmi3::set_state(c, "fmi2SetFMUstate", state)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut *mut c_void) -> c_int {
-    fmi3::fmi3FreeFMUState(c, state)
+    fmi3::free_state(c, "fmi2FreeFMUstate", state)
 }
 
 #[no_mangle]
@@ -372,7 +388,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     state: *mut c_void,
     size: *mut usize,
 ) -> c_int {
-    fmi3::fmi3SerializedFMUStateSize(c, state, size)
+    fmi3::state_size(c, "fmi2SerializedFMUstateSize", state, size)
 }
 
 #[no_mangle]
@@ -382,7 +398,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     out: *mut u8,
     size: usize,
 ) -> c_int {
-    fmi3::fmi3SerializeFMUState(c, state, out, size)
+    fmi3::serialize(c, "fmi2SerializeFMUstate", state, out, size)
 }
 
 #[no_mangle]
@@ -392,7 +408,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut *mut c_void,
 ) -> c_int {
-    fmi3::fmi3DeserializeFMUState(c, bytes, size, state)
+    fmi3::deserialize(c, "fmi2DeSerializeFMUstate", bytes, size, state)
 }
 
 /// Functions physrc FMUs do not provide.
@@ -418,22 +434,32 @@ unsupported! {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, out: *mut f64) -> c_int {
-    with(c, |a| match (kind, out.is_null()) {
-        (2, false) => {
-            *out = a.time; // fmi2LastSuccessfulTime
-            OK
+    with(c, |a| {
+        if let Err(code) = a.require("fmi2GetRealStatus") {
+            return code;
         }
-        _ => DISCARD,
+        match (kind, out.is_null()) {
+            (2, false) => {
+                *out = a.time; // fmi2LastSuccessfulTime
+                OK
+            }
+            _ => DISCARD,
+        }
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, out: *mut c_int) -> c_int {
-    with(c, |_| match (kind, out.is_null()) {
-        (3, false) => {
-            *out = 0; // fmi2Terminated: never asks to stop
-            OK
+    with(c, |a| {
+        if let Err(code) = a.require("fmi2GetBooleanStatus") {
+            return code;
         }
-        _ => DISCARD,
+        match (kind, out.is_null()) {
+            (3, false) => {
+                *out = 0; // fmi2Terminated: never asks to stop
+                OK
+            }
+            _ => DISCARD,
+        }
     })
 }

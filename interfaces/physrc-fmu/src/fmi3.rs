@@ -3,7 +3,8 @@
 //! outside co-simulation without events answer with an error.
 
 use crate::adapter::{
-    own_resources, slice, slice_mut, with, Adapter, Logger, Phase, Sink, StateBox, ERROR, OK,
+    own_resources, slice, slice_mut, with, Adapter, Logger, Phase, Sink, StateBox, ALL_CATEGORIES,
+    ERROR, OK,
 };
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -24,8 +25,46 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     _n: usize,
     _categories: *const *const c_char,
 ) -> c_int {
+    set_debug_logging(instance, "fmi3SetDebugLogging", on, _n, _categories)
+}
+
+/// fmi3SetDebugLogging / fmi2SetDebugLogging: all categories (n = 0) or
+/// the ones named, which must be the model description's `LogCategories`.
+pub unsafe fn set_debug_logging(
+    instance: Instance,
+    function: &'static str,
+    on: bool,
+    n: usize,
+    categories: *const *const c_char,
+) -> c_int {
     with(instance, |a| {
-        a.sink.logging_on.set(on);
+        if let Err(code) = a.require(function) {
+            return code;
+        }
+        let Some(names) = slice(categories, n) else {
+            return a.fail(
+                ERROR,
+                &format!("{function}: NULL categories with nCategories = {n}"),
+            );
+        };
+        if names.is_empty() {
+            a.sink.set_all(on);
+            return OK;
+        }
+        for p in names {
+            let name = if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(*p).to_string_lossy().into_owned()
+            };
+            if !a.sink.set_category(&name, on) {
+                let known = crate::adapter::CATEGORIES.join(", ");
+                return a.fail(
+                    ERROR,
+                    &format!("{function}: unknown log category '{name}' (this FMU's LogCategories: {known})"),
+                );
+            }
+        }
         OK
     })
 }
@@ -50,7 +89,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     let sink = Box::new(Sink {
         logger: Logger::V3(log, environment),
         name: CString::new(text(name).unwrap_or_default()).unwrap_or_default(),
-        logging_on: Cell::new(logging_on),
+        enabled: Cell::new(if logging_on { ALL_CATEGORIES } else { 0 }),
     });
     let fail = |sink: &Sink, message: &str| {
         sink.log(ERROR, c"logStatusError", message);
@@ -118,40 +157,52 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _tolerance_defined: bool,
     _tolerance: f64,
     start_time: f64,
-    _stop_time_defined: bool,
-    _stop_time: f64,
+    stop_time_defined: bool,
+    stop_time: f64,
 ) -> c_int {
     with(instance, |a| {
-        match a.require(&[Phase::Instantiated], "fmi3EnterInitializationMode") {
-            Ok(()) => a.enter_initialization(start_time),
-            Err(code) => code,
+        if let Err(code) = a.require("fmi3EnterInitializationMode") {
+            return code;
         }
+        if !start_time.is_finite() || (stop_time_defined && (stop_time.is_nan() || stop_time < start_time)) {
+            return a.fail(
+                ERROR,
+                &format!("fmi3EnterInitializationMode in state Instantiated: startTime {start_time} must be finite and stopTime {stop_time} not before it"),
+            );
+        }
+        a.enter_initialization(start_time, stop_time_defined.then_some(stop_time))
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: Instance) -> c_int {
-    with(instance, |a| {
-        match a.require(&[Phase::Initialization], "fmi3ExitInitializationMode") {
-            Ok(()) => a.exit_initialization(),
-            Err(code) => code,
-        }
-    })
+    lifecycle(
+        instance,
+        "fmi3ExitInitializationMode",
+        Adapter::exit_initialization,
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(instance: Instance) -> c_int {
-    with(instance, |a| {
-        match a.require(&[Phase::Initialization, Phase::Step], "fmi3Terminate") {
-            Ok(()) => a.terminate(),
-            Err(code) => code,
-        }
-    })
+    lifecycle(instance, "fmi3Terminate", Adapter::terminate)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(instance: Instance) -> c_int {
-    with(instance, |a| a.reset())
+    lifecycle(instance, "fmi3Reset", Adapter::reset)
+}
+
+/// A state change without arguments, in the states `function`'s table row allows.
+pub unsafe fn lifecycle(
+    instance: Instance,
+    function: &'static str,
+    f: fn(&mut Adapter) -> c_int,
+) -> c_int {
+    with(instance, |a| match a.require(function) {
+        Ok(()) => f(a),
+        Err(code) => code,
+    })
 }
 
 #[no_mangle]
@@ -166,7 +217,10 @@ pub unsafe extern "C" fn fmi3DoStep(
     last_successful_time: *mut f64,
 ) -> c_int {
     with(instance, |a| {
-        if let Err(code) = a.require(&[Phase::Step], "fmi3DoStep") {
+        if let Err(code) = a
+            .require("fmi3DoStep")
+            .and_then(|()| a.check_step("fmi3DoStep", t, h))
+        {
             return code;
         }
         let code = a.do_step(t, h);
@@ -182,9 +236,6 @@ pub unsafe extern "C" fn fmi3DoStep(
     })
 }
 
-const READABLE: &[Phase] = &[Phase::Initialization, Phase::Step, Phase::Terminated];
-const WRITABLE: &[Phase] = &[Phase::Instantiated, Phase::Initialization, Phase::Step];
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
     instance: Instance,
@@ -194,7 +245,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     nvalues: usize,
 ) -> c_int {
     with(instance, |a| {
-        if let Err(code) = a.require(READABLE, "fmi3GetFloat64") {
+        if let Err(code) = a.require("fmi3GetFloat64") {
             return code;
         }
         let (Some(vrs), Some(values)) = (slice(vrs, nvr), slice_mut(values, nvalues)) else {
@@ -235,7 +286,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
 /// Set and get of the physrc types, passed through (the plugin checks
 /// value references, lengths and causality).
 macro_rules! passthrough {
-    ($fmi:ident, $method:ident, $t:ty, $ptr:ty, $slice:ident, $states:expr) => {
+    ($fmi:ident, $method:ident, $t:ty, $ptr:ty, $slice:ident, $set:expr) => {
         #[no_mangle]
         pub unsafe extern "C" fn $fmi(
             instance: Instance,
@@ -245,7 +296,7 @@ macro_rules! passthrough {
             nvalues: usize,
         ) -> c_int {
             with(instance, |a| {
-                if let Err(code) = a.require($states, stringify!($fmi)) {
+                if let Err(code) = a.require(stringify!($fmi)) {
                     return code;
                 }
                 let (Some(vrs), Some(values)) = (slice(vrs, nvr), $slice(values, nvalues)) else {
@@ -263,7 +314,7 @@ macro_rules! passthrough {
                         ),
                     );
                 }
-                if vrs.contains(&a.time_vr) {
+                if $set && vrs.contains(&a.time_vr) {
                     return a.fail(
                         ERROR,
                         concat!(
@@ -272,15 +323,22 @@ macro_rules! passthrough {
                         ),
                     );
                 }
+                if $set {
+                    for vr in vrs {
+                        if let Err(code) = a.require_settable(stringify!($fmi), *vr) {
+                            return code;
+                        }
+                    }
+                }
                 a.$method(vrs, values)
             })
         }
     };
 }
 
-passthrough!(fmi3SetFloat64, set_f64, f64, *const f64, slice, WRITABLE);
-passthrough!(fmi3SetInt64, set_i64, i64, *const i64, slice, WRITABLE);
-passthrough!(fmi3GetInt64, get_i64, i64, *mut i64, slice_mut, READABLE);
+passthrough!(fmi3SetFloat64, set_f64, f64, *const f64, slice, true);
+passthrough!(fmi3SetInt64, set_i64, i64, *const i64, slice, true);
+passthrough!(fmi3GetInt64, get_i64, i64, *mut i64, slice_mut, false);
 
 /// Get/set of types a physrc component never has: legal for zero value
 /// references, an error naming the reference otherwise.
@@ -369,9 +427,21 @@ unsupported! {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(instance: Instance, state: *mut *mut c_void) -> c_int {
+    get_state(instance, "fmi3GetFMUState", state)
+}
+
+/// fmi3GetFMUState / fmi2GetFMUstate: a new state, or the one `*state` points to overwritten.
+pub unsafe fn get_state(
+    instance: Instance,
+    function: &'static str,
+    state: *mut *mut c_void,
+) -> c_int {
     with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
+        }
         if state.is_null() {
-            return a.fail(ERROR, "fmi3GetFMUState: NULL state pointer");
+            return a.fail(ERROR, &format!("{function}: NULL state pointer"));
         }
         match a.snapshot() {
             Ok(bytes) => {
@@ -388,15 +458,35 @@ pub unsafe extern "C" fn fmi3GetFMUState(instance: Instance, state: *mut *mut c_
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(instance: Instance, state: *mut c_void) -> c_int {
-    with(instance, |a| match (state as *const StateBox).as_ref() {
-        Some(bytes) => a.restore(bytes),
-        None => a.fail(ERROR, "fmi3SetFMUState: NULL state"),
+    set_state(instance, "fmi3SetFMUState", state)
+}
+
+pub unsafe fn set_state(instance: Instance, function: &'static str, state: *mut c_void) -> c_int {
+    with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
+        }
+        match (state as *const StateBox).as_ref() {
+            Some(bytes) => a.restore(function, bytes),
+            None => a.fail(ERROR, &format!("{function}: NULL state")),
+        }
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(instance: Instance, state: *mut *mut c_void) -> c_int {
-    with(instance, |_| {
+    free_state(instance, "fmi3FreeFMUState", state)
+}
+
+pub unsafe fn free_state(
+    instance: Instance,
+    function: &'static str,
+    state: *mut *mut c_void,
+) -> c_int {
+    with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
+        }
         if !state.is_null() && !(*state).is_null() {
             drop(Box::from_raw(*state as *mut StateBox));
             *state = std::ptr::null_mut();
@@ -411,13 +501,25 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     state: *mut c_void,
     size: *mut usize,
 ) -> c_int {
+    state_size(instance, "fmi3SerializedFMUStateSize", state, size)
+}
+
+pub unsafe fn state_size(
+    instance: Instance,
+    function: &'static str,
+    state: *mut c_void,
+    size: *mut usize,
+) -> c_int {
     with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
+        }
         match ((state as *const StateBox).as_ref(), size.is_null()) {
             (Some(bytes), false) => {
                 *size = bytes.len();
                 OK
             }
-            _ => a.fail(ERROR, "fmi3SerializedFMUStateSize: NULL state or size"),
+            _ => a.fail(ERROR, &format!("{function}: NULL state or size")),
         }
     })
 }
@@ -429,7 +531,20 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     out: *mut u8,
     size: usize,
 ) -> c_int {
+    serialize(instance, "fmi3SerializeFMUState", state, out, size)
+}
+
+pub unsafe fn serialize(
+    instance: Instance,
+    function: &'static str,
+    state: *mut c_void,
+    out: *mut u8,
+    size: usize,
+) -> c_int {
     with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
+        }
         match ((state as *const StateBox).as_ref(), slice_mut(out, size)) {
             (Some(bytes), Some(out)) if bytes.len() == out.len() => {
                 out.copy_from_slice(bytes);
@@ -437,7 +552,9 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
             }
             _ => a.fail(
                 ERROR,
-                "fmi3SerializeFMUState: NULL state or buffer, or wrong size",
+                &format!(
+                    "{function}: NULL state or buffer, or a size other than the serialized size"
+                ),
             ),
         }
     })
@@ -450,25 +567,43 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     state: *mut *mut c_void,
 ) -> c_int {
-    with(instance, |a| match (slice(bytes, size), state.is_null()) {
-        (Some(bytes), false) => {
-            *state = Box::into_raw(Box::new(bytes.to_vec())) as *mut c_void;
-            OK
+    deserialize(instance, "fmi3DeserializeFMUState", bytes, size, state)
+}
+
+/// fmi3DeserializeFMUState / fmi2DeSerializeFMUstate: the bytes are checked
+/// (state.rs) before a state is made of them.
+pub unsafe fn deserialize(
+    instance: Instance,
+    function: &'static str,
+    bytes: *const u8,
+    size: usize,
+    state: *mut *mut c_void,
+) -> c_int {
+    with(instance, |a| {
+        if let Err(code) = a.require(function) {
+            return code;
         }
-        _ => a.fail(
-            ERROR,
-            "fmi3DeserializeFMUState: NULL buffer or state pointer",
-        ),
+        let (Some(bytes), false) = (slice(bytes, size), state.is_null()) else {
+            return a.fail(ERROR, &format!("{function}: NULL buffer or state pointer"));
+        };
+        if let Err(code) = a.check_state(function, bytes) {
+            return code;
+        }
+        match ((*state) as *mut StateBox).as_mut() {
+            Some(existing) => *existing = bytes.to_vec(),
+            None => *state = Box::into_raw(Box::new(bytes.to_vec())) as *mut c_void,
+        }
+        OK
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: Instance) -> c_int {
     with(instance, |a| {
-        match a.require(&[Phase::Instantiated], "fmi3EnterConfigurationMode") {
+        match a.require("fmi3EnterConfigurationMode") {
             Ok(()) if a.plugin.sizing.is_empty() => a.fail(
                 ERROR,
-                "fmi3EnterConfigurationMode: this FMU has no structural parameters",
+                "fmi3EnterConfigurationMode in state Instantiated: this FMU has no structural parameters",
             ),
             Ok(()) => {
                 a.phase = Phase::Configuration;
@@ -481,14 +616,12 @@ pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: Instance) -> c_int
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitConfigurationMode(instance: Instance) -> c_int {
-    with(instance, |a| {
-        match a.require(&[Phase::Configuration], "fmi3ExitConfigurationMode") {
-            Ok(()) => {
-                a.phase = Phase::Instantiated;
-                OK
-            }
-            Err(code) => code,
+    with(instance, |a| match a.require("fmi3ExitConfigurationMode") {
+        Ok(()) => {
+            a.phase = Phase::Instantiated;
+            OK
         }
+        Err(code) => code,
     })
 }
 
@@ -509,6 +642,9 @@ pub unsafe extern "C" fn fmi3GetUInt64(
     nvalues: usize,
 ) -> c_int {
     with(instance, |a| {
+        if let Err(code) = a.require("fmi3GetUInt64") {
+            return code;
+        }
         let (Some(vrs), Some(values)) = (slice(vrs, nvr), slice_mut(values, nvalues)) else {
             return a.fail(ERROR, "fmi3GetUInt64: NULL array with a non-zero count");
         };
@@ -533,10 +669,7 @@ pub unsafe extern "C" fn fmi3SetUInt64(
     nvalues: usize,
 ) -> c_int {
     with(instance, |a| {
-        if let Err(code) = a.require(
-            &[Phase::Instantiated, Phase::Configuration],
-            "fmi3SetUInt64",
-        ) {
+        if let Err(code) = a.require("fmi3SetUInt64") {
             return code;
         }
         let (Some(vrs), Some(values)) = (slice(vrs, nvr), slice(values, nvalues)) else {
@@ -544,6 +677,11 @@ pub unsafe extern "C" fn fmi3SetUInt64(
         };
         if let Err(code) = structural_only(a, vrs, "fmi3SetUInt64") {
             return code;
+        }
+        for vr in vrs {
+            if let Err(code) = a.require_settable("fmi3SetUInt64", *vr) {
+                return code;
+            }
         }
         let Ok(narrow) = values
             .iter()

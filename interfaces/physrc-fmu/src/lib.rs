@@ -6,6 +6,10 @@
 //! every FMI call onto the physrc C ABI ([`adapter`]). Nothing is compiled
 //! per model.
 //!
+//! Every call is checked against the standard's call sequence of its
+//! version ([`sequence`]); FMU states serialize to a checked format
+//! ([`state`]).
+//!
 //! Value references: FMI 3.0 keeps the physrc ones (arrays are one
 //! variable) and adds `time` after the largest; FMI 2.0 numbers the scalars
 //! `name[i]` of the variable table in order from 0 (the host's
@@ -16,3 +20,5 @@ mod config;
 mod fmi2;
 mod fmi3;
 mod plugin;
+mod sequence;
+mod state;

@@ -10,6 +10,8 @@ pub struct Var {
     pub value_ref: u32,
     pub f64: bool,
     pub length: usize,
+    /// `PHYSRC_CAUSALITY_*`: which states may set it (see sequence.rs).
+    pub causality: i32,
     /// ABI 1.1: a structural parameter (exported as an FMI 3.0 UInt64).
     pub structural: bool,
 }
@@ -112,6 +114,7 @@ impl Plugin {
                         value_ref: v.value_ref,
                         f64: v.type_ == ffi::PHYSRC_TYPE_F64,
                         length: v.length as usize,
+                        causality: v.causality,
                         structural: sizing.iter().any(|d| d.by == v.value_ref),
                     }
                 })
