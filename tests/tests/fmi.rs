@@ -443,6 +443,100 @@ fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
     }
 }
 
+/// FMI 2.0 has 32-bit Integers only: random-input's 64-bit `seed` is the
+/// pair `seed.hi` / `seed.lo`. FMPy accepts the model description and draws
+/// physrc's stream from it; in a scenario the host's own 64-bit seed reaches
+/// the generator, so the trial scores exactly as with the native plugin.
+#[test]
+fn an_fmi2_random_input_export_validates_and_drives_a_scenario() {
+    let python = fmpy_python().expect(
+        "no FMPy: create target/fmpy-venv with fmpy installed (`.ci/run` does), or set PHYSRC_FMPY_PYTHON",
+    );
+    let dir = scratch("fmi-int64");
+    let seed = "5452235275680117675";
+    let fmu = export(
+        &dir,
+        "random-input",
+        2,
+        &[&format!("seed={seed}")],
+        "ri2.fmu",
+    );
+    let xml = {
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut text)
+            .unwrap();
+        text
+    };
+    // 5452235275680117675 = 1269447448 * 2^32 + 2529457067 (as signed: -1765510229).
+    assert!(xml.contains("name=\"seed.hi\""), "{xml}");
+    assert!(xml.contains("<Integer start=\"1269447448\"/>"), "{xml}");
+    assert!(xml.contains("<Integer start=\"-1765510229\"/>"), "{xml}");
+    let out = std::process::Command::new(&python)
+        .arg("-c")
+        .arg(
+            "import sys\nfrom fmpy.validation import validate_fmu\nfrom fmpy import simulate_fmu\n\
+             print(validate_fmu(sys.argv[1]))\n\
+             r = simulate_fmu(sys.argv[1], stop_time=0.3, output_interval=0.1, output=['u'])\n\
+             print(','.join(repr(float(x)) for x in r['u']))",
+        )
+        .arg(&fmu)
+        .output()
+        .expect("python runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("[]"),
+        "validate_fmu found problems: {text}"
+    );
+    let native = simulate(
+        "random-input",
+        &[
+            "--set",
+            &format!("seed={seed}"),
+            "--stop-time",
+            "0.3",
+            "--step",
+            "0.1",
+        ],
+    );
+    let want: Vec<&str> = native
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(lines.next(), Some(want.join(",").as_str()), "FMPy's stream");
+    // physrc's own importer reads the pair back as the 64-bit seed.
+    let path = fmu.display().to_string();
+    let imported = simulate(&path, &["--stop-time", "0.3", "--step", "0.1"]);
+    assert_eq!(imported, native, "physrc simulate of the FMU");
+    // In a scenario the host sets its own 64-bit trial seed.
+    let text = |input: &str| {
+        scenario(
+            "delay-line",
+            "taps = 20",
+            "inputs = [\"u\"]\namplitude = 1.0",
+            "\"y\"",
+            1,
+            10,
+            51,
+        )
+        .replace(
+            "plugin = \"random-input\"",
+            &format!("plugin = \"{input}\""),
+        )
+    };
+    let native = run_scenario(&dir, "native-input", &text("random-input"), &[]);
+    let record = run_scenario(&dir, "fmi2-input", &text(&path), &[]);
+    assert_eq!(scores(&native), scores(&record), "trial records differ");
+}
+
 #[test]
 fn broken_fmus_get_one_line_errors_naming_file_and_problem() {
     let dir = scratch("fmi-broken");

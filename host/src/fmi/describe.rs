@@ -6,8 +6,9 @@
 //! variable `time` at the value reference after the largest one. FMI 2.0 has no arrays: element `i` of
 //! array `name` becomes the scalar `name[i]`, and value references count the
 //! scalars in table order (0, 1, …), at the lengths exported (a structural
-//! parameter becomes a fixed `calculatedParameter`). The adapter library applies the same
-//! two rules when it maps FMI calls back onto the plugin.
+//! parameter becomes a fixed `calculatedParameter`), and an Int64 element
+//! is two 32-bit Integers `.hi` and `.lo` ([`Half`]). The adapter library
+//! applies the same rules when it maps FMI calls back onto the plugin.
 
 use crate::plugin::{ComponentDesc, Start, VarDesc};
 use physrc_abi::{Causality, VarType};
@@ -72,29 +73,35 @@ fn variability(v: &VarDesc) -> (&'static str, bool) {
     }
 }
 
-/// Common attributes of one variable (name given separately).
+/// The `description` attribute of a variable, empty when it has none.
 fn description(v: &VarDesc) -> String {
-    if v.description.is_empty() {
+    description_of(&v.description)
+}
+
+fn description_of(text: &str) -> String {
+    if text.is_empty() {
         String::new()
     } else {
-        format!(" description=\"{}\"", xml(&v.description))
+        format!(" description=\"{}\"", xml(text))
     }
 }
 
 /// Common attributes of one variable (name given separately). FMI 2.0 has
 /// no structural parameters: one is fixed at the exported value.
 fn attributes(v: &VarDesc) -> String {
+    attributes_described(v, &description(v))
+}
+
+fn attributes_described(v: &VarDesc, description: &str) -> String {
     if v.range.is_some() {
         return format!(
-            " causality=\"calculatedParameter\" variability=\"fixed\" initial=\"calculated\"{}",
-            description(v)
+            " causality=\"calculatedParameter\" variability=\"fixed\" initial=\"calculated\"{description}"
         );
     }
     let (variability, _) = variability(v);
     format!(
-        " causality=\"{}\" variability=\"{variability}\"{}",
+        " causality=\"{}\" variability=\"{variability}\"{description}",
         causality_text(v.causality),
-        description(v)
     )
 }
 
@@ -244,7 +251,45 @@ pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
     s
 }
 
-/// The FMI 2.0 model description of `desc` (arrays scalarized).
+/// Whether FMI 2.0 shows `v` as a pair of 32-bit Integers: every Int64 but
+/// a structural parameter, which stays one Integer (a fixed
+/// `calculatedParameter` whose value the adapter checks fits when read).
+pub fn is_int64_pair(v: &VarDesc) -> bool {
+    v.var_type == VarType::I64 && v.range.is_none()
+}
+
+/// One half of an Int64 in FMI 2.0 (`physrc_abi::int64_pair`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Half {
+    Hi,
+    Lo,
+}
+
+impl Half {
+    fn of(self, v: i64) -> i32 {
+        match self {
+            Half::Hi => physrc_abi::int64_pair::hi(v),
+            Half::Lo => physrc_abi::int64_pair::lo(v),
+        }
+    }
+
+    fn suffix(self) -> &'static str {
+        match self {
+            Half::Hi => "hi",
+            Half::Lo => "lo",
+        }
+    }
+
+    fn word(self) -> &'static str {
+        match self {
+            Half::Hi => "high",
+            Half::Lo => "low",
+        }
+    }
+}
+
+/// The FMI 2.0 model description of `desc` (arrays scalarized, each Int64
+/// a `.hi`/`.lo` pair of Integers).
 pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
     let mut s = header(desc, "2.0", "guid", token);
     let _ = writeln!(
@@ -275,22 +320,53 @@ pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
             } else {
                 v.name.clone()
             };
-            let _ = write!(
-                s,
-                "    <ScalarVariable name=\"{}\" valueReference=\"{index}\"{}>\n      <{tag}",
-                xml(&name),
-                attributes(v)
-            );
-            index += 1;
-            if variability(v).1 && v.range.is_none() {
-                let _ = write!(s, " start=\"{}\"", start_text(&v.start, e..e + 1));
-            }
-            let _ = writeln!(s, "{}/>\n    </ScalarVariable>", unit_attribute(v));
-            if v.causality == Causality::Output {
-                outputs.push(index);
-            }
-            if v.causality == Causality::Output || v.range.is_some() {
-                initial.push(index);
+            // An Int64 is two 32-bit Integers, `.hi` then `.lo`.
+            let halves: &[Option<Half>] = if is_int64_pair(v) {
+                &[Some(Half::Hi), Some(Half::Lo)]
+            } else {
+                &[None]
+            };
+            for half in halves {
+                let (name, note) = match half {
+                    Some(h) => (
+                        format!("{name}.{}", h.suffix()),
+                        format!(
+                            "{} 32 bits of the Int64 '{name}' = hi * 2^32 + (lo as unsigned 32 bits){}",
+                            h.word(),
+                            if v.description.is_empty() {
+                                String::new()
+                            } else {
+                                format!(": {}", v.description)
+                            }
+                        ),
+                    ),
+                    None => (name.clone(), String::new()),
+                };
+                let attrs = if note.is_empty() {
+                    attributes(v)
+                } else {
+                    attributes_described(v, &description_of(&note))
+                };
+                let _ = write!(
+                    s,
+                    "    <ScalarVariable name=\"{}\" valueReference=\"{index}\"{attrs}>\n      <{tag}",
+                    xml(&name),
+                );
+                index += 1;
+                if variability(v).1 && v.range.is_none() {
+                    let text = match (half, &v.start) {
+                        (Some(h), Start::I64(x)) => h.of(x[e]).to_string(),
+                        _ => start_text(&v.start, e..e + 1),
+                    };
+                    let _ = write!(s, " start=\"{text}\"");
+                }
+                let _ = writeln!(s, "{}/>\n    </ScalarVariable>", unit_attribute(v));
+                if v.causality == Causality::Output {
+                    outputs.push(index);
+                }
+                if v.causality == Causality::Output || v.range.is_some() {
+                    initial.push(index);
+                }
             }
         }
     }

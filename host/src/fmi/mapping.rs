@@ -5,6 +5,7 @@ use super::model::{FmiVersion, FmuVar, Kind, ModelDescription};
 use super::shim::ShimVar;
 use crate::plugin::{ComponentDesc, Start, VarDesc};
 use physrc_abi::{ffi, Causality, Role, VarType};
+use std::collections::HashMap;
 
 /// The physrc variable table of an FMU: FMI 3.0 variables one to one (value
 /// references kept); FMI 2.0 `name[0]`…`name[n-1]` runs regrouped into one
@@ -12,7 +13,13 @@ use physrc_abi::{ffi, Causality, Role, VarType};
 pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDesc), String> {
     let mut vars: Vec<ShimVar> = Vec::new();
     let mut used = std::collections::HashSet::new();
-    for v in &md.variables {
+    let (variables, lo_of) = int64_pairs(md)?;
+    // The FMI value references one element of `v` contributes.
+    let refs = |v: &FmuVar| match lo_of.get(&v.value_ref) {
+        Some(lo) => vec![v.value_ref, *lo],
+        None => vec![v.value_ref],
+    };
+    for v in &variables {
         if !used.insert((v.value_ref, v.kind == Kind::Float64)) {
             continue; // an FMI 2.0 alias of a variable already mapped
         }
@@ -27,7 +34,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
                         && last.desc.causality == v.causality
                     {
                         last.desc.length += 1;
-                        last.fmi_vrs.push(v.value_ref);
+                        last.fmi_vrs.extend(refs(v));
                         match (&mut last.desc.start, start) {
                             (Start::F64(a), Start::F64(b)) => a.extend(b),
                             (Start::I64(a), Start::I64(b)) => a.extend(b),
@@ -37,14 +44,14 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
                     }
                 }
                 if index == 0 {
-                    vars.push(shim_var(v, base, start, vars.len() as u32));
+                    vars.push(shim_var(v, base, start, vars.len() as u32, refs(v)));
                     continue;
                 }
             }
             let vr = vars.len() as u32;
-            vars.push(shim_var(v, &v.name, start, vr));
+            vars.push(shim_var(v, &v.name, start, vr, refs(v)));
         } else {
-            vars.push(shim_var(v, &v.name, start, v.value_ref));
+            vars.push(shim_var(v, &v.name, start, v.value_ref, refs(v)));
         }
     }
     let note = md.physrc.clone();
@@ -91,7 +98,80 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
     Ok((vars, desc))
 }
 
-fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32) -> ShimVar {
+/// FMI 2.0 FMUs physrc exported show each Int64 element as the Integers
+/// `NAME.hi` then `NAME.lo` (`physrc_abi::int64_pair`): here each such pair
+/// becomes one Int64 variable `NAME`, keyed by the `hi` reference, with the
+/// `lo` reference returned beside it. Other FMUs, whose `.hi`/`.lo` names
+/// may mean anything, are left as they are.
+fn int64_pairs(md: &ModelDescription) -> Result<(Vec<FmuVar>, HashMap<u32, u32>), String> {
+    let mut lo_of = HashMap::new();
+    if md.version != FmiVersion::V2 || md.physrc.is_none() {
+        return Ok((md.variables.clone(), lo_of));
+    }
+    let mut out = Vec::with_capacity(md.variables.len());
+    let mut i = 0;
+    while i < md.variables.len() {
+        let v = &md.variables[i];
+        let next = md.variables.get(i + 1);
+        let pair = match (v.name.strip_suffix(".hi"), next) {
+            (Some(base), Some(lo))
+                if v.kind == Kind::Int32
+                    && lo.kind == Kind::Int32
+                    && lo.causality == v.causality
+                    && lo.name.strip_suffix(".lo") == Some(base) =>
+            {
+                Some((base, lo))
+            }
+            _ => None,
+        };
+        let Some((base, lo)) = pair else {
+            out.push(v.clone());
+            i += 1;
+            continue;
+        };
+        let word = |w: &FmuVar| -> Result<Option<i32>, String> {
+            match w.start.first() {
+                None => Ok(None),
+                Some(s) => s.parse().map(Some).map_err(|_| {
+                    format!(
+                        "variable '{}': start value '{s}' is not a 32-bit Integer",
+                        w.name
+                    )
+                }),
+            }
+        };
+        let start = match (word(v)?, word(lo)?) {
+            (Some(h), Some(l)) => vec![physrc_abi::int64_pair::join(h, l).to_string()],
+            (None, None) => Vec::new(),
+            _ => {
+                return Err(format!(
+                    "variables '{}' and '{}': one half of the Int64 '{base}' has a start value, the other not",
+                    v.name, lo.name
+                ))
+            }
+        };
+        lo_of.insert(v.value_ref, lo.value_ref);
+        // The export's description of a half ends with the variable's own.
+        let description = v
+            .description
+            .split_once("unsigned 32 bits)")
+            .map_or(v.description.as_str(), |(_, own)| {
+                own.trim_start_matches(": ")
+            })
+            .to_string();
+        out.push(FmuVar {
+            name: base.to_string(),
+            start,
+            description,
+            ..v.clone()
+        });
+        i += 2;
+    }
+    Ok((out, lo_of))
+}
+
+fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32, fmi_vrs: Vec<u32>) -> ShimVar {
+    let int64_pair = fmi_vrs.len() == 2;
     ShimVar {
         desc: VarDesc {
             name: name.to_string(),
@@ -112,8 +192,9 @@ fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32) -> ShimVar {
             length_from: None,
             range: None,
         },
-        fmi_vrs: vec![v.value_ref],
+        fmi_vrs,
         kind: v.kind,
+        int64_pair,
     }
 }
 

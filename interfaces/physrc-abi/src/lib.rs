@@ -15,6 +15,7 @@ mod component;
 #[doc(hidden)]
 pub mod export;
 pub mod ffi;
+pub mod int64_pair;
 pub mod lifecycle;
 mod panic;
 mod types;

@@ -4,7 +4,7 @@
 
 use crate::config::{Config, StartValues};
 use crate::plugin::Plugin;
-use physrc_abi::ffi;
+use physrc_abi::{ffi, int64_pair};
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
@@ -172,6 +172,44 @@ macro_rules! plugin_value_access {
     };
 }
 
+/// Which part of a physrc element an FMI 2.0 scalar is: an Int64 is two
+/// 32-bit Integers (`physrc_abi::int64_pair`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Half {
+    Whole,
+    Hi,
+    Lo,
+}
+
+impl Half {
+    /// This half of `v` as an FMI 2.0 Integer; None if `Whole` does not fit.
+    pub fn of(self, v: i64) -> Option<i32> {
+        match self {
+            Half::Whole => i32::try_from(v).ok(),
+            Half::Hi => Some(int64_pair::hi(v)),
+            Half::Lo => Some(int64_pair::lo(v)),
+        }
+    }
+
+    /// `v` with this half replaced by `part`.
+    pub fn with(self, v: i64, part: i32) -> i64 {
+        match self {
+            Half::Whole => i64::from(part),
+            Half::Hi => int64_pair::join(part, int64_pair::lo(v)),
+            Half::Lo => int64_pair::join(int64_pair::hi(v), part),
+        }
+    }
+}
+
+/// One FMI 2.0 scalar: element `element` of variable `var` (an index into
+/// the plugin's table), or one half of it.
+#[derive(Debug, Clone, Copy)]
+pub struct Scalar {
+    pub var: usize,
+    pub element: usize,
+    pub half: Half,
+}
+
 pub struct Adapter {
     pub plugin: Plugin,
     raw: *mut ffi::physrc_instance_t,
@@ -180,8 +218,8 @@ pub struct Adapter {
     pub sink: Box<Sink>,
     _host: Box<ffi::physrc_host_t>,
     config: Config,
-    /// FMI 2.0 value reference → (variable index, element).
-    pub scalars: Vec<(usize, usize)>,
+    /// FMI 2.0 value reference → the scalar it is.
+    pub scalars: Vec<Scalar>,
     /// FMI 3.0 value reference of `time`.
     pub time_vr: u32,
     pub buf_f: Vec<f64>,
@@ -338,13 +376,25 @@ impl Adapter {
                 v.length = factor * n[0].max(0) as usize;
             }
         }
-        self.scalars = self
-            .plugin
-            .vars
-            .iter()
-            .enumerate()
-            .flat_map(|(i, v)| (0..v.length).map(move |e| (i, e)))
-            .collect();
+        let mut scalars = Vec::new();
+        for (var, v) in self.plugin.vars.iter().enumerate() {
+            // The same rule as the host's model description writer.
+            let halves: &[Half] = if !v.f64 && !v.structural {
+                &[Half::Hi, Half::Lo]
+            } else {
+                &[Half::Whole]
+            };
+            for element in 0..v.length {
+                for half in halves {
+                    scalars.push(Scalar {
+                        var,
+                        element,
+                        half: *half,
+                    });
+                }
+            }
+        }
+        self.scalars = scalars;
         OK
     }
 
@@ -461,10 +511,10 @@ impl Adapter {
     plugin_value_access!(set_i64, &[i64], as_ptr);
     plugin_value_access!(get_i64, &mut [i64], as_mut_ptr);
 
-    /// Read one FMI 2.0 scalar of type f64 (`want_f64`) or i64, whole variable first.
-    pub fn scalar(&mut self, vr: u32, want_f64: bool) -> Result<(usize, usize), c_int> {
+    /// The FMI 2.0 scalar `vr` of type f64 (`want_f64`) or i64.
+    pub fn scalar(&mut self, vr: u32, want_f64: bool) -> Result<Scalar, c_int> {
         match self.scalars.get(vr as usize) {
-            Some(&(i, e)) if self.plugin.vars[i].f64 == want_f64 => Ok((i, e)),
+            Some(s) if self.plugin.vars[s.var].f64 == want_f64 => Ok(*s),
             _ => Err(self.fail(ERROR, &format!("unknown value reference {vr} of this type"))),
         }
     }

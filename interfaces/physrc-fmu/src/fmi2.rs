@@ -1,10 +1,12 @@
-//! The FMI 2.0 co-simulation functions. FMI 2.0 has no arrays: value
-//! reference k is the k-th scalar of the physrc variable table, and a set
-//! rewrites the whole physrc variable with one element changed.
+//! The FMI 2.0 co-simulation functions. FMI 2.0 has no arrays and no
+//! 64-bit integers: value reference k is the k-th scalar of the physrc
+//! variable table, an Int64 element being two scalars (its `.hi` and `.lo`
+//! halves), and a set rewrites the whole physrc variable with one element
+//! (or half) changed.
 
 use crate::adapter::{
-    own_resources, slice, slice_mut, uri_path, with, Adapter, Logger, Sink, ALL_CATEGORIES,
-    DISCARD, ERROR, OK,
+    own_resources, slice, slice_mut, uri_path, with, Adapter, Half, Logger, Scalar, Sink,
+    ALL_CATEGORIES, DISCARD, ERROR, OK,
 };
 use crate::fmi3;
 use std::cell::Cell;
@@ -195,11 +197,10 @@ impl Wide for i64 {
     }
 }
 
-/// Locate scalar `vr` and read its whole physrc variable into the buffer:
-/// (variable index, element).
-fn read<T: Wide>(a: &mut Adapter, vr: u32) -> Result<(usize, usize), c_int> {
-    let (i, e) = a.scalar(vr, T::F64)?;
-    let var = &a.plugin.vars[i];
+/// Locate scalar `vr` and read its whole physrc variable into the buffer.
+fn read<T: Wide>(a: &mut Adapter, vr: u32) -> Result<Scalar, c_int> {
+    let scalar = a.scalar(vr, T::F64)?;
+    let var = &a.plugin.vars[scalar.var];
     let (pvr, n) = (var.value_ref, var.length);
     let mut buf = std::mem::take(T::buffer(a));
     buf.resize(n, T::default());
@@ -208,7 +209,7 @@ fn read<T: Wide>(a: &mut Adapter, vr: u32) -> Result<(usize, usize), c_int> {
     if code > 1 {
         return Err(code);
     }
-    Ok((i, e))
+    Ok(scalar)
 }
 
 /// fmi2Get*: each scalar from its variable, converted by `narrow`.
@@ -218,7 +219,7 @@ unsafe fn get_scalars<T: Wide, U>(
     vrs: *const u32,
     n: usize,
     out: *mut U,
-    narrow: impl Fn(&Adapter, u32, T) -> Result<U, c_int>,
+    narrow: impl Fn(&Adapter, u32, T, Half) -> Result<U, c_int>,
 ) -> c_int {
     with(c, |a| {
         if let Err(code) = a.require(function) {
@@ -231,20 +232,20 @@ unsafe fn get_scalars<T: Wide, U>(
             );
         };
         for (vr, out) in vrs.iter().zip(out) {
-            if let Some((i, _)) = a.scalars.get(*vr as usize) {
+            if let Some(s) = a.scalars.get(*vr as usize) {
                 let state = crate::sequence::name(a.phase, false);
-                if let Some(why) = crate::sequence::may_get2(&a.plugin.vars[*i], a.phase) {
+                if let Some(why) = crate::sequence::may_get2(&a.plugin.vars[s.var], a.phase) {
                     let message = format!(
                         "{function}: value reference {vr} cannot be read in state {state}: {why}"
                     );
                     return a.fail(ERROR, &message);
                 }
             }
-            let value = match read::<T>(a, *vr) {
-                Ok((_, e)) => T::buffer(a)[e],
+            let (value, half) = match read::<T>(a, *vr) {
+                Ok(s) => (T::buffer(a)[s.element], s.half),
                 Err(code) => return code,
             };
-            match narrow(a, *vr, value) {
+            match narrow(a, *vr, value, half) {
                 Ok(v) => *out = v,
                 Err(code) => return code,
             }
@@ -261,7 +262,7 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
     vrs: *const u32,
     n: usize,
     values: *const U,
-    widen: impl Fn(U) -> T,
+    widen: impl Fn(T, U, Half) -> T,
 ) -> c_int {
     with(c, |a| {
         if let Err(code) = a.require(function) {
@@ -274,7 +275,11 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
             );
         };
         for (vr, v) in vrs.iter().zip(values) {
-            let (i, e) = match read::<T>(a, *vr) {
+            let Scalar {
+                var: i,
+                element: e,
+                half,
+            } = match read::<T>(a, *vr) {
                 Ok(x) => x,
                 Err(code) => return code,
             };
@@ -286,7 +291,7 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
                 return a.fail(ERROR, &message);
             }
             let mut buf = std::mem::take(T::buffer(a));
-            buf[e] = widen(*v);
+            buf[e] = widen(buf[e], *v, half);
             let code = T::set(a, a.plugin.vars[i].value_ref, &buf);
             *T::buffer(a) = buf;
             if code > 1 {
@@ -304,7 +309,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     n: usize,
     out: *mut f64,
 ) -> c_int {
-    get_scalars(c, "fmi2GetReal", vrs, n, out, |_, _, v: f64| Ok(v))
+    get_scalars(c, "fmi2GetReal", vrs, n, out, |_, _, v: f64, _| Ok(v))
 }
 
 #[no_mangle]
@@ -314,7 +319,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     n: usize,
     values: *const f64,
 ) -> c_int {
-    set_scalars(c, "fmi2SetReal", vrs, n, values, |v: f64| v)
+    set_scalars(c, "fmi2SetReal", vrs, n, values, |_, v: f64, _| v)
 }
 
 #[no_mangle]
@@ -324,11 +329,13 @@ pub unsafe extern "C" fn fmi2GetInteger(
     n: usize,
     out: *mut i32,
 ) -> c_int {
-    get_scalars(c, "fmi2GetInteger", vrs, n, out, |a, vr, v: i64| {
-        i32::try_from(v).map_err(|_| {
+    get_scalars(c, "fmi2GetInteger", vrs, n, out, |a, vr, v: i64, half| {
+        half.of(v).ok_or_else(|| {
             a.fail(
                 ERROR,
-                &format!("value {v} of reference {vr} does not fit a 32-bit Integer"),
+                &format!(
+                    "fmi2GetInteger: value {v} of reference {vr} does not fit a 32-bit Integer"
+                ),
             )
         })
     })
@@ -341,7 +348,14 @@ pub unsafe extern "C" fn fmi2SetInteger(
     n: usize,
     values: *const i32,
 ) -> c_int {
-    set_scalars(c, "fmi2SetInteger", vrs, n, values, |v: i32| i64::from(v))
+    set_scalars(
+        c,
+        "fmi2SetInteger",
+        vrs,
+        n,
+        values,
+        |old: i64, v: i32, half| half.with(old, v),
+    )
 }
 
 /// Boolean and String variables: physrc components have none.

@@ -164,7 +164,9 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
         if let Err(code) = a.require("fmi3EnterInitializationMode") {
             return code;
         }
-        if !start_time.is_finite() || (stop_time_defined && (stop_time.is_nan() || stop_time < start_time)) {
+        if !start_time.is_finite()
+            || (stop_time_defined && (stop_time.is_nan() || stop_time < start_time))
+        {
             return a.fail(
                 ERROR,
                 &format!("fmi3EnterInitializationMode in state Instantiated: startTime {start_time} must be finite and stopTime {stop_time} not before it"),

@@ -27,6 +27,9 @@ pub struct ShimVar {
     pub desc: VarDesc,
     pub fmi_vrs: Vec<u32>,
     pub kind: Kind,
+    /// An FMI 2.0 Int64 exported by physrc as two Integers per element
+    /// (`physrc_abi::int64_pair`): `fmi_vrs` holds hi, lo for each element.
+    pub int64_pair: bool,
 }
 
 /// Everything instances of one imported FMU share.

@@ -1,11 +1,12 @@
 //! Get and set on an imported FMU: value references and lengths checked
-//! against the physrc table, FMI 2.0 scalars expanded, values set before
+//! against the physrc table, FMI 2.0 scalars expanded (an Int64 of a
+//! physrc FMU into its two Integers, `physrc_abi::int64_pair`), values set before
 //! initialization remembered (FMI forbids reading them back then).
 
 use super::super::binary::Api;
 use super::instance::{error, Outcome, Phase, ShimInstance};
 use crate::plugin::Start;
-use physrc_abi::{Causality, VarType};
+use physrc_abi::{int64_pair, Causality, VarType};
 
 impl ShimInstance {
     /// Check a get/set request and return the variable indices.
@@ -190,11 +191,24 @@ impl ShimInstance {
             },
             Api::V2(a) => {
                 self.scratch_i32.clear();
-                for v in values {
-                    let Ok(x) = i32::try_from(*v) else {
-                        return error(format!("{v} does not fit an FMI 2.0 Integer (32 bits)"));
-                    };
-                    self.scratch_i32.push(x);
+                let mut at = 0;
+                for &i in &indices {
+                    let var = &self.shared.vars[i];
+                    for v in &values[at..at + var.desc.length] {
+                        if var.int64_pair {
+                            self.scratch_i32.push(int64_pair::hi(*v));
+                            self.scratch_i32.push(int64_pair::lo(*v));
+                        } else {
+                            let Ok(x) = i32::try_from(*v) else {
+                                return error(format!(
+                                    "'{}': {v} does not fit an FMI 2.0 Integer (32 bits)",
+                                    var.desc.name
+                                ));
+                            };
+                            self.scratch_i32.push(x);
+                        }
+                    }
+                    at += var.desc.length;
                 }
                 unsafe {
                     (a.set_integer)(fmu, self.scratch_vrs.as_ptr(), n, self.scratch_i32.as_ptr())
@@ -244,8 +258,20 @@ impl ShimInstance {
                         self.scratch_i32.as_mut_ptr(),
                     )
                 };
-                for (out, v) in values.iter_mut().zip(&self.scratch_i32) {
-                    *out = i64::from(*v);
+                let (mut at, mut word) = (0, 0);
+                for &i in &indices {
+                    let var = &self.shared.vars[i];
+                    for out in &mut values[at..at + var.desc.length] {
+                        let w = &self.scratch_i32;
+                        *out = if var.int64_pair {
+                            word += 2;
+                            int64_pair::join(w[word - 2], w[word - 1])
+                        } else {
+                            word += 1;
+                            i64::from(w[word - 1])
+                        };
+                    }
+                    at += var.desc.length;
                 }
                 code
             }
