@@ -443,6 +443,80 @@ fn fmpy_validates_the_exported_arm_and_reproduces_physrc_simulate() {
     }
 }
 
+/// The README's zero-order-hold recipe: FMPy's `input=` interpolates
+/// between rows, physrc holds each row; repeating each row's time with the
+/// previous value makes FMPy hold too.
+#[test]
+fn fmpy_holds_a_step_like_physrc_when_rows_are_repeated() {
+    let python = fmpy_python().expect(
+        "no FMPy: create target/fmpy-venv with fmpy installed (`.ci/run` does), or set PHYSRC_FMPY_PYTHON",
+    );
+    let dir = scratch("fmi-hold");
+    let table = dir.join("step.csv");
+    std::fs::write(&table, "time,pressure[0]\n0,0\n0.5,250000\n").unwrap();
+    let table = table.display().to_string();
+    let native = simulate(
+        "cc-arm",
+        &[
+            "--input",
+            &table,
+            "--stop-time",
+            "1.5",
+            "--step",
+            "0.01",
+            "--outputs",
+            "tip[0]",
+        ],
+    );
+    let native: Vec<f64> = native
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    let fmu = export(&dir, "cc-arm", 2, &[], "cc-arm-2.fmu");
+    let script = "import sys, numpy as np\nfrom fmpy import simulate_fmu\n\
+        for rows in ([(0.0, 0.0), (0.5, 250000.0)], [(0.0, 0.0), (0.5, 0.0), (0.5, 250000.0)]):\n\
+        \x20   step = np.array(rows, dtype=[('time', float), ('pressure[0]', float)])\n\
+        \x20   r = simulate_fmu(sys.argv[1], stop_time=1.5, output_interval=0.01, input=step, output=['tip[0]'])\n\
+        \x20   print('tips:' + ','.join(repr(float(x)) for x in r['tip[0]']))";
+    let out = std::process::Command::new(&python)
+        .arg("-c")
+        .arg(script)
+        .arg(&fmu)
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // FMPy also prints warnings (the other pressures have no input column).
+    let worst: Vec<f64> = text
+        .lines()
+        .filter_map(|line| line.strip_prefix("tips:"))
+        .map(|line| {
+            let tips: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            assert_eq!(tips.len(), native.len(), "rows");
+            tips.iter()
+                .zip(&native)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    assert_eq!(worst.len(), 2, "{text}");
+    assert!(
+        worst[0] > 1e-2,
+        "the interpolated ramp should differ (by {})",
+        worst[0]
+    );
+    assert!(
+        worst[1] <= 1e-12,
+        "the repeated rows should agree, differ by {:e}",
+        worst[1]
+    );
+}
+
 /// FMI 2.0 has 32-bit Integers only: random-input's 64-bit `seed` is the
 /// pair `seed.hi` / `seed.lo`. FMPy accepts the model description and draws
 /// physrc's stream from it; in a scenario the host's own 64-bit seed reaches
