@@ -132,15 +132,70 @@ fn unit_attribute(v: &VarDesc) -> String {
     }
 }
 
-fn header(desc: &ComponentDesc, version: &str, token_key: &str, token: &str) -> String {
+/// What the model description says beyond the component's own table.
+#[derive(Debug, Clone, Default)]
+pub struct Extras {
+    /// `generationDateAndTime` (xs:dateTime, UTC), or None to leave it out
+    /// (so the same export gives the same bytes).
+    pub generated: Option<String>,
+    /// `<DefaultExperiment>` stop time and step size, when given.
+    pub stop_time: Option<f64>,
+    pub step: Option<f64>,
+}
+
+fn header(
+    desc: &ComponentDesc,
+    version: &str,
+    token_key: &str,
+    token: &str,
+    extras: &Extras,
+) -> String {
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"{version}\" modelName=\"{}\" description=\"{}\" version=\"{}\" {token_key}=\"{token}\" generationTool=\"physrc {}\"{}>\n",
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"{version}\" modelName=\"{}\" description=\"{}\" version=\"{}\" {token_key}=\"{token}\" generationTool=\"physrc {}\"{}{}>\n",
         xml(&desc.name),
         xml(&desc.description),
         xml(&desc.version),
         env!("CARGO_PKG_VERSION"),
+        extras
+            .generated
+            .as_ref()
+            .map_or(String::new(), |d| format!(" generationDateAndTime=\"{}\"", xml(d))),
         if version == "2.0" { " variableNamingConvention=\"structured\"" } else { "" }
     )
+}
+
+/// `<LogCategories>` (the adapter's, one per status; see
+/// docs/architecture.md, "The FMU adapter's call sequences") and
+/// `<DefaultExperiment>`, which both versions place after the unit
+/// definitions.
+fn categories_and_experiment(extras: &Extras) -> String {
+    let mut s = String::from("  <LogCategories>\n");
+    for (name, what) in [
+        ("logStatusOK", "information and debug messages"),
+        (
+            "logStatusWarning",
+            "warnings: the call did what was asked, with a caveat",
+        ),
+        ("logStatusDiscard", "a step that could not be completed"),
+        (
+            "logStatusError",
+            "errors: an illegal call or a refused value",
+        ),
+        (
+            "logStatusFatal",
+            "failures that leave the instance unusable",
+        ),
+    ] {
+        let _ = writeln!(s, "    <Category name=\"{name}\" description=\"{what}\"/>");
+    }
+    s += "  </LogCategories>\n  <DefaultExperiment startTime=\"0.0\"";
+    if let Some(t) = extras.stop_time {
+        let _ = write!(s, " stopTime=\"{t:?}\"");
+    }
+    if let Some(h) = extras.step {
+        let _ = write!(s, " stepSize=\"{h:?}\"");
+    }
+    s + "/>\n"
 }
 
 fn physrc_component(desc: &ComponentDesc) -> String {
@@ -159,8 +214,8 @@ fn state_flags(desc: &ComponentDesc, word: &str) -> String {
 
 /// The FMI 3.0 model description of `desc`, whose start values are already
 /// the exported ones.
-pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
-    let mut s = header(desc, "3.0", "instantiationToken", token);
+pub fn fmi3(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
+    let mut s = header(desc, "3.0", "instantiationToken", token, extras);
     let _ = writeln!(
         s,
         "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\"{}/>",
@@ -168,6 +223,7 @@ pub fn fmi3(desc: &ComponentDesc, token: &str) -> String {
         state_flags(desc, "State")
     );
     s += &units(desc);
+    s += &categories_and_experiment(extras);
     s += "  <ModelVariables>\n";
     let time_vr = desc
         .variables
@@ -290,8 +346,8 @@ impl Half {
 
 /// The FMI 2.0 model description of `desc` (arrays scalarized, each Int64
 /// a `.hi`/`.lo` pair of Integers).
-pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
-    let mut s = header(desc, "2.0", "guid", token);
+pub fn fmi2(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
+    let mut s = header(desc, "2.0", "guid", token, extras);
     let _ = writeln!(
         s,
         "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\"{}/>",
@@ -299,6 +355,7 @@ pub fn fmi2(desc: &ComponentDesc, token: &str) -> String {
         state_flags(desc, "state")
     );
     s += &units(desc);
+    s += &categories_and_experiment(extras);
     let _ = writeln!(
         s,
         "  <VendorAnnotations>\n    <Tool name=\"{}\">{}</Tool>\n  </VendorAnnotations>",

@@ -5,11 +5,13 @@
 //! implemented in the host ([`shim`]), so the rest of the host sees an
 //! ordinary plugin library. Export: [`describe`] writes the model
 //! description of a physrc component and [`package`] zips it with the
-//! generic adapter library of `interfaces/physrc-fmu`.
+//! generic adapter library of `interfaces/physrc-fmu`, checking binaries
+//! built on other machines by their export tables ([`exports`]).
 
 pub(crate) mod archive;
 mod binary;
 pub mod describe;
+mod exports;
 mod mapping;
 mod model;
 pub mod package;

@@ -309,7 +309,11 @@ impl Adapter {
             );
             return refuse(&sink, message);
         }
-        let plugin = match Plugin::open(&resources.join(&config.library), &config.component) {
+        let library = config
+            .library
+            .split('/')
+            .fold(resources.to_path_buf(), |p, part| p.join(part));
+        let plugin = match Plugin::open(&library, &config.component) {
             Ok(p) => p,
             Err(e) => return refuse(&sink, e),
         };
