@@ -177,6 +177,16 @@ fn fmi3_refuses_the_calls_the_standard_forbids() {
             "cannot be set in state ConfigurationMode: only structural parameters",
         );
         again();
+        // Reading, of any type and even of no variable, is not part of Configuration Mode.
+        let get_bool: unsafe extern "C" fn(Inst, *const u32, usize, *mut bool, usize) -> i32 =
+            fmu.f("fmi3GetBoolean");
+        assert_eq!(enter_config(inst), 0);
+        refused(
+            &log,
+            get_bool(inst, std::ptr::null(), 0, std::ptr::null_mut(), 0),
+            "fmi3GetBoolean is illegal in state ConfigurationMode",
+        );
+        again();
         assert_eq!(enter_config(inst), 0);
         assert_eq!(set_u(inst, &0, 1, &4, 1), 0);
         assert_eq!(exit_config(inst), 0);
@@ -506,6 +516,14 @@ fn fmi2_refuses_the_calls_the_standard_forbids() {
     );
     c.reset();
     refused(&log, c.set_integer(0, 4), "a calculatedParameter");
+    c.reset();
+    let get_bool: unsafe extern "C" fn(Inst, *const u32, usize, *mut c_int) -> i32 =
+        fmu.f("fmi2GetBoolean");
+    refused(
+        &log,
+        unsafe { get_bool(c.inst, std::ptr::null(), 0, std::ptr::null_mut()) },
+        "fmi2GetBoolean is illegal in state instantiated",
+    );
     c.reset();
     // Terminate leaves stepComplete or stepFailed only, never initialization mode.
     assert_eq!(c.setup(None), 0);

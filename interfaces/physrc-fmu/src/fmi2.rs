@@ -364,6 +364,9 @@ macro_rules! no_variables {
         #[no_mangle]
         pub unsafe extern "C" fn $fmi(c: Component, vrs: *const u32, n: usize, _values: $t) -> c_int {
             with(c, |a| {
+                if let Err(code) = a.require(stringify!($fmi)) {
+                    return code;
+                }
                 if n == 0 {
                     return OK;
                 }

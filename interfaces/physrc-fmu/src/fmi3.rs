@@ -350,6 +350,22 @@ macro_rules! no_variables {
         pub unsafe extern "C" fn $fmi(instance: Instance, vrs: *const u32, nvr: usize, $($arg: $t),*) -> c_int {
             $(let _ = $arg;)*
             with(instance, |a| {
+                // The value types share the state rows of Float64; clocks,
+                // intervals and shifts never have variables here.
+                let name = stringify!($fmi);
+                let row = match name {
+                    _ if ["Clock", "Interval", "Shift"].iter().any(|w| name.contains(w)) => None,
+                    _ if name.starts_with("fmi3Get") => Some("fmi3GetFloat64"),
+                    _ => Some("fmi3SetFloat64"),
+                };
+                if let Some(row) = row {
+                    if !crate::sequence::states(row).contains(&a.phase) {
+                        return a.fail(ERROR, &format!(
+                            "{name} is illegal in state {}",
+                            crate::sequence::name(a.phase, true)
+                        ));
+                    }
+                }
                 if nvr == 0 {
                     return OK;
                 }
