@@ -83,6 +83,7 @@ fn rust_layout() -> Layout {
         get_state,
         set_state,
         last_error,
+        terminate_requested,
     });
     layout!(physrc_entry_t {
         struct_size,
@@ -209,7 +210,7 @@ fn a_bare_library_file_name_means_the_file_here() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.starts_with("PASS load (ABI 1.1.0; components: c-lowpass)"),
+        stdout.starts_with("PASS load (ABI 1.2.0; components: c-lowpass)"),
         "{stdout}"
     );
 }

@@ -1,5 +1,5 @@
 /*
- * physrc.h — the physrc plugin ABI, version 1.1.
+ * physrc.h — the physrc plugin ABI, version 1.2.
  *
  * This header is the authoritative definition of the contract between the
  * physrc host and a plugin library (arm models, input generators, reservoir
@@ -30,6 +30,12 @@
  * of physrc_descriptor_t and the physrc_dimension_t table. A 1.0 library
  * (whose descriptor ends before them) loads unchanged: all its lengths are
  * fixed.
+ *
+ * ABI 1.2 appended one optional function to physrc_component_t,
+ * `terminate_requested`: a do_step that returned DISCARD because the
+ * component's model asks to end the simulation (not because the step
+ * failed) says so there. A 1.0/1.1 table (whose struct_size ends before it)
+ * loads unchanged: its DISCARDs are failed steps.
  *
  * Lifecycle (close to FMI 3.0 co-simulation, without events)
  * ----------------------------------------------------------
@@ -108,7 +114,7 @@ extern "C" {
 
 /* ABI version implemented by this header. */
 #define PHYSRC_ABI_MAJOR 1
-#define PHYSRC_ABI_MINOR 1
+#define PHYSRC_ABI_MINOR 2
 #define PHYSRC_ABI_PATCH 0
 
 /* Name of the one symbol a plugin library exports. */
@@ -339,6 +345,17 @@ struct physrc_component {
      * Never NULL for a non-NULL instance. Valid until the next call on it.
      */
     const char *(*last_error)(physrc_instance_t *instance);
+
+    /*
+     * ABI 1.2, optional (NULL if the component never ends a run itself).
+     * Asked in STEP after do_step returned DISCARD: writes 1 to *requested
+     * if the component stopped because its model asks to end the
+     * simulation, with *time the time its outputs now hold (t + h when the
+     * step completed); writes 0 if the step failed. A request is the run's
+     * normal end: the host reads the outputs at *time and calls terminate.
+     */
+    physrc_status_t (*terminate_requested)(physrc_instance_t *instance, int32_t *requested,
+                                           double *time);
 };
 
 /* ---- Entry ------------------------------------------------------------- */

@@ -105,8 +105,31 @@ pub fn run(args: Args) -> CliResult {
         if let Some(table) = &table {
             table.apply(&mut inst, t)?;
         }
-        inst.do_step(t, args.step)?;
-        write_row(&mut out, &mut inst, &columns, (k + 1) as f64 * args.step)?;
+        let end = (k + 1) as f64 * args.step;
+        if let Err(e) = inst.do_step(t, args.step) {
+            // A component that asks to end the simulation ends the run
+            // normally, with the row of the time it reached.
+            let Some(reached) = inst.terminate_requested() else {
+                return Err(e.into());
+            };
+            let reached = if (reached - end).abs() <= 1e-9 * args.step {
+                end
+            } else {
+                reached
+            };
+            if reached > t {
+                write_row(&mut out, &mut inst, &columns, reached)?;
+            }
+            out.flush()?;
+            let _ = inst.terminate();
+            eprintln!(
+                "note: {} asked to end the simulation at t={reached}; the run stops there (step {} of {steps})",
+                args.plugin,
+                k + 1
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        write_row(&mut out, &mut inst, &columns, end)?;
     }
     out.flush()?;
     Ok(ExitCode::SUCCESS)

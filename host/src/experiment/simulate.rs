@@ -57,6 +57,25 @@ fn start(inst: &mut Instance, assignments: &[Assignment]) -> Result<(), CallErro
     Ok(())
 }
 
+/// One `do_step` from `t`. A component that asks to end the simulation
+/// (ABI 1.2) ends the trial normally when this is its `last` step and it
+/// reached `t + h`; earlier, the trial lacks samples and fails with that reason.
+fn step(inst: &mut Instance, t: f64, h: f64, last: bool, needed: f64) -> Result<(), CallError> {
+    let Err(error) = inst.do_step(t, h) else {
+        return Ok(());
+    };
+    match inst.terminate_requested() {
+        Some(reached) if last && reached >= t + h - 1e-9 * h => Ok(()),
+        Some(reached) => Err(CallError {
+            message: format!(
+                "it asked to end the simulation at t={reached}, but the scenario needs samples until t={needed}"
+            ),
+            ..error
+        }),
+        None => Err(error),
+    }
+}
+
 /// Run the whole trial. `seed` decides the input weights and the input
 /// generator's stream; nothing else is random on the host side.
 pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
@@ -145,7 +164,8 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
         for j in 0..samples {
             // Time from integers, so a long run does not accumulate rounding.
             let t = (k * samples + j) as f64 * h;
-            model.do_step(t, h).map_err(at)?;
+            let last = k + 1 == steps && j + 1 == samples;
+            step(&mut model, t, h, last, steps as f64 * tau).map_err(at)?;
             let mut col = j * per_sample;
             for ((vr, _, elements), buffer) in plan.nodes.iter().zip(readings.iter_mut()) {
                 model.get_f64(&[*vr], buffer).map_err(at)?;
@@ -163,7 +183,8 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
             .zip(task_buffers.iter_mut())
         {
             inst.set_f64(&[task.input_vr], &uk).map_err(at)?;
-            inst.do_step(k as f64 * tau, tau).map_err(at)?;
+            let (t, last) = (k as f64 * tau, k + 1 == steps);
+            step(inst, t, tau, last, steps as f64 * tau).map_err(at)?;
             for ((vr, _, elements), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
                 inst.get_f64(&[*vr], buffer).map_err(at)?;
                 for &e in elements {
@@ -173,7 +194,8 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
             }
         }
         if let Some(input) = &mut input {
-            input.do_step(k as f64 * tau, tau).map_err(at)?;
+            let (t, last) = (k as f64 * tau, k + 1 == steps);
+            step(input, t, tau, last, steps as f64 * tau).map_err(at)?;
         }
     }
     if let Some(noise) = &plan.noise {

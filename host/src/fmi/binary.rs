@@ -104,6 +104,10 @@ pub struct Api2 {
     pub set_real: Set2<f64>,
     pub get_integer: Get2<i32>,
     pub set_integer: Set2<i32>,
+    /// `fmi2GetBooleanStatus` and `fmi2GetRealStatus`: how a Discard is
+    /// told apart from a terminate request (optional in the library).
+    pub boolean_status: Option<unsafe extern "C" fn(Instance, c_int, *mut c_int) -> Status>,
+    pub real_status: Option<unsafe extern "C" fn(Instance, c_int, *mut f64) -> Status>,
     pub state: Option<State2>,
 }
 
@@ -194,6 +198,8 @@ impl Binary {
                 set_real: symbol(&lib, "fmi2SetReal")?,
                 get_integer: symbol(&lib, "fmi2GetInteger")?,
                 set_integer: symbol(&lib, "fmi2SetInteger")?,
+                boolean_status: symbol(&lib, "fmi2GetBooleanStatus").ok(),
+                real_status: symbol(&lib, "fmi2GetRealStatus").ok(),
                 state: if state { Some(s("fmi2")?) } else { None },
             })
         };

@@ -229,6 +229,18 @@ impl Instance {
         self.check("do_step", code)
     }
 
+    /// After `do_step` returned DISCARD: `Some(time)` if the component
+    /// ended the step because its model asks to end the simulation, its
+    /// outputs holding the values at `time`; `None` if the step failed (or
+    /// the component predates ABI 1.2, where every DISCARD is a failure).
+    pub fn terminate_requested(&mut self) -> Option<f64> {
+        let f = self.component.raw().terminate_requested?;
+        let (mut requested, mut time) = (0i32, f64::NAN);
+        // SAFETY: two valid out-pointers; the instance is live.
+        let code = unsafe { f(self.raw, &mut requested, &mut time) };
+        (code == ffi::PHYSRC_OK && requested != 0 && time.is_finite()).then_some(time)
+    }
+
     pub fn terminate(&mut self) -> CallResult {
         let f = self.component.raw().terminate.expect("checked at load");
         let code = unsafe { f(self.raw) };

@@ -13,7 +13,14 @@ use std::sync::Arc;
 pub struct Library {
     path: PathBuf,
     abi_version: ffi::physrc_version_t,
-    components: Vec<(ComponentDesc, *const ffi::physrc_component_t)>,
+    /// Each component's descriptor, its own table pointer (handed back to
+    /// `instantiate`) and a copy of the table holding only the fields its
+    /// `struct_size` covers (later minor versions' fields read as absent).
+    components: Vec<(
+        ComponentDesc,
+        *const ffi::physrc_component_t,
+        Box<ffi::physrc_component_t>,
+    )>,
     // Dropped last: the pointers above point into it.
     _lib: Keep,
 }
@@ -220,15 +227,16 @@ impl Library {
                 return Err(fail(format!("component {i} of {} is NULL", count())));
             }
             let size = unsafe { (*c).struct_size } as usize;
-            if size < size_of::<ffi::physrc_component_t>() {
+            if size < ffi::PHYSRC_COMPONENT_SIZE_1_0 {
                 return Err(fail(format!(
                     "component {i}: struct_size is {size}, ABI 1 needs at least {}",
-                    size_of::<ffi::physrc_component_t>()
+                    ffi::PHYSRC_COMPONENT_SIZE_1_0
                 )));
             }
             let desc = unsafe { read_descriptor((*c).descriptor) }
                 .map_err(|e| fail(format!("component {i}: {e}")))?;
-            let table = unsafe { &*c };
+            let table = unsafe { copy_table(c, size) };
+            let table = &table;
             let missing = [
                 ("instantiate", table.instantiate.is_none()),
                 ("free_instance", table.free_instance.is_none()),
@@ -259,7 +267,7 @@ impl Library {
                     desc.id
                 )));
             }
-            components.push((desc, c));
+            components.push((desc, c, Box::new(*table)));
         }
         Ok(Arc::new(Library {
             path: path.to_path_buf(),
@@ -282,7 +290,11 @@ impl Library {
                 minor: ffi::PHYSRC_ABI_MINOR,
                 patch: ffi::PHYSRC_ABI_PATCH,
             },
-            components,
+            components: components
+                .into_iter()
+                // SAFETY: the caller's tables are complete host-built structs.
+                .map(|(desc, c)| (desc, c, Box::new(unsafe { *c })))
+                .collect(),
             _lib: Keep::InProcess(keep),
         })
     }
@@ -349,9 +361,9 @@ impl Component {
 
     /// The raw function table; valid while `self` lives.
     pub(crate) fn raw(&self) -> &ffi::physrc_component_t {
-        // SAFETY: checked non-NULL and large enough in `open`; static in the
-        // library, which `self` keeps loaded.
-        unsafe { &*self.library.components[self.index].1 }
+        // A copy made at load; its pointers point into the library, which
+        // `self` keeps loaded.
+        &self.library.components[self.index].2
     }
 
     pub(crate) fn raw_ptr(&self) -> *const ffi::physrc_component_t {
@@ -397,4 +409,19 @@ mod tests {
         assert!(e.contains(&format!("ELF machine {other}")), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// The component table at `c`, of which the plugin provides `size` bytes:
+/// fields a later minor version appended read as absent (NULL) when the
+/// plugin's table ends before them (see docs/architecture.md, versioning).
+///
+/// # Safety
+/// `c` points to at least `size` readable bytes, `size` ≥ the 1.0 size.
+unsafe fn copy_table(c: *const ffi::physrc_component_t, size: usize) -> ffi::physrc_component_t {
+    let mut table = std::mem::MaybeUninit::<ffi::physrc_component_t>::zeroed();
+    let n = size.min(size_of::<ffi::physrc_component_t>());
+    std::ptr::copy_nonoverlapping(c as *const u8, table.as_mut_ptr() as *mut u8, n);
+    // SAFETY: every field is an integer, a pointer or an Option of a
+    // function pointer, for which all-zero bytes are valid (0, NULL, None).
+    table.assume_init()
 }

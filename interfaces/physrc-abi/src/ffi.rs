@@ -6,7 +6,7 @@
 use std::ffi::{c_char, c_void};
 
 pub const PHYSRC_ABI_MAJOR: u32 = 1;
-pub const PHYSRC_ABI_MINOR: u32 = 1;
+pub const PHYSRC_ABI_MINOR: u32 = 2;
 pub const PHYSRC_ABI_PATCH: u32 = 0;
 pub const PHYSRC_ENTRY_SYMBOL: &[u8] = b"physrc_get_entry\0";
 
@@ -145,7 +145,14 @@ pub struct physrc_component_t {
     pub get_state: Option<unsafe extern "C" fn(*mut physrc_instance_t, *mut u8, usize) -> i32>,
     pub set_state: Option<unsafe extern "C" fn(*mut physrc_instance_t, *const u8, usize) -> i32>,
     pub last_error: Option<unsafe extern "C" fn(*mut physrc_instance_t) -> *const c_char>,
+    /// ABI 1.2; absent from tables whose `struct_size` ends before it.
+    pub terminate_requested:
+        Option<unsafe extern "C" fn(*mut physrc_instance_t, *mut i32, *mut f64) -> i32>,
 }
+
+/// Size of a 1.0/1.1 component table: everything before `terminate_requested`.
+pub const PHYSRC_COMPONENT_SIZE_1_0: usize =
+    std::mem::offset_of!(physrc_component_t, terminate_requested);
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]

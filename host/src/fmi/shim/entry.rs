@@ -138,6 +138,7 @@ pub(super) unsafe extern "C" fn instantiate(
         first_h: None,
         scratch_vrs: Vec::new(),
         scratch_i32: Vec::new(),
+        terminate_at: None,
     })) as *mut ffi::physrc_instance_t
 }
 
@@ -221,14 +222,24 @@ pub(super) unsafe extern "C" fn do_step(
 
 pub(super) unsafe extern "C" fn terminate(instance: *mut ffi::physrc_instance_t) -> Status {
     call(instance, |inst| {
-        inst.plain(
-            &[Phase::Initialization, Phase::Step],
-            Phase::Terminated,
-            |api| match api {
-                Api::V3(a) => ("fmi3Terminate", a.terminate),
-                Api::V2(a) => ("fmi2Terminate", a.terminate),
-            },
-        )
+        inst.require(&[Phase::Initialization, Phase::Step], "terminate")?;
+        inst.terminate()
+    })
+}
+
+pub(super) unsafe extern "C" fn terminate_requested(
+    instance: *mut ffi::physrc_instance_t,
+    requested: *mut i32,
+    time: *mut f64,
+) -> Status {
+    call(instance, |inst| {
+        if requested.is_null() || time.is_null() {
+            return error("NULL requested or time pointer");
+        }
+        inst.require(&[Phase::Step], "terminate_requested")?;
+        *requested = i32::from(inst.terminate_at.is_some());
+        *time = inst.terminate_at.unwrap_or(f64::NAN);
+        Ok(())
     })
 }
 

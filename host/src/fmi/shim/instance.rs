@@ -32,6 +32,9 @@ pub(super) struct ShimInstance {
     pub(super) first_h: Option<f64>,
     pub(super) scratch_vrs: Vec<u32>,
     pub(super) scratch_i32: Vec<i32>,
+    /// The time the FMU reached when its last step ended in a terminate
+    /// request (see `terminate_requested` in docs/architecture.md).
+    pub(super) terminate_at: Option<f64>,
 }
 
 pub(super) type Outcome<T = ()> = Result<T, (Status, String)>;
@@ -138,6 +141,7 @@ impl ShimInstance {
                 _ => self.first_h = Some(h),
             }
         }
+        self.terminate_at = None;
         let fmu = self.fmu;
         match &self.shared.binary.api {
             Api::V3(a) => {
@@ -156,21 +160,77 @@ impl ShimInstance {
                 };
                 self.fmi("fmi3DoStep", code)?;
                 if stop {
-                    return Err((
-                        ffi::PHYSRC_DISCARD,
-                        format!(
-                            "{}: the FMU asked to terminate the simulation at t={reached}",
-                            self.shared.file
-                        ),
-                    ));
+                    return self.terminate_request(reached);
                 }
             }
             Api::V2(a) => {
                 let code = unsafe { (a.do_step)(fmu, t, h, 1) };
+                // fmi2Discard is a failed step unless the FMU's status says
+                // it wants the simulation to end.
+                if code == ffi::PHYSRC_DISCARD {
+                    if let Some(reached) = self.terminated2(a, t + h) {
+                        return self.terminate_request(reached);
+                    }
+                }
                 self.fmi("fmi2DoStep", code)?;
             }
         }
         Ok(())
+    }
+
+    /// An FMI 2.0 FMU's answer to "terminated?" after a Discard, with the
+    /// last successful time (`end` if it does not say).
+    fn terminated2(&self, a: &super::super::binary::Api2, end: f64) -> Option<f64> {
+        const LAST_SUCCESSFUL_TIME: i32 = 2;
+        const TERMINATED: i32 = 3;
+        let mut terminated = 0;
+        let code = unsafe { (a.boolean_status?)(self.fmu, TERMINATED, &mut terminated) };
+        if code > ffi::PHYSRC_WARNING || terminated == 0 {
+            return None;
+        }
+        let mut reached = f64::NAN;
+        let known = a.real_status.is_some_and(|f| {
+            let code = unsafe { f(self.fmu, LAST_SUCCESSFUL_TIME, &mut reached) };
+            code <= ffi::PHYSRC_WARNING
+        });
+        Some(if known && reached.is_finite() {
+            reached
+        } else {
+            end
+        })
+    }
+
+    /// A step that ended because the FMU asks to end the simulation: DISCARD
+    /// for hosts that know only failed steps, and the time kept for
+    /// `terminate_requested`.
+    fn terminate_request(&mut self, reached: f64) -> Outcome {
+        // Whatever the FMU logged on the way is not an error.
+        self.sink.fmu_error.borrow_mut().clear();
+        self.terminate_at = Some(reached);
+        Err((
+            ffi::PHYSRC_DISCARD,
+            format!(
+                "{}: the FMU asked to terminate the simulation at t={reached}",
+                self.shared.file
+            ),
+        ))
+    }
+
+    /// physrc allows terminate from INITIALIZATION; FMI does not (3.0:
+    /// only from step mode; 2.0: only once initialized), so the FMU leaves
+    /// initialization first.
+    pub(super) fn terminate(&mut self) -> Outcome {
+        if self.phase == Phase::Initialization {
+            self.plain(&[Phase::Initialization], Phase::Step, |api| match api {
+                Api::V3(a) => ("fmi3ExitInitializationMode", a.exit_initialization),
+                Api::V2(a) => ("fmi2ExitInitializationMode", a.exit_initialization),
+            })?;
+        }
+        self.terminate_at = None;
+        self.plain(&[Phase::Step], Phase::Terminated, |api| match api {
+            Api::V3(a) => ("fmi3Terminate", a.terminate),
+            Api::V2(a) => ("fmi2Terminate", a.terminate),
+        })
     }
 
     pub(super) fn reset(&mut self) -> Outcome {
@@ -189,6 +249,7 @@ impl ShimInstance {
         )?;
         self.values = starts(&self.shared);
         self.first_h = None;
+        self.terminate_at = None;
         Ok(())
     }
 

@@ -103,6 +103,7 @@ impl ShimComponent {
                 get_state: Some(get_state),
                 set_state: Some(set_state),
                 last_error: Some(last_error),
+                terminate_requested: Some(terminate_requested),
             },
             shared,
             _descriptor: raw,

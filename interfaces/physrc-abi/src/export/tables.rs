@@ -119,6 +119,7 @@ impl Built {
             get_state: state.then_some(snapshot::get_state::<C> as _),
             set_state: state.then_some(snapshot::set_state::<C> as _),
             last_error: Some(calls::last_error::<C>),
+            terminate_requested: None,
         };
         Built {
             component,
