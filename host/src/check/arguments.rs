@@ -286,7 +286,7 @@ pub fn non_finite_input(component: &Component) -> CheckResult {
         .filter(|v| v.var_type == VarType::F64)
         .collect();
     if inputs.is_empty() {
-        return Ok("not applicable: no f64 inputs".into());
+        return super::not_applicable("no f64 inputs");
     }
     let mut b = Bench::new(component)?;
     let mut p = Problems::default();

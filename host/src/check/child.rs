@@ -49,7 +49,10 @@ pub fn run_child(name: &str, component: Option<&str>, plugin: &str) -> ExitCode 
         ))
     });
     match result {
-        Ok(note) => emit("result", &format!("PASS {note}")),
+        Ok(note) => match note.strip_prefix(super::NOT_APPLICABLE) {
+            Some(reason) => emit("result", &format!("NA {reason}")),
+            None => emit("result", &format!("PASS {note}")),
+        },
         Err(reason) => emit("result", &format!("FAIL {reason}")),
     }
     ExitCode::SUCCESS

@@ -27,8 +27,19 @@ pub fn descriptor(component: &Component) -> CheckResult {
     if d.name.trim().is_empty() {
         problems.push("the human name is empty".into());
     }
+    // FMI makes an FMU's `version` optional; the physrc header asks for one.
+    let fmu = crate::fmi::is_fmu(component.library().path());
+    let notes_of_fmu = if fmu {
+        Some(crate::fmi::import_notes(component.library().path())?)
+    } else {
+        None
+    };
     if d.version.trim().is_empty() {
-        problems.push("the version is empty".into());
+        if fmu {
+            notes.push("no version (optional in FMI)".to_string());
+        } else {
+            problems.push("the version is empty".into());
+        }
     }
     let unknown = d.capabilities & !KNOWN_CAPABILITIES;
     if unknown != 0 {
@@ -87,7 +98,20 @@ pub fn descriptor(component: &Component) -> CheckResult {
         _ => {}
     }
     if d.with_causality(Causality::Output).next().is_none() {
-        problems.push("the component has no outputs".into());
+        let hidden: Vec<String> = notes_of_fmu
+            .iter()
+            .flat_map(|n| &n.skipped)
+            .filter(|v| v.causality == "output")
+            .map(|v| format!("{} '{}'", v.type_name, v.name))
+            .collect();
+        if hidden.is_empty() {
+            problems.push("the component has no outputs".into());
+        } else if problems.is_empty() {
+            return super::not_applicable(format!(
+                "the FMU's outputs are all of types physrc does not map ({}), so nothing can be read",
+                hidden.join(", ")
+            ));
+        }
     }
 
     if problems.is_empty() {

@@ -23,12 +23,28 @@ pub fn start_values(component: &Component) -> CheckResult {
     mark("enter_initialization");
     inst.enter_initialization(0.0)
         .map_err(|e| failed("enter_initialization", &e))?;
-    at_start(
-        &mut inst,
-        &of(component, Causality::Output),
-        "in INITIALIZATION",
-    )?;
-    Ok(format!("{} variables", all.len()))
+    // An FMU calculates outputs without a declared start during
+    // initialization (FMI allows it); only declared starts must hold there.
+    let calculated = if crate::fmi::is_fmu(component.library().path()) {
+        crate::fmi::import_notes(component.library().path())?.calculated
+    } else {
+        Vec::new()
+    };
+    let outputs = of(component, Causality::Output);
+    let (kept, free): (Vec<&VarDesc>, Vec<&VarDesc>) = outputs
+        .into_iter()
+        .partition(|v| !calculated.contains(&v.name));
+    at_start(&mut inst, &kept, "in INITIALIZATION")?;
+    if free.is_empty() {
+        Ok(format!("{} variables", all.len()))
+    } else {
+        let names: Vec<&str> = free.iter().map(|v| v.name.as_str()).collect();
+        Ok(format!(
+            "{} variables; outputs the FMU calculates during initialization not compared there: {}",
+            all.len(),
+            names.join(", ")
+        ))
+    }
 }
 
 /// The legal sequence works: parameters and inputs settable where the

@@ -28,8 +28,19 @@ pub use runner::{check_plugin, Options, Outcome, Verdict};
 use crate::plugin::Component;
 
 /// `Ok(note)` passes (a non-empty note says what was or was not checked);
-/// `Err(reason)` fails, naming the problem.
+/// `Err(reason)` fails, naming the problem; [`not_applicable`] says the
+/// check could not be run on this component at all.
 pub type CheckResult = Result<String, String>;
+
+/// How a note starts when the check could not test anything here: the
+/// parent reports it as N/A (neither a pass nor a failure).
+pub const NOT_APPLICABLE: &str = "not applicable: ";
+
+/// The result of a check that physrc cannot run on this component, and why
+/// (the component broke no rule).
+pub fn not_applicable(reason: impl std::fmt::Display) -> CheckResult {
+    Ok(format!("{NOT_APPLICABLE}{reason}"))
+}
 
 /// One check of one component.
 pub struct Check {

@@ -166,7 +166,7 @@ pub fn threads(component: &Component) -> CheckResult {
 pub fn state(component: &Component) -> CheckResult {
     let desc = component.desc();
     if !desc.supports_state() {
-        return Ok("not applicable: state snapshots are not advertised".into());
+        return super::not_applicable("state snapshots are not advertised");
     }
     const AT: usize = 20;
     const ON: usize = 20;

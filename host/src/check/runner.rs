@@ -31,6 +31,9 @@ pub enum Verdict {
     Fail(String),
     /// Not run, and why.
     Skip(String),
+    /// Run, but physrc cannot test this on the component (no inputs to
+    /// drive, no snapshots advertised, …): no rule was broken.
+    NotApplicable(String),
 }
 
 /// The verdict of one check, e.g. `delay-line/reset`.
@@ -47,6 +50,7 @@ impl std::fmt::Display for Outcome {
             Verdict::Pass(note) => write!(f, "PASS {} ({note})", self.name),
             Verdict::Fail(reason) => write!(f, "FAIL {}: {reason}", self.name),
             Verdict::Skip(reason) => write!(f, "SKIP {}: {reason}", self.name),
+            Verdict::NotApplicable(reason) => write!(f, "N/A  {}: {reason}", self.name),
         }
     }
 }
@@ -133,8 +137,8 @@ struct ChildReport {
     status: Option<ExitStatus>,
     /// Error starting the child.
     spawn_error: Option<String>,
-    /// (passed, note or reason).
-    result: Option<(bool, String)>,
+    /// (verdict word: PASS, FAIL or NA; note or reason).
+    result: Option<(String, String)>,
     /// The last progress mark before the result (what was running at a crash).
     last_mark: Option<String>,
     library: Option<String>,
@@ -214,7 +218,7 @@ fn parse_protocol(stdout: impl Read) -> ChildReport {
             "component" => report.components.push(text.to_string()),
             "result" => {
                 let (verdict, text) = text.split_once(' ').unwrap_or((text, ""));
-                report.result = Some((verdict == "PASS", text.to_string()));
+                report.result = Some((verdict.to_string(), text.to_string()));
             }
             _ => {}
         }
@@ -239,18 +243,23 @@ impl ChildReport {
         if let Some(e) = &self.spawn_error {
             return Verdict::Fail(e.clone());
         }
-        match (&self.result, self.abnormal_end(timeout)) {
-            (Some((true, note)), None) => Verdict::Pass(note.clone()),
-            (Some((false, reason)), None) => Verdict::Fail(reason.clone()),
+        let result = self.result.as_ref().map(|(word, text)| match word.as_str() {
+            "PASS" => Verdict::Pass(text.clone()),
+            "NA" => Verdict::NotApplicable(text.clone()),
+            _ => Verdict::Fail(text.clone()),
+        });
+        match (result, self.abnormal_end(timeout)) {
+            (Some(Verdict::Fail(reason)), None) => Verdict::Fail(reason),
+            (Some(passed), None) => passed,
             (None, None) => Verdict::Fail(format!(
                 "checker error: the check process printed no result{}",
                 self.stderr_suffix()
             )),
             (None, Some(end)) => Verdict::Fail(end),
+            (Some(Verdict::Fail(reason)), Some(end)) => Verdict::Fail(format!("{reason}; then {end}")),
             // The check had finished; the process died on the way out
             // (a plugin's destructor, for example).
-            (Some((true, _)), Some(end)) => Verdict::Fail(end),
-            (Some((false, reason)), Some(end)) => Verdict::Fail(format!("{reason}; then {end}")),
+            (Some(_), Some(end)) => Verdict::Fail(end),
         }
     }
 

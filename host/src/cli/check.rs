@@ -68,11 +68,15 @@ pub fn run(args: Args) -> CliResult {
     let passed = count(|v| matches!(v, Verdict::Pass(_)));
     let failed = count(|v| matches!(v, Verdict::Fail(_)));
     let skipped = count(|v| matches!(v, Verdict::Skip(_)));
-    let skipped = if skipped > 0 {
+    let not_applicable = count(|v| matches!(v, Verdict::NotApplicable(_)));
+    let mut skipped = if skipped > 0 {
         format!(", {skipped} skipped")
     } else {
         String::new()
     };
+    if not_applicable > 0 {
+        skipped.push_str(&format!(", {not_applicable} not applicable"));
+    }
     let _ = writeln!(
         stdout,
         "summary: {plugin}: {passed} passed, {failed} failed{skipped} ({:.1} s)",

@@ -3,6 +3,7 @@
 //! and 2.0 standards (only the functions physrc uses); a required function
 //! the library lacks is an error naming it.
 
+use super::model::Kind;
 use std::ffi::{c_char, c_int, c_void};
 use std::path::Path;
 
@@ -33,6 +34,34 @@ type Set<T> = unsafe extern "C" fn(Instance, *const u32, usize, *const T, usize)
 type Get2<T> = unsafe extern "C" fn(Instance, *const u32, usize, *mut T) -> Status;
 type Set2<T> = unsafe extern "C" fn(Instance, *const u32, usize, *const T) -> Status;
 type Plain = unsafe extern "C" fn(Instance) -> Status;
+/// FMI 3.0 get/set of an integer or Boolean type; the element type of the
+/// value array follows the function (see [`Ints3`]).
+pub type GetRaw = unsafe extern "C" fn(Instance, *const u32, usize, *mut c_void, usize) -> Status;
+pub type SetRaw = unsafe extern "C" fn(Instance, *const u32, usize, *const c_void, usize) -> Status;
+/// FMI 2.0 `fmi2GetBoolean`/`fmi2SetBoolean` (`fmi2Boolean` is a C int).
+pub type GetBool2 = Get2<c_int>;
+pub type SetBool2 = Set2<c_int>;
+
+/// The FMI 3.0 get/set functions of the integer and Boolean kinds an FMU
+/// uses (enumerations go through Int64), resolved only for those kinds.
+#[derive(Default)]
+pub struct Ints3 {
+    fns: Vec<(Kind, GetRaw, SetRaw)>,
+}
+
+impl Ints3 {
+    pub fn of(&self, kind: Kind) -> Option<(GetRaw, SetRaw)> {
+        let kind = if kind == Kind::Enumeration {
+            Kind::Int64
+        } else {
+            kind
+        };
+        self.fns
+            .iter()
+            .find(|(k, _, _)| *k == kind)
+            .map(|(_, g, s)| (*g, *s))
+    }
+}
 
 /// The FMI 3.0 functions physrc calls.
 pub struct Api3 {
@@ -67,8 +96,7 @@ pub struct Api3 {
     pub reset: Plain,
     pub get_f64: Get<f64>,
     pub set_f64: Set<f64>,
-    pub get_i64: Get<i64>,
-    pub set_i64: Set<i64>,
+    pub ints: Ints3,
     pub state: Option<State3>,
 }
 
@@ -104,6 +132,8 @@ pub struct Api2 {
     pub set_real: Set2<f64>,
     pub get_integer: Get2<i32>,
     pub set_integer: Set2<i32>,
+    /// Present when the FMU has Boolean variables.
+    pub boolean: Option<(GetBool2, SetBool2)>,
     /// `fmi2GetBooleanStatus` and `fmi2GetRealStatus`: how a Discard is
     /// told apart from a terminate request (optional in the library).
     pub boolean_status: Option<unsafe extern "C" fn(Instance, c_int, *mut c_int) -> Status>,
@@ -136,8 +166,9 @@ fn symbol<T: Copy>(lib: &libloading::Library, name: &str) -> Result<T, String> {
 
 impl Binary {
     /// Open `path` and resolve the functions of FMI 3.0 (`v3`) or 2.0;
-    /// `state` asks for the state functions as well.
-    pub fn open(path: &Path, v3: bool, state: bool) -> Result<Binary, String> {
+    /// `state` asks for the state functions as well, `kinds` (the kinds of
+    /// the FMU's variables) for their get and set functions.
+    pub fn open(path: &Path, v3: bool, state: bool, kinds: &[Kind]) -> Result<Binary, String> {
         #[cfg(unix)]
         let lib: libloading::Library = {
             use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
@@ -180,8 +211,26 @@ impl Binary {
                 reset: symbol(&lib, "fmi3Reset")?,
                 get_f64: symbol(&lib, "fmi3GetFloat64")?,
                 set_f64: symbol(&lib, "fmi3SetFloat64")?,
-                get_i64: symbol(&lib, "fmi3GetInt64")?,
-                set_i64: symbol(&lib, "fmi3SetInt64")?,
+                ints: {
+                    let mut ints = Ints3::default();
+                    for &kind in kinds {
+                        let kind = if kind == Kind::Enumeration {
+                            Kind::Int64
+                        } else {
+                            kind
+                        };
+                        if kind == Kind::Float64 || ints.of(kind).is_some() {
+                            continue;
+                        }
+                        let name = kind.name();
+                        ints.fns.push((
+                            kind,
+                            symbol(&lib, &format!("fmi3Get{name}"))?,
+                            symbol(&lib, &format!("fmi3Set{name}"))?,
+                        ));
+                    }
+                    ints
+                },
                 state: if state { Some(s("fmi3")?) } else { None },
             })
         } else {
@@ -198,6 +247,14 @@ impl Binary {
                 set_real: symbol(&lib, "fmi2SetReal")?,
                 get_integer: symbol(&lib, "fmi2GetInteger")?,
                 set_integer: symbol(&lib, "fmi2SetInteger")?,
+                boolean: if kinds.contains(&Kind::Boolean) {
+                    Some((
+                        symbol(&lib, "fmi2GetBoolean")?,
+                        symbol(&lib, "fmi2SetBoolean")?,
+                    ))
+                } else {
+                    None
+                },
                 boolean_status: symbol(&lib, "fmi2GetBooleanStatus").ok(),
                 real_status: symbol(&lib, "fmi2GetRealStatus").ok(),
                 state: if state { Some(s("fmi2")?) } else { None },

@@ -13,7 +13,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
     let mut vars: Vec<ShimVar> = Vec::new();
     let mut used = std::collections::HashSet::new();
     for v in &md.variables {
-        if !used.insert((v.value_ref, v.kind == Kind::Float64)) {
+        if !used.insert((v.value_ref, v.kind.v2_space())) {
             continue; // an FMI 2.0 alias of a variable already mapped
         }
         let start = start_values(v)?;
@@ -28,6 +28,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
                     {
                         last.desc.length += 1;
                         last.fmi_vrs.push(v.value_ref);
+                        last.declared_start &= !v.start.is_empty();
                         match (&mut last.desc.start, start) {
                             (Start::F64(a), Start::F64(b)) => a.extend(b),
                             (Start::I64(a), Start::I64(b)) => a.extend(b),
@@ -114,6 +115,7 @@ fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32) -> ShimVar {
         },
         fmi_vrs: vec![v.value_ref],
         kind: v.kind,
+        declared_start: !v.start.is_empty(),
     }
 }
 
@@ -150,11 +152,45 @@ fn start_values(v: &FmuVar) -> Result<Start, String> {
                 .collect::<Result<_, _>>()?,
         ),
         _ if words.is_empty() => Start::I64(vec![0; n]),
-        _ => Start::I64(
+        kind => Start::I64(
             words
                 .iter()
-                .map(|w| w.parse().map_err(|_| bad(w)))
+                .map(|w| integer_start(v, kind, w))
                 .collect::<Result<_, _>>()?,
         ),
+    })
+}
+
+/// One start value of an integer, Boolean or enumeration variable, as the
+/// i64 physrc holds it (a Boolean is 0 or 1).
+fn integer_start(v: &FmuVar, kind: Kind, word: &str) -> Result<i64, String> {
+    let value: i128 = match (kind, word) {
+        (Kind::Boolean, "true") => 1,
+        (Kind::Boolean, "false") => 0,
+        _ => word.parse().map_err(|_| {
+            format!(
+                "variable '{}': start value '{word}' is not {}",
+                v.name,
+                if kind == Kind::Boolean {
+                    "true, false, 1 or 0"
+                } else {
+                    "an integer"
+                }
+            )
+        })?,
+    };
+    let (min, max) = kind.range();
+    if value < min || value > max {
+        return Err(format!(
+            "variable '{}': start value {word} is outside the range of {}",
+            v.name,
+            kind.name()
+        ));
+    }
+    i64::try_from(value).map_err(|_| {
+        format!(
+            "variable '{}': start value {word} does not fit physrc's i64 (a UInt64 above 2^63 - 1)",
+            v.name
+        )
     })
 }

@@ -13,6 +13,7 @@ pub mod describe;
 mod mapping;
 mod model;
 pub mod package;
+pub use model::Skipped;
 mod shim;
 mod table;
 
@@ -54,6 +55,37 @@ pub fn platform_folder(v3: bool) -> String {
     }
 }
 
+/// What the physrc table of an FMU leaves out or only stands in for, for
+/// `inspect` and `check`: variables not shown (with the reason) and the
+/// shown variables whose start values the FMU calculates itself.
+#[derive(Debug, Clone, Default)]
+pub struct ImportNotes {
+    pub skipped: Vec<Skipped>,
+    /// Names of the physrc variables without declared start values.
+    pub calculated: Vec<String>,
+    /// The model description's `version` attribute, absent or not.
+    pub version: Option<String>,
+}
+
+/// The [`ImportNotes`] of the FMU at `path` (read from the unpacked cache).
+pub fn import_notes(path: &Path) -> Result<ImportNotes, String> {
+    let unpacked = archive::unpack(path)?;
+    let md = model::ModelDescription::parse(&unpacked.model_description)?;
+    let (vars, _) = mapping::map_variables(&md)?;
+    let version = roxmltree::Document::parse(&unpacked.model_description)
+        .ok()
+        .and_then(|d| d.root_element().attribute("version").map(str::to_string));
+    Ok(ImportNotes {
+        skipped: md.skipped.clone(),
+        calculated: vars
+            .iter()
+            .filter(|v| !v.declared_start)
+            .map(|v| v.desc.name.clone())
+            .collect(),
+        version,
+    })
+}
+
 /// Load an FMU as a physrc library with one component.
 pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
     let fail = |reason: String| PluginError::Load {
@@ -90,7 +122,8 @@ pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
         )));
     }
     let state = md.can_get_set_state && md.can_serialize_state;
-    let binary = binary::Binary::open(&binary_path, v3, state)
+    let kinds: Vec<model::Kind> = md.variables.iter().map(|v| v.kind).collect();
+    let binary = binary::Binary::open(&binary_path, v3, state, &kinds)
         .map_err(|e| fail(format!("{relative}: {e}")))?;
     let (vars, desc) = mapping::map_variables(&md).map_err(fail)?;
     let resources = unpacked.dir.join("resources");

@@ -1,6 +1,8 @@
 //! Reading an FMU's `modelDescription.xml` (FMI 3.0 and 2.0) into the few
 //! facts the import shim needs: identity, co-simulation capabilities and the
-//! Float64/Real and Int64/Integer variables. Everything else is ignored.
+//! variables physrc can hold as f64 or i64 (floats, every integer width,
+//! Booleans, enumerations). Variables of other types are listed as skipped,
+//! with the reason, so `inspect` can show them.
 
 use physrc_abi::{Causality, Role};
 
@@ -11,12 +13,94 @@ pub enum FmiVersion {
     V3,
 }
 
-/// Value type of an imported variable. FMI 2.0 `Integer` is 32 bits wide.
+/// Value type of an imported variable, as the FMU stores it. Everything but
+/// `Float64` is an i64 in physrc. In FMI 2.0, `Int32` is `Integer` and an
+/// enumeration is read through the Integer functions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Kind {
     Float64,
-    Int64,
+    Int8,
+    Int16,
     Int32,
+    Int64,
+    UInt8,
+    UInt16,
+    UInt32,
+    UInt64,
+    Boolean,
+    Enumeration,
+}
+
+impl Kind {
+    /// The element name of an FMI 3.0 variable of this kind.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Float64 => "Float64",
+            Kind::Int8 => "Int8",
+            Kind::Int16 => "Int16",
+            Kind::Int32 => "Int32",
+            Kind::Int64 => "Int64",
+            Kind::UInt8 => "UInt8",
+            Kind::UInt16 => "UInt16",
+            Kind::UInt32 => "UInt32",
+            Kind::UInt64 => "UInt64",
+            Kind::Boolean => "Boolean",
+            Kind::Enumeration => "Enumeration",
+        }
+    }
+
+    fn of_v3(tag: &str) -> Option<Kind> {
+        Some(match tag {
+            "Float64" => Kind::Float64,
+            "Int8" => Kind::Int8,
+            "Int16" => Kind::Int16,
+            "Int32" => Kind::Int32,
+            "Int64" => Kind::Int64,
+            "UInt8" => Kind::UInt8,
+            "UInt16" => Kind::UInt16,
+            "UInt32" => Kind::UInt32,
+            "UInt64" => Kind::UInt64,
+            "Boolean" => Kind::Boolean,
+            "Enumeration" => Kind::Enumeration,
+            _ => return None,
+        })
+    }
+
+    /// FMI 2.0 numbers Real, Integer (with enumerations) and Boolean
+    /// variables separately: the space a value reference belongs to.
+    pub fn v2_space(self) -> u8 {
+        match self {
+            Kind::Float64 => 0,
+            Kind::Boolean => 2,
+            _ => 1,
+        }
+    }
+
+    /// The range of values the kind holds, as i128 so every width fits.
+    pub fn range(self) -> (i128, i128) {
+        match self {
+            Kind::Float64 => (i128::MIN, i128::MAX),
+            Kind::Int8 => (i8::MIN.into(), i8::MAX.into()),
+            Kind::Int16 => (i16::MIN.into(), i16::MAX.into()),
+            Kind::Int32 => (i32::MIN.into(), i32::MAX.into()),
+            Kind::Int64 | Kind::Enumeration => (i64::MIN.into(), i64::MAX.into()),
+            Kind::UInt8 => (0, u8::MAX.into()),
+            Kind::UInt16 => (0, u16::MAX.into()),
+            Kind::UInt32 => (0, u32::MAX.into()),
+            Kind::UInt64 => (0, u64::MAX.into()),
+            Kind::Boolean => (0, 1),
+        }
+    }
+}
+
+/// A variable physrc does not show, and why.
+#[derive(Debug, Clone)]
+pub struct Skipped {
+    pub name: String,
+    /// The element name (`String`, `Clock`, …; FMI 2.0: the type child).
+    pub type_name: String,
+    pub causality: String,
+    pub reason: String,
 }
 
 /// One scalar or array variable of the model description.
@@ -56,6 +140,8 @@ pub struct ModelDescription {
     pub can_serialize_state: bool,
     pub variable_step: bool,
     pub variables: Vec<FmuVar>,
+    /// Variables of the description that are not in `variables`.
+    pub skipped: Vec<Skipped>,
     pub physrc: Option<PhysrcNote>,
 }
 
@@ -125,10 +211,11 @@ impl ModelDescription {
             FmiVersion::V3 => "canGetAndSetFMUState",
             FmiVersion::V2 => "canGetAndSetFMUstate",
         };
+        let mut skipped = Vec::new();
         let variables = match child(root, "ModelVariables") {
             Some(list) => match version {
-                FmiVersion::V3 => variables_v3(list)?,
-                FmiVersion::V2 => variables_v2(list)?,
+                FmiVersion::V3 => variables_v3(list, &mut skipped)?,
+                FmiVersion::V2 => variables_v2(list, &mut skipped)?,
             },
             None => Vec::new(),
         };
@@ -145,6 +232,7 @@ impl ModelDescription {
             physrc: physrc_note(root),
             model_identifier,
             variables,
+            skipped,
         })
     }
 }
@@ -189,7 +277,7 @@ fn check_unique(variables: &[FmuVar], version: FmiVersion) -> Result<(), String>
         }
         let key = match version {
             FmiVersion::V3 => (v.value_ref, None),
-            FmiVersion::V2 => (v.value_ref, Some(v.kind)),
+            FmiVersion::V2 => (v.value_ref, Some(v.kind.v2_space())),
         };
         if let Some(first) = refs.insert(key, v.name.as_str()) {
             if version == FmiVersion::V3 {
@@ -209,18 +297,47 @@ fn value_ref(node: roxmltree::Node, name: &str) -> Result<u32, String> {
         .map_err(|_| format!("variable '{name}': valueReference '{text}' is not a uint32"))
 }
 
-fn variables_v3(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
+/// Why a variable of element `tag` is not shown, if it is not.
+fn skip_reason(tag: &str, causality: &str) -> Option<&'static str> {
+    if causality == "independent" {
+        return Some("the independent variable: physrc keeps the time itself");
+    }
+    match tag {
+        "String" => Some("physrc has no string values"),
+        "Binary" => Some("physrc has no binary values"),
+        "Clock" => Some("clocks need event mode, which physrc does not run"),
+        "Float32" => Some("physrc maps Float64, not Float32"),
+        _ => None,
+    }
+}
+
+fn skip(out: &mut Vec<Skipped>, name: &str, tag: &str, causality: &str, reason: &str) {
+    out.push(Skipped {
+        name: name.to_string(),
+        type_name: tag.to_string(),
+        causality: causality.to_string(),
+        reason: reason.to_string(),
+    });
+}
+
+fn variables_v3(list: roxmltree::Node, skipped: &mut Vec<Skipped>) -> Result<Vec<FmuVar>, String> {
     let mut out = Vec::new();
     let elements: Vec<_> = list.children().filter(|c| c.is_element()).collect();
     let mut total = 0usize;
     for node in &elements {
-        let kind = match node.tag_name().name() {
-            "Float64" => Kind::Float64,
-            "Int64" => Kind::Int64,
-            _ => continue,
-        };
+        let tag = node.tag_name().name();
         let name = node.attribute("name").unwrap_or("").to_string();
-        let Some(causality) = causality(node.attribute("causality").unwrap_or("local")) else {
+        let causality_text = node.attribute("causality").unwrap_or("local");
+        if let Some(reason) = skip_reason(tag, causality_text) {
+            skip(skipped, &name, tag, causality_text, reason);
+            continue;
+        }
+        let Some(kind) = Kind::of_v3(tag) else {
+            skip(skipped, &name, tag, causality_text, "a type physrc does not know");
+            continue;
+        };
+        let Some(causality) = causality(causality_text) else {
+            skip(skipped, &name, tag, causality_text, "a causality physrc does not use");
             continue;
         };
         let mut length = 1usize;
@@ -273,18 +390,31 @@ fn dimension(dim: roxmltree::Node, all: &[roxmltree::Node], name: &str) -> Resul
         })
 }
 
-fn variables_v2(list: roxmltree::Node) -> Result<Vec<FmuVar>, String> {
+fn variables_v2(list: roxmltree::Node, skipped: &mut Vec<Skipped>) -> Result<Vec<FmuVar>, String> {
     let mut out = Vec::new();
     for node in list.children().filter(|c| c.has_tag_name("ScalarVariable")) {
         let name = node.attribute("name").unwrap_or("").to_string();
-        let (kind, typed) = if let Some(t) = child(node, "Real") {
-            (Kind::Float64, t)
-        } else if let Some(t) = child(node, "Integer") {
-            (Kind::Int32, t)
-        } else {
+        let Some(typed) = node.children().find(|c| c.is_element()) else {
             continue;
         };
-        let Some(causality) = causality(node.attribute("causality").unwrap_or("local")) else {
+        let tag = typed.tag_name().name();
+        let causality_text = node.attribute("causality").unwrap_or("local");
+        if let Some(reason) = skip_reason(tag, causality_text) {
+            skip(skipped, &name, tag, causality_text, reason);
+            continue;
+        }
+        let kind = match tag {
+            "Real" => Kind::Float64,
+            "Integer" => Kind::Int32,
+            "Boolean" => Kind::Boolean,
+            "Enumeration" => Kind::Enumeration,
+            _ => {
+                skip(skipped, &name, tag, causality_text, "a type physrc does not know");
+                continue;
+            }
+        };
+        let Some(causality) = causality(causality_text) else {
+            skip(skipped, &name, tag, causality_text, "a causality physrc does not use");
             continue;
         };
         out.push(FmuVar {
@@ -346,10 +476,11 @@ mod tests {
         assert_eq!(md.token, "{g}");
         assert!(md.can_get_set_state && !md.can_serialize_state && !md.variable_step);
         let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
-        assert_eq!(names, ["k", "y[0]"], "the Boolean is not shown");
+        assert_eq!(names, ["k", "b", "y[0]"]);
         assert_eq!(md.variables[0].kind, Kind::Int32);
+        assert_eq!(md.variables[1].kind, Kind::Boolean);
         assert_eq!(md.variables[0].start, ["3"]);
-        assert_eq!(md.variables[1].causality, Causality::Output);
+        assert_eq!(md.variables[2].causality, Causality::Output);
     }
 
     #[test]

@@ -137,7 +137,6 @@ pub(super) unsafe extern "C" fn instantiate(
         values,
         first_h: None,
         scratch_vrs: Vec::new(),
-        scratch_i32: Vec::new(),
         terminate_at: None,
     })) as *mut ffi::physrc_instance_t
 }

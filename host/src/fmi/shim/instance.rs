@@ -31,7 +31,6 @@ pub(super) struct ShimInstance {
     pub(super) values: Vec<Start>,
     pub(super) first_h: Option<f64>,
     pub(super) scratch_vrs: Vec<u32>,
-    pub(super) scratch_i32: Vec<i32>,
     /// The time the FMU reached when its last step ended in a terminate
     /// request (see `terminate_requested` in docs/architecture.md).
     pub(super) terminate_at: Option<f64>,

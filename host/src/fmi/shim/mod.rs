@@ -27,6 +27,10 @@ pub struct ShimVar {
     pub desc: VarDesc,
     pub fmi_vrs: Vec<u32>,
     pub kind: Kind,
+    /// Whether the model description gives start values; without them the
+    /// FMU calculates the value during initialization and the table's zeros
+    /// are placeholders.
+    pub declared_start: bool,
 }
 
 /// Everything instances of one imported FMU share.

@@ -3,7 +3,10 @@
 //! initialization remembered (FMI forbids reading them back then).
 
 use super::super::binary::Api;
+use super::super::model::Kind;
 use super::instance::{error, Outcome, Phase, ShimInstance};
+use super::Shared;
+use std::ffi::c_void;
 use crate::plugin::Start;
 use physrc_abi::{Causality, VarType};
 
@@ -175,33 +178,44 @@ impl ShimInstance {
             "set_i64",
         )?;
         let indices = self.lookup(vrs, values.len(), VarType::I64, true)?;
-        self.expand(&indices);
-        let (fmu, n) = (self.fmu, self.scratch_vrs.len());
-        let code = match &self.shared.binary.api {
-            // SAFETY: n references; one value per scalar (FMI 2.0) or per element (FMI 3.0).
-            Api::V3(a) => unsafe {
-                (a.set_i64)(
-                    fmu,
-                    self.scratch_vrs.as_ptr(),
-                    n,
-                    values.as_ptr(),
-                    values.len(),
-                )
-            },
-            Api::V2(a) => {
-                self.scratch_i32.clear();
-                for v in values {
-                    let Ok(x) = i32::try_from(*v) else {
-                        return error(format!("{v} does not fit an FMI 2.0 Integer (32 bits)"));
+        // Every value must fit its FMU type before any is set.
+        let v3 = matches!(self.shared.binary.api, Api::V3(_));
+        let mut at = 0;
+        for &i in &indices {
+            let var = &self.shared.vars[i];
+            let (min, max) = range(var.kind, v3);
+            for (e, &v) in values[at..at + var.desc.length].iter().enumerate() {
+                if i128::from(v) < min || i128::from(v) > max {
+                    let element = if var.desc.length > 1 {
+                        format!("{}[{e}]", var.desc.name)
+                    } else {
+                        var.desc.name.clone()
                     };
-                    self.scratch_i32.push(x);
-                }
-                unsafe {
-                    (a.set_integer)(fmu, self.scratch_vrs.as_ptr(), n, self.scratch_i32.as_ptr())
+                    return error(format!(
+                        "'{element}': {v} does not fit {}{} ({min}..={max})",
+                        if v3 { "FMI 3.0 " } else { "an FMI 2.0 " },
+                        type_name(var.kind, v3)
+                    ));
                 }
             }
-        };
-        self.fmi("set Int64", code)?;
+            at += var.desc.length;
+        }
+        for (kind, positions) in by_kind(&self.shared, &indices) {
+            self.expand(&positions.iter().map(|p| p.0).collect::<Vec<_>>());
+            let slot = Slot::of(kind, v3);
+            let mut buffer = vec![0u64; values.len()];
+            let mut n = 0;
+            for &(_, start, len) in &positions {
+                for &v in &values[start..start + len] {
+                    // SAFETY: `buffer` holds values.len() ≥ n + 1 u64 slots,
+                    // wide and aligned enough for every element type.
+                    unsafe { slot.store(buffer.as_mut_ptr().cast(), n, v) };
+                    n += 1;
+                }
+            }
+            let code = self.int_call(kind, false, buffer.as_mut_ptr().cast(), n);
+            self.fmi(&format!("set {}", type_name(kind, v3)), code)?;
+        }
         self.remember(&indices, values, i64s_mut);
         Ok(())
     }
@@ -221,36 +235,158 @@ impl ShimInstance {
             self.recall(&indices, values, i64s);
             return Ok(());
         }
-        self.expand(&indices);
-        let (fmu, n) = (self.fmu, self.scratch_vrs.len());
-        let code = match &self.shared.binary.api {
-            // SAFETY: n references; one value per scalar (FMI 2.0) or per element (FMI 3.0).
-            Api::V3(a) => unsafe {
-                (a.get_i64)(
-                    fmu,
-                    self.scratch_vrs.as_ptr(),
-                    n,
-                    values.as_mut_ptr(),
-                    values.len(),
-                )
-            },
-            Api::V2(a) => {
-                self.scratch_i32.resize(n, 0);
-                let code = unsafe {
-                    (a.get_integer)(
-                        fmu,
-                        self.scratch_vrs.as_ptr(),
-                        n,
-                        self.scratch_i32.as_mut_ptr(),
-                    )
-                };
-                for (out, v) in values.iter_mut().zip(&self.scratch_i32) {
-                    *out = i64::from(*v);
+        let v3 = matches!(self.shared.binary.api, Api::V3(_));
+        for (kind, positions) in by_kind(&self.shared, &indices) {
+            self.expand(&positions.iter().map(|p| p.0).collect::<Vec<_>>());
+            let slot = Slot::of(kind, v3);
+            let total: usize = positions.iter().map(|p| p.2).sum();
+            let mut buffer = vec![0u64; total];
+            let code = self.int_call(kind, true, buffer.as_mut_ptr().cast(), total);
+            self.fmi(&format!("get {}", type_name(kind, v3)), code)?;
+            let mut n = 0;
+            for &(i, start, len) in &positions {
+                for out in &mut values[start..start + len] {
+                    // SAFETY: as in set_i64; the FMU filled `total` elements.
+                    let v = unsafe { slot.load(buffer.as_ptr().cast(), n) };
+                    n += 1;
+                    *out = i64::try_from(v).map_err(|_| {
+                        (
+                            physrc_abi::ffi::PHYSRC_ERROR,
+                            format!(
+                                "'{}': the FMU's value {v} does not fit physrc's i64",
+                                self.shared.vars[i].desc.name
+                            ),
+                        )
+                    })?;
                 }
-                code
             }
-        };
-        self.fmi("get Int64", code)
+        }
+        Ok(())
+    }
+
+    /// One FMI get (`get`) or set of `n` elements of `kind` at the value
+    /// references in `scratch_vrs`, through `buffer` laid out as [`Slot`] says.
+    fn int_call(&mut self, kind: Kind, get: bool, buffer: *mut c_void, n: usize) -> i32 {
+        let (fmu, vrs, nvr) = (self.fmu, self.scratch_vrs.as_ptr(), self.scratch_vrs.len());
+        let missing = physrc_abi::ffi::PHYSRC_ERROR;
+        // SAFETY: `nvr` references and `n` elements of the function's type.
+        unsafe {
+            match &self.shared.binary.api {
+                Api::V3(a) => match a.ints.of(kind) {
+                    Some((g, _)) if get => g(fmu, vrs, nvr, buffer, n),
+                    Some((_, s)) => s(fmu, vrs, nvr, buffer, n),
+                    None => missing,
+                },
+                Api::V2(a) => match kind {
+                    Kind::Boolean => match a.boolean {
+                        Some((g, _)) if get => g(fmu, vrs, nvr, buffer.cast()),
+                        Some((_, s)) => s(fmu, vrs, nvr, buffer.cast()),
+                        None => missing,
+                    },
+                    _ if get => (a.get_integer)(fmu, vrs, nvr, buffer.cast()),
+                    _ => (a.set_integer)(fmu, vrs, nvr, buffer.cast()),
+                },
+            }
+        }
+    }
+}
+
+/// The i64 variables among `indices` grouped by their FMU type, each as
+/// (variable index, offset in the value array, length), in table order.
+fn by_kind(shared: &Shared, indices: &[usize]) -> Vec<(Kind, Vec<(usize, usize, usize)>)> {
+    let mut groups: Vec<(Kind, Vec<(usize, usize, usize)>)> = Vec::new();
+    let mut at = 0;
+    for &i in indices {
+        let var = &shared.vars[i];
+        let entry = (i, at, var.desc.length);
+        match groups.iter_mut().find(|(k, _)| *k == var.kind) {
+            Some((_, list)) => list.push(entry),
+            None => groups.push((var.kind, vec![entry])),
+        }
+        at += var.desc.length;
+    }
+    groups
+}
+
+/// The values a variable of `kind` holds; an FMI 2.0 enumeration is an Integer.
+fn range(kind: Kind, v3: bool) -> (i128, i128) {
+    if !v3 && kind == Kind::Enumeration {
+        Kind::Int32.range()
+    } else {
+        kind.range()
+    }
+}
+
+fn type_name(kind: Kind, v3: bool) -> &'static str {
+    match (kind, v3) {
+        (Kind::Int32, false) => "Integer",
+        (k, _) => k.name(),
+    }
+}
+
+/// How one element of a kind sits in the value array an FMI function takes.
+#[derive(Clone, Copy)]
+enum Slot {
+    I8,
+    I16,
+    I32,
+    I64,
+    U8,
+    U16,
+    U32,
+    U64,
+    /// FMI 3.0 `fmi3Boolean`, a C `bool`.
+    Bool8,
+}
+
+impl Slot {
+    fn of(kind: Kind, v3: bool) -> Slot {
+        match kind {
+            Kind::Int8 => Slot::I8,
+            Kind::Int16 => Slot::I16,
+            Kind::Int64 => Slot::I64,
+            Kind::UInt8 => Slot::U8,
+            Kind::UInt16 => Slot::U16,
+            Kind::UInt32 => Slot::U32,
+            Kind::UInt64 => Slot::U64,
+            Kind::Boolean if v3 => Slot::Bool8,
+            Kind::Enumeration if v3 => Slot::I64,
+            // FMI 2.0 Integer, enumeration and fmi2Boolean are C ints.
+            Kind::Int32 | Kind::Boolean | Kind::Enumeration | Kind::Float64 => Slot::I32,
+        }
+    }
+
+    /// # Safety
+    /// `p` is aligned for u64 and holds at least `i + 1` u64 slots.
+    unsafe fn store(self, p: *mut c_void, i: usize, v: i64) {
+        // The range was checked: each cast keeps the value.
+        match self {
+            Slot::I8 => *p.cast::<i8>().add(i) = v as i8,
+            Slot::I16 => *p.cast::<i16>().add(i) = v as i16,
+            Slot::I32 => *p.cast::<i32>().add(i) = v as i32,
+            Slot::I64 => *p.cast::<i64>().add(i) = v,
+            Slot::U8 => *p.cast::<u8>().add(i) = v as u8,
+            Slot::U16 => *p.cast::<u16>().add(i) = v as u16,
+            Slot::U32 => *p.cast::<u32>().add(i) = v as u32,
+            Slot::U64 => *p.cast::<u64>().add(i) = v as u64,
+            Slot::Bool8 => *p.cast::<u8>().add(i) = u8::from(v != 0),
+        }
+    }
+
+    /// # Safety
+    /// As [`Slot::store`].
+    unsafe fn load(self, p: *const c_void, i: usize) -> i128 {
+        match self {
+            Slot::I8 => (*p.cast::<i8>().add(i)).into(),
+            Slot::I16 => (*p.cast::<i16>().add(i)).into(),
+            Slot::I32 => (*p.cast::<i32>().add(i)).into(),
+            Slot::I64 => (*p.cast::<i64>().add(i)).into(),
+            Slot::U8 => (*p.cast::<u8>().add(i)).into(),
+            Slot::U16 => (*p.cast::<u16>().add(i)).into(),
+            Slot::U32 => (*p.cast::<u32>().add(i)).into(),
+            Slot::U64 => (*p.cast::<u64>().add(i)).into(),
+            Slot::Bool8 => i128::from(*p.cast::<u8>().add(i) != 0),
+        }
     }
 }
 
