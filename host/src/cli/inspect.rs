@@ -63,10 +63,23 @@ pub fn run(args: Args) -> CliResult {
     }
     for c in &components {
         let d = c.desc();
-        println!(
-            "{} — {} (version {}, role {})",
-            d.id, d.name, d.version, d.role
-        );
+        let fmu = if crate::fmi::is_fmu(c.library().path()) {
+            Some(crate::fmi::import_notes(c.library().path()).map_err(|e| {
+                anyhow!("{}: {e}", c.library().path().display())
+            })?)
+        } else {
+            None
+        };
+        let calculated = match &fmu {
+            Some(notes) => calculated_values(c, &notes.calculated),
+            None => Vec::new(),
+        };
+        let version = if d.version.is_empty() {
+            "no version".to_string()
+        } else {
+            format!("version {}", d.version)
+        };
+        println!("{} — {} ({version}, role {})", d.id, d.name, d.role);
         println!("library: {}", c.library().path().display());
         let (major, minor, patch) = c.library().abi_version();
         println!("ABI: {major}.{minor}.{patch}");
@@ -105,21 +118,71 @@ pub fn run(args: Args) -> CliResult {
             if let Some(rule) = &v.length_from {
                 description = format!("{description} [length {}·{}]", rule.factor, rule.parameter);
             }
+            // An FMU calculates values without a declared start itself:
+            // show what it calculated, not the table's placeholder.
+            let start = match calculated.iter().find(|(name, _)| *name == v.name) {
+                Some((_, Some(value))) => format!("{} (calc.)", start_summary(value)),
+                Some((_, None)) => "calculated".to_string(),
+                None => start_summary(&v.start),
+            };
             println!(
                 "{:<4} {:<22} {:<10} {:<4} {:>4}  {:<18} {:<8} {}",
-                v.value_ref,
-                v.name,
-                kind,
-                v.var_type,
-                v.length,
-                start_summary(&v.start),
-                v.unit,
-                description
+                v.value_ref, v.name, kind, v.var_type, v.length, start, v.unit, description
             );
+        }
+        if let Some(notes) = fmu.filter(|n| !n.skipped.is_empty()) {
+            println!("\nnot shown (physrc cannot hold these variables):");
+            for v in &notes.skipped {
+                println!(
+                    "     {:<22} {:<10} {:<11} {}",
+                    v.name, v.causality, v.type_name, v.reason
+                );
+            }
         }
         println!();
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The values an FMU calculates for `names` during initialization (outputs,
+/// calculated parameters), read from a fresh instance; `None` where it
+/// cannot be read.
+fn calculated_values<'a>(
+    c: &crate::plugin::Component,
+    names: &'a [String],
+) -> Vec<(&'a str, Option<Start>)> {
+    let mut inst = crate::plugin::Instance::new(c, "inspect")
+        .ok()
+        .filter(|_| !names.is_empty());
+    let initialized = inst
+        .as_mut()
+        .is_some_and(|i| i.enter_initialization(0.0).is_ok());
+    names
+        .iter()
+        .map(|name| {
+            let value = c
+                .desc()
+                .variables
+                .iter()
+                .find(|v| &v.name == name)
+                .zip(inst.as_mut().filter(|_| initialized))
+                .and_then(|(v, inst)| match &v.start {
+                    Start::F64(s) => {
+                        let mut out = vec![0.0; s.len()];
+                        inst.get_f64(&[v.value_ref], &mut out)
+                            .ok()
+                            .map(|_| Start::F64(out))
+                    }
+                    Start::I64(s) => {
+                        let mut out = vec![0; s.len()];
+                        inst.get_i64(&[v.value_ref], &mut out)
+                            .ok()
+                            .map(|_| Start::I64(out))
+                    }
+                });
+            (name.as_str(), value)
+        })
+        .collect()
 }
 
 /// A short rendering of start values: the value, or the common value of an
