@@ -35,6 +35,8 @@ pub fn one_line(text: &str) -> String {
 /// (for the load check: `plugin` as the user named it) and print the result.
 pub fn run_child(name: &str, component: Option<&str>, plugin: &str) -> ExitCode {
     disable_core_dumps();
+    // This process is the isolation: a crash while loading is this check's result.
+    crate::plugin::probe::isolated();
     let result = catch_unwind(AssertUnwindSafe(|| {
         if name == LOAD {
             load(plugin)

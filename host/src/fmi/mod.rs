@@ -121,6 +121,10 @@ pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
             }
         )));
     }
+    // A binary whose initializers abort or crash must not take this
+    // process down: a child process loads the FMU first.
+    crate::plugin::probe::check(path)
+        .map_err(|reason| fail(format!("the FMU's binary {relative} {reason}")))?;
     let state = md.can_get_set_state && md.can_serialize_state;
     let kinds: Vec<model::Kind> = md.variables.iter().map(|v| v.kind).collect();
     let binary = binary::Binary::open(&binary_path, v3, state, &kinds)

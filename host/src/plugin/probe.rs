@@ -3,7 +3,9 @@
 //! probe-library FILE`) loads it first. A library whose initializer or
 //! entry point crashes then costs one line (`crashed while loading (signal
 //! 6, SIGABRT)`), not the command. Libraries named explicitly by path are
-//! the user's choice and are loaded directly.
+//! the user's choice and are loaded directly; an FMU's binary, which the
+//! user did not build into a physrc plugin, is probed the same way before
+//! it is loaded (`fmi::open_library`).
 //!
 //! Verdicts are kept per process, keyed by the file's path, length and
 //! modification time. A parent that has probed the path hands the
@@ -29,10 +31,20 @@ type Key = (PathBuf, u64, Option<std::time::SystemTime>);
 
 static VERDICTS: Mutex<Option<HashMap<Key, Result<(), String>>>> = Mutex::new(None);
 
+/// Set in processes that are themselves the isolation (a probe child, a
+/// `check` worker): they load without probing.
+static ISOLATED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// This process is a child whose crash costs only itself: load directly.
+pub fn isolated() {
+    ISOLATED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
 /// Whether `path` may be loaded here: Err(reason) if loading it crashed a
 /// child process.
 pub fn check(path: &Path) -> Result<(), String> {
-    if std::env::var_os(TRUSTED_ENV).is_some() {
+    if std::env::var_os(TRUSTED_ENV).is_some() || ISOLATED.load(std::sync::atomic::Ordering::SeqCst)
+    {
         return Ok(());
     }
     let Some(exe) = physrc_exe() else {
@@ -97,6 +109,7 @@ fn crash_reason(status: &std::process::ExitStatus) -> String {
 
 /// The child's side: load the library and say how it went by exit status.
 pub fn child(path: &Path) -> i32 {
+    isolated();
     match super::Library::open(path) {
         Ok(_) => 0,
         Err(_) => PROBE_REFUSED,
