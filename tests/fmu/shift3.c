@@ -8,7 +8,8 @@
  * 3 x (output array of LENGTH), 4 steps (Int64 output).
  *
  * Build variants for the broken-FMU tests: -DOMIT_DOSTEP leaves out
- * fmi3DoStep; -DFAIL_INSTANTIATE makes instantiation fail.
+ * fmi3DoStep; -DFAIL_INSTANTIATE makes instantiation fail. -DEND_AFTER=N
+ * makes step N ask to end the simulation (terminateSimulation = true).
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -87,6 +88,9 @@ EXPORT int fmi3DoStep(void *instance, double t, double h, bool no_set_prior, boo
     s->time = t + h;
     *event = false;
     *terminate = false;
+#ifdef END_AFTER
+    *terminate = s->steps >= END_AFTER;
+#endif
     *early = false;
     *last = s->time;
     return 0;

@@ -134,8 +134,8 @@ pub fn run(args: Args) -> CliResult {
             println!("\nnot shown (physrc cannot hold these variables):");
             for v in &notes.skipped {
                 println!(
-                    "     {:<22} {:<10} {:<11} {}",
-                    v.name, v.causality, v.type_name, v.reason
+                    "{:<4} {:<22} {:<10} {:<11} {}",
+                    "-", v.name, v.causality, v.type_name, v.reason
                 );
             }
         }
