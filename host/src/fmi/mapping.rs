@@ -194,3 +194,46 @@ fn integer_start(v: &FmuVar, kind: Kind, word: &str) -> Result<i64, String> {
         )
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(kind: Kind, start: &[&str]) -> FmuVar {
+        FmuVar {
+            name: "v".into(),
+            value_ref: 1,
+            kind,
+            causality: physrc_abi::Causality::Parameter,
+            length: start.len().max(1),
+            start: start.iter().map(|s| s.to_string()).collect(),
+            unit: String::new(),
+            description: String::new(),
+        }
+    }
+
+    #[test]
+    fn integer_starts_are_read_within_their_type_and_named_when_not() {
+        let ok = |kind, words: &[&str]| match start_values(&var(kind, words)).unwrap() {
+            Start::I64(v) => v,
+            Start::F64(_) => panic!("not an i64"),
+        };
+        assert_eq!(ok(Kind::Boolean, &["true", "false", "1", "0"]), [1, 0, 1, 0]);
+        assert_eq!(ok(Kind::Int8, &["-128", "127"]), [-128, 127]);
+        assert_eq!(ok(Kind::UInt64, &["9223372036854775807"]), [i64::MAX]);
+        for (kind, word, expected) in [
+            (Kind::Int8, "128", "start value 128 is outside the range of Int8"),
+            (Kind::UInt16, "-1", "start value -1 is outside the range of UInt16"),
+            (Kind::Boolean, "yes", "start value 'yes' is not true, false, 1 or 0"),
+            (Kind::Int32, "1.5", "start value '1.5' is not an integer"),
+            (
+                Kind::UInt64,
+                "18446744073709551615",
+                "does not fit physrc's i64",
+            ),
+        ] {
+            let e = start_values(&var(kind, &[word])).unwrap_err();
+            assert!(e.contains("variable 'v'") && e.contains(expected), "{word}: {e}");
+        }
+    }
+}

@@ -496,8 +496,55 @@ mod tests {
         )
         .unwrap();
         assert!(md.variable_step);
+        // The UInt64 structural parameter is shown too (physrc cannot set it).
         let lengths: Vec<usize> = md.variables.iter().map(|v| v.length).collect();
-        assert_eq!(lengths, [6, 4]);
+        assert_eq!(lengths, [1, 6, 4]);
+        assert_eq!(md.variables[0].kind, Kind::UInt64);
+        assert_eq!(md.variables[0].causality, Causality::Local);
+    }
+
+    #[test]
+    fn unmapped_types_are_listed_as_skipped_with_the_reason() {
+        let md = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+            <CoSimulation modelIdentifier="m"/>
+            <ModelVariables>
+              <Float64 name="time" valueReference="0" causality="independent"/>
+              <String name="s" valueReference="1" causality="output"/>
+              <Binary name="b" valueReference="2" causality="input"/>
+              <Clock name="c" valueReference="3" causality="input"/>
+              <Float32 name="f" valueReference="4" causality="output"/>
+              <Boolean name="on" valueReference="5" causality="input" start="true"/>
+              <Enumeration name="e" declaredType="E" valueReference="6" causality="output"/>
+              <Int8 name="i" valueReference="7" causality="parameter" start="-3"/>
+            </ModelVariables></fmiModelDescription>"#,
+        )
+        .unwrap();
+        let shown: Vec<(&str, Kind)> = md
+            .variables
+            .iter()
+            .map(|v| (v.name.as_str(), v.kind))
+            .collect();
+        assert_eq!(
+            shown,
+            [("on", Kind::Boolean), ("e", Kind::Enumeration), ("i", Kind::Int8)]
+        );
+        let skipped: Vec<(&str, &str, &str)> = md
+            .skipped
+            .iter()
+            .map(|v| (v.name.as_str(), v.type_name.as_str(), v.causality.as_str()))
+            .collect();
+        assert_eq!(
+            skipped,
+            [
+                ("time", "Float64", "independent"),
+                ("s", "String", "output"),
+                ("b", "Binary", "input"),
+                ("c", "Clock", "input"),
+                ("f", "Float32", "output"),
+            ]
+        );
+        assert!(md.skipped.iter().all(|v| !v.reason.is_empty()));
     }
 
     const V3: &str = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
