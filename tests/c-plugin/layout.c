@@ -75,6 +75,7 @@ int main(void) {
     FIELD(physrc_component_t, get_state);
     FIELD(physrc_component_t, set_state);
     FIELD(physrc_component_t, last_error);
+    FIELD(physrc_component_t, terminate_requested);
 
     SIZE(physrc_entry_t);
     FIELD(physrc_entry_t, struct_size);

@@ -484,6 +484,9 @@ static const physrc_component_t component_table = {
     get_state,
     set_state,
     last_error,
+#if PHYSRC_ABI_MINOR >= 2
+    NULL, /* terminate_requested: the filter never ends a run itself */
+#endif
 };
 
 static uint32_t component_count(void) { return 1; }
