@@ -82,23 +82,20 @@ fn reference_like_fmus_pass_every_check() {
                 "{name}: {line}"
             );
         }
-        assert!(
-            lines[20].contains(" 0 failed"),
-            "{name}: {}",
-            lines[20]
-        );
+        assert!(lines[20].contains(" 0 failed"), "{name}: {}", lines[20]);
         // What physrc cannot test is said so, not passed or failed.
         assert!(
-            r.stdout.contains("/state: state snapshots are not advertised"),
+            r.stdout
+                .contains("/state: state snapshots are not advertised"),
             "{name}: {}",
             r.stdout
         );
     }
     let types = run_physrc(["check".as_ref(), dir.join("types3.fmu").as_os_str()]);
     assert!(
-        types
-            .stdout
-            .contains("PASS types3/descriptor (13 variables, role model; no version (optional in FMI))"),
+        types.stdout.contains(
+            "PASS types3/descriptor (13 variables, role model; no version (optional in FMI))"
+        ),
         "{}",
         types.stdout
     );
@@ -132,8 +129,9 @@ fn a_terminate_request_ends_simulate_normally_with_the_row_it_reached() {
         assert_eq!(rows[46], "9.0,10", "{stem}");
         assert_eq!(rows[45], "8.8,9", "{stem}");
         assert!(
-            r.stderr
-                .contains("asked to end the simulation at t=9; the run stops there (step 45 of 50)"),
+            r.stderr.contains(
+                "asked to end the simulation at t=9; the run stops there (step 45 of 50)"
+            ),
             "{stem}: {}",
             r.stderr
         );
@@ -249,7 +247,10 @@ fn booleans_integers_and_enumerations_are_set_and_read_within_their_ranges() {
         "0.0,6.0,0,-40,254,0,1"
     );
     for (set, expected) in [
-        ("small=128", "'small': 128 does not fit FMI 3.0 Int8 (-128..=127)"),
+        (
+            "small=128",
+            "'small': 128 does not fit FMI 3.0 Int8 (-128..=127)",
+        ),
         ("small=-129", "'small': -129 does not fit FMI 3.0 Int8"),
         ("flag=2", "'flag': 2 does not fit FMI 3.0 Boolean (0..=1)"),
         ("big=-1", "'big': -1 does not fit FMI 3.0 UInt64"),
@@ -258,7 +259,11 @@ fn booleans_integers_and_enumerations_are_set_and_read_within_their_ranges() {
         let r = simulate(&[set]);
         assert_eq!(r.code, Some(2), "{set}: {}", r.stdout);
         assert!(r.stderr.contains(expected), "{set}: {}", r.stderr);
-        assert!(r.stderr.contains(&format!("--set '{set}'")), "{set}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(&format!("--set '{set}'")),
+            "{set}: {}",
+            r.stderr
+        );
     }
     // The FMU's own refusal of a value comes through with its reason.
     let r = simulate(&["mode=3"]);
@@ -308,15 +313,25 @@ fn inspect_shows_what_import_skips_calculates_and_lacks() {
             .unwrap_or_else(|| panic!("no row {name}: {out}"))
             .to_string()
     };
-    assert!(row("small_out").contains("-6 (calc.)"), "{}", row("small_out"));
+    assert!(
+        row("small_out").contains("-6 (calc.)"),
+        "{}",
+        row("small_out")
+    );
     assert!(row("y").contains("2 (calc.)"), "{}", row("y"));
     assert!(row("big").contains(" 7 "), "{}", row("big"));
-    assert!(out.contains("not shown (physrc cannot hold these variables):"), "{out}");
+    assert!(
+        out.contains("not shown (physrc cannot hold these variables):"),
+        "{out}"
+    );
     let label = row("label");
     assert!(label.contains("output"), "{label}");
     assert!(label.contains("String"), "{label}");
     assert!(label.contains("physrc has no string values"), "{label}");
-    assert!(row("time").contains("physrc keeps the time itself"), "{out}");
+    assert!(
+        row("time").contains("physrc keeps the time itself"),
+        "{out}"
+    );
 
     // An exported arm's FMI 2.0 `sections` is calculated by the FMU: its
     // value, not a placeholder; FMI 3.0 declares it as a start value.
@@ -354,13 +369,20 @@ fn a_binary_that_aborts_while_loading_is_an_error_not_a_dead_process() {
         "#include <stdlib.h>\n__attribute__((constructor)) static void boom(void) { abort(); }\n",
     )
     .unwrap();
-    let so = compile_c(source.to_str().unwrap(), "abort-on-load.so", &["-shared", "-fPIC"]);
+    let so = compile_c(
+        source.to_str().unwrap(),
+        "abort-on-load.so",
+        &["-shared", "-fPIC"],
+    );
     let path = dir.join("aborts.fmu");
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     let xml = std::fs::read(workspace_root().join("tests/fmu/stair3.xml")).unwrap();
     for (entry, bytes) in [
         ("modelDescription.xml", xml),
-        ("binaries/x86_64-linux/stair3.so", std::fs::read(so).unwrap()),
+        (
+            "binaries/x86_64-linux/stair3.so",
+            std::fs::read(so).unwrap(),
+        ),
     ] {
         zip.start_file(entry, zip::write::SimpleFileOptions::default())
             .unwrap();

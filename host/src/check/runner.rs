@@ -243,11 +243,14 @@ impl ChildReport {
         if let Some(e) = &self.spawn_error {
             return Verdict::Fail(e.clone());
         }
-        let result = self.result.as_ref().map(|(word, text)| match word.as_str() {
-            "PASS" => Verdict::Pass(text.clone()),
-            "NA" => Verdict::NotApplicable(text.clone()),
-            _ => Verdict::Fail(text.clone()),
-        });
+        let result = self
+            .result
+            .as_ref()
+            .map(|(word, text)| match word.as_str() {
+                "PASS" => Verdict::Pass(text.clone()),
+                "NA" => Verdict::NotApplicable(text.clone()),
+                _ => Verdict::Fail(text.clone()),
+            });
         match (result, self.abnormal_end(timeout)) {
             (Some(Verdict::Fail(reason)), None) => Verdict::Fail(reason),
             (Some(passed), None) => passed,
@@ -256,7 +259,9 @@ impl ChildReport {
                 self.stderr_suffix()
             )),
             (None, Some(end)) => Verdict::Fail(end),
-            (Some(Verdict::Fail(reason)), Some(end)) => Verdict::Fail(format!("{reason}; then {end}")),
+            (Some(Verdict::Fail(reason)), Some(end)) => {
+                Verdict::Fail(format!("{reason}; then {end}"))
+            }
             // The check had finished; the process died on the way out
             // (a plugin's destructor, for example).
             (Some(_), Some(end)) => Verdict::Fail(end),

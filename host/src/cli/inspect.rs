@@ -64,9 +64,10 @@ pub fn run(args: Args) -> CliResult {
     for c in &components {
         let d = c.desc();
         let fmu = if crate::fmi::is_fmu(c.library().path()) {
-            Some(crate::fmi::import_notes(c.library().path()).map_err(|e| {
-                anyhow!("{}: {e}", c.library().path().display())
-            })?)
+            Some(
+                crate::fmi::import_notes(c.library().path())
+                    .map_err(|e| anyhow!("{}: {e}", c.library().path().display()))?,
+            )
         } else {
             None
         };

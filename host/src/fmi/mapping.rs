@@ -218,13 +218,28 @@ mod tests {
             Start::I64(v) => v,
             Start::F64(_) => panic!("not an i64"),
         };
-        assert_eq!(ok(Kind::Boolean, &["true", "false", "1", "0"]), [1, 0, 1, 0]);
+        assert_eq!(
+            ok(Kind::Boolean, &["true", "false", "1", "0"]),
+            [1, 0, 1, 0]
+        );
         assert_eq!(ok(Kind::Int8, &["-128", "127"]), [-128, 127]);
         assert_eq!(ok(Kind::UInt64, &["9223372036854775807"]), [i64::MAX]);
         for (kind, word, expected) in [
-            (Kind::Int8, "128", "start value 128 is outside the range of Int8"),
-            (Kind::UInt16, "-1", "start value -1 is outside the range of UInt16"),
-            (Kind::Boolean, "yes", "start value 'yes' is not true, false, 1 or 0"),
+            (
+                Kind::Int8,
+                "128",
+                "start value 128 is outside the range of Int8",
+            ),
+            (
+                Kind::UInt16,
+                "-1",
+                "start value -1 is outside the range of UInt16",
+            ),
+            (
+                Kind::Boolean,
+                "yes",
+                "start value 'yes' is not true, false, 1 or 0",
+            ),
             (Kind::Int32, "1.5", "start value '1.5' is not an integer"),
             (
                 Kind::UInt64,
@@ -233,7 +248,10 @@ mod tests {
             ),
         ] {
             let e = start_values(&var(kind, &[word])).unwrap_err();
-            assert!(e.contains("variable 'v'") && e.contains(expected), "{word}: {e}");
+            assert!(
+                e.contains("variable 'v'") && e.contains(expected),
+                "{word}: {e}"
+            );
         }
     }
 }

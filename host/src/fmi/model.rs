@@ -333,11 +333,23 @@ fn variables_v3(list: roxmltree::Node, skipped: &mut Vec<Skipped>) -> Result<Vec
             continue;
         }
         let Some(kind) = Kind::of_v3(tag) else {
-            skip(skipped, &name, tag, causality_text, "a type physrc does not know");
+            skip(
+                skipped,
+                &name,
+                tag,
+                causality_text,
+                "a type physrc does not know",
+            );
             continue;
         };
         let Some(causality) = causality(causality_text) else {
-            skip(skipped, &name, tag, causality_text, "a causality physrc does not use");
+            skip(
+                skipped,
+                &name,
+                tag,
+                causality_text,
+                "a causality physrc does not use",
+            );
             continue;
         };
         let mut length = 1usize;
@@ -409,12 +421,24 @@ fn variables_v2(list: roxmltree::Node, skipped: &mut Vec<Skipped>) -> Result<Vec
             "Boolean" => Kind::Boolean,
             "Enumeration" => Kind::Enumeration,
             _ => {
-                skip(skipped, &name, tag, causality_text, "a type physrc does not know");
+                skip(
+                    skipped,
+                    &name,
+                    tag,
+                    causality_text,
+                    "a type physrc does not know",
+                );
                 continue;
             }
         };
         let Some(causality) = causality(causality_text) else {
-            skip(skipped, &name, tag, causality_text, "a causality physrc does not use");
+            skip(
+                skipped,
+                &name,
+                tag,
+                causality_text,
+                "a causality physrc does not use",
+            );
             continue;
         };
         out.push(FmuVar {
@@ -527,7 +551,11 @@ mod tests {
             .collect();
         assert_eq!(
             shown,
-            [("on", Kind::Boolean), ("e", Kind::Enumeration), ("i", Kind::Int8)]
+            [
+                ("on", Kind::Boolean),
+                ("e", Kind::Enumeration),
+                ("i", Kind::Int8)
+            ]
         );
         let skipped: Vec<(&str, &str, &str)> = md
             .skipped

@@ -6,9 +6,9 @@ use super::super::binary::Api;
 use super::super::model::Kind;
 use super::instance::{error, Outcome, Phase, ShimInstance};
 use super::Shared;
-use std::ffi::c_void;
 use crate::plugin::Start;
 use physrc_abi::{Causality, VarType};
+use std::ffi::c_void;
 
 impl ShimInstance {
     /// Check a get/set request and return the variable indices.
