@@ -382,6 +382,21 @@ impl std::fmt::Debug for Component {
     }
 }
 
+/// The component table at `c`, of which the plugin provides `size` bytes:
+/// fields a later minor version appended read as absent (NULL) when the
+/// plugin's table ends before them (see docs/architecture.md, versioning).
+///
+/// # Safety
+/// `c` points to at least `size` readable bytes, `size` ≥ the 1.0 size.
+unsafe fn copy_table(c: *const ffi::physrc_component_t, size: usize) -> ffi::physrc_component_t {
+    let mut table = std::mem::MaybeUninit::<ffi::physrc_component_t>::zeroed();
+    let n = size.min(size_of::<ffi::physrc_component_t>());
+    std::ptr::copy_nonoverlapping(c as *const u8, table.as_mut_ptr() as *mut u8, n);
+    // SAFETY: every field is an integer, a pointer or an Option of a
+    // function pointer, for which all-zero bytes are valid (0, NULL, None).
+    table.assume_init()
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -409,19 +424,4 @@ mod tests {
         assert!(e.contains(&format!("ELF machine {other}")), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
-}
-
-/// The component table at `c`, of which the plugin provides `size` bytes:
-/// fields a later minor version appended read as absent (NULL) when the
-/// plugin's table ends before them (see docs/architecture.md, versioning).
-///
-/// # Safety
-/// `c` points to at least `size` readable bytes, `size` ≥ the 1.0 size.
-unsafe fn copy_table(c: *const ffi::physrc_component_t, size: usize) -> ffi::physrc_component_t {
-    let mut table = std::mem::MaybeUninit::<ffi::physrc_component_t>::zeroed();
-    let n = size.min(size_of::<ffi::physrc_component_t>());
-    std::ptr::copy_nonoverlapping(c as *const u8, table.as_mut_ptr() as *mut u8, n);
-    // SAFETY: every field is an integer, a pointer or an Option of a
-    // function pointer, for which all-zero bytes are valid (0, NULL, None).
-    table.assume_init()
 }

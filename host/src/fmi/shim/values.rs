@@ -291,10 +291,13 @@ impl ShimInstance {
     }
 }
 
-/// The i64 variables among `indices` grouped by their FMU type, each as
-/// (variable index, offset in the value array, length), in table order.
-fn by_kind(shared: &Shared, indices: &[usize]) -> Vec<(Kind, Vec<(usize, usize, usize)>)> {
-    let mut groups: Vec<(Kind, Vec<(usize, usize, usize)>)> = Vec::new();
+/// One variable of a get/set call: (variable index, offset in the value
+/// array, length).
+type Place = (usize, usize, usize);
+
+/// The i64 variables among `indices` grouped by their FMU type, in table order.
+fn by_kind(shared: &Shared, indices: &[usize]) -> Vec<(Kind, Vec<Place>)> {
+    let mut groups: Vec<(Kind, Vec<Place>)> = Vec::new();
     let mut at = 0;
     for &i in indices {
         let var = &shared.vars[i];
