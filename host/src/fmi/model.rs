@@ -190,6 +190,8 @@ impl ModelDescription {
         let Some(cs) = child(root, "CoSimulation") else {
             return Err(if child(root, "ModelExchange").is_some() {
                 "the FMU is Model Exchange only; physrc runs co-simulation FMUs".into()
+            } else if child(root, "ScheduledExecution").is_some() {
+                "the FMU is Scheduled Execution only (clocked partitions); physrc runs co-simulation FMUs".into()
             } else {
                 "the FMU has no <CoSimulation> element".into()
             });
@@ -652,6 +654,10 @@ mod tests {
         assert!(ModelDescription::parse(&me)
             .unwrap_err()
             .contains("Model Exchange only"));
+        let se = V3.replace("<CoSimulation", "<ScheduledExecution");
+        assert!(ModelDescription::parse(&se)
+            .unwrap_err()
+            .contains("Scheduled Execution only"));
         assert!(ModelDescription::parse("<fmiModelDescription")
             .unwrap_err()
             .contains("malformed XML"));
