@@ -332,6 +332,25 @@ fn inspect_shows_what_import_skips_calculates_and_lacks() {
         row("time").contains("physrc keeps the time itself"),
         "{out}"
     );
+    let r = run_physrc(["inspect".as_ref(), path.as_os_str(), "--json".as_ref()]);
+    assert!(r.success(), "{}", r.stderr);
+    let json: Value = serde_json::from_str(&r.stdout).unwrap();
+    let skipped: Vec<(&str, &str)> = json["skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            (
+                v["name"].as_str().unwrap(),
+                v["type_name"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(skipped, [("time", "Float64"), ("label", "String")]);
+    assert_eq!(
+        json["calculated"],
+        serde_json::json!(["y", "flag_out", "count", "small_out", "big_out", "mode_out"])
+    );
 
     // An exported arm's FMI 2.0 `sections` is calculated by the FMU: its
     // value, not a placeholder; FMI 3.0 declares it as a start value.

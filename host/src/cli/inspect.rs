@@ -1,7 +1,7 @@
 //! `physrc inspect`: a component's descriptor, for people or as JSON.
 
 use super::CliResult;
-use crate::plugin::{ComponentDesc, SearchPath, Start};
+use crate::plugin::{SearchPath, Start};
 use anyhow::{anyhow, bail};
 use std::process::ExitCode;
 
@@ -52,11 +52,27 @@ pub fn run(args: Args) -> CliResult {
             .map_err(|e| anyhow!("--set: {e}"))?;
     }
     if args.json {
-        let descs: Vec<&ComponentDesc> = components.iter().map(|c| c.desc()).collect();
+        let mut descs = Vec::new();
+        for c in &components {
+            let mut value = serde_json::to_value(c.desc())?;
+            // An FMU's JSON names what the table leaves out, as the text does.
+            if crate::fmi::is_fmu(c.library().path()) {
+                let notes = crate::fmi::import_notes(c.library().path())
+                    .map_err(|e| anyhow!("{}: {e}", c.library().path().display()))?;
+                if let Some(object) = value.as_object_mut() {
+                    object.insert("skipped".into(), serde_json::to_value(&notes.skipped)?);
+                    object.insert(
+                        "calculated".into(),
+                        serde_json::to_value(&notes.calculated)?,
+                    );
+                }
+            }
+            descs.push(value);
+        }
         let value = if descs.len() == 1 {
-            serde_json::to_value(descs[0])?
+            descs.remove(0)
         } else {
-            serde_json::to_value(descs)?
+            serde_json::Value::Array(descs)
         };
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(ExitCode::SUCCESS);

@@ -94,7 +94,7 @@ impl Kind {
 }
 
 /// A variable physrc does not show, and why.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct Skipped {
     pub name: String,
     /// The element name (`String`, `Clock`, …; FMI 2.0: the type child).

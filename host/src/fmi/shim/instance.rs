@@ -123,6 +123,8 @@ impl ShimInstance {
     }
 
     pub(super) fn do_step(&mut self, t: f64, h: f64) -> Outcome {
+        // A request belongs to the step that made it, not to a later one.
+        self.terminate_at = None;
         self.require(&[Phase::Step], "do_step")?;
         if !(h.is_finite() && h > 0.0 && t.is_finite()) {
             return error(format!(
@@ -140,7 +142,6 @@ impl ShimInstance {
                 _ => self.first_h = Some(h),
             }
         }
-        self.terminate_at = None;
         let fmu = self.fmu;
         match &self.shared.binary.api {
             Api::V3(a) => {
@@ -183,12 +184,14 @@ impl ShimInstance {
         const LAST_SUCCESSFUL_TIME: i32 = 2;
         const TERMINATED: i32 = 3;
         let mut terminated = 0;
+        // SAFETY: a live instance and one out-value, as the standard declares.
         let code = unsafe { (a.boolean_status?)(self.fmu, TERMINATED, &mut terminated) };
         if code > ffi::PHYSRC_WARNING || terminated == 0 {
             return None;
         }
         let mut reached = f64::NAN;
         let known = a.real_status.is_some_and(|f| {
+            // SAFETY: as above.
             let code = unsafe { f(self.fmu, LAST_SUCCESSFUL_TIME, &mut reached) };
             code <= ffi::PHYSRC_WARNING
         });
