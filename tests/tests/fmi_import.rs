@@ -427,3 +427,40 @@ fn a_binary_that_aborts_while_loading_is_an_error_not_a_dead_process() {
         );
     }
 }
+
+#[test]
+fn an_fmu_whose_outputs_physrc_cannot_map_is_not_applicable_not_failed() {
+    let dir = scratch("fmi-import-unmapped");
+    let so = compile_c("tests/fmu/stair3.c", "stair3.so", &["-shared", "-fPIC"]);
+    let xml = std::fs::read_to_string(workspace_root().join("tests/fmu/stair3.xml"))
+        .unwrap()
+        .replace(
+            r#"<Int32 name="counter" valueReference="1" causality="output" variability="discrete" initial="exact" start="1"/>"#,
+            r#"<String name="label" valueReference="1" causality="output" variability="discrete"/>"#,
+        );
+    assert!(xml.contains("label"));
+    let path = dir.join("strings.fmu");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+    for (entry, bytes) in [
+        ("modelDescription.xml", xml.into_bytes()),
+        (
+            "binaries/x86_64-linux/stair3.so",
+            std::fs::read(so).unwrap(),
+        ),
+    ] {
+        zip.start_file(entry, zip::write::SimpleFileOptions::default())
+            .unwrap();
+        zip.write_all(&bytes).unwrap();
+    }
+    zip.finish().unwrap();
+    let r = run_physrc(["check".as_ref(), path.as_os_str()]);
+    assert!(r.success(), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout.contains(
+            "N/A  stair3/descriptor: the FMU's outputs are all of types physrc does not map (String 'label'), so nothing can be read"
+        ),
+        "{}",
+        r.stdout
+    );
+    assert!(!r.stdout.contains("FAIL"), "{}", r.stdout);
+}
