@@ -68,7 +68,8 @@ struct Handle {
 impl Handle {
     fn new() -> Handle {
         let entry = unsafe { &*physrc_get_entry() };
-        assert_eq!(entry.abi_version.minor, 1);
+        // Structural lengths date from ABI 1.1; later minor versions keep them.
+        assert!(entry.abi_version.minor >= 1, "{:?}", entry.abi_version);
         let table = unsafe { &*(entry.component.unwrap())(0) };
         let raw = unsafe { (table.instantiate.unwrap())(table, ptr::null(), c"t".as_ptr()) };
         assert!(!raw.is_null());
