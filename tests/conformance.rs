@@ -59,7 +59,7 @@ fn assert_complete(out: &Output, id: &str) {
     for name in check_names() {
         let l = line(out, &format!("{id}/{name}"));
         assert!(
-            l.starts_with("PASS ") || l.starts_with("FAIL "),
+            l.starts_with("PASS ") || l.starts_with("FAIL ") || l.starts_with("N/A "),
             "bad line {l:?}"
         );
     }
@@ -179,7 +179,7 @@ fn wrong_major_version_fails_load_and_skips_the_rest() {
     let out = check(&lib, &[]);
     assert_eq!(out.code, Some(1), "{out:?}");
     let expected = format!(
-        "FAIL load: plugin {} was built for physrc ABI 2.1.0, this host speaks ABI 1.x",
+        "FAIL load: plugin {} was built for physrc ABI 2.2.0, this host speaks ABI 1.x",
         lib.display()
     );
     assert!(line(&out, "load").starts_with(&expected), "{}", out.stdout);
@@ -200,13 +200,14 @@ fn duplicate_value_reference_is_named() {
         "dup-vr",
         "descriptor",
         "duplicate value reference 3 (variables 'a' and 'b')",
-        &[
-            "lifecycle",
-            "call-sequence",
-            "reset",
-            "state",
-            "finite-outputs",
-        ],
+        &["lifecycle", "call-sequence", "reset", "finite-outputs"],
+    );
+    // No snapshots advertised: not testable, which is neither pass nor fail.
+    let state = line(&out, "dup-vr/state");
+    assert_eq!(
+        state, "N/A dup-vr/state: state snapshots are not advertised",
+        "{}",
+        out.stdout
     );
 }
 

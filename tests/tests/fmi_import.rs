@@ -78,7 +78,7 @@ fn reference_like_fmus_pass_every_check() {
         assert_eq!(lines.len(), 21, "{name}: {}", r.stdout);
         for line in &lines[..20] {
             assert!(
-                line.starts_with("PASS ") || line.starts_with("N/A  "),
+                line.starts_with("PASS ") || line.starts_with("N/A "),
                 "{name}: {line}"
             );
         }
@@ -457,7 +457,7 @@ fn an_fmu_whose_outputs_physrc_cannot_map_is_not_applicable_not_failed() {
     assert!(r.success(), "{}{}", r.stdout, r.stderr);
     assert!(
         r.stdout.contains(
-            "N/A  stair3/descriptor: the FMU's outputs are all of types physrc does not map (String 'label'), so nothing can be read"
+            "N/A stair3/descriptor: the FMU's outputs are all of types physrc does not map (String 'label'), so nothing can be read"
         ),
         "{}",
         r.stdout

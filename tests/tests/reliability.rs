@@ -232,7 +232,7 @@ fn every_broken_scenario_gets_one_clear_line() {
             "plugin = \"delay-line\"",
             &format!("plugin = \"{}\"", wrong_major.display()),
             "3:10: key 'model.plugin'",
-            "was built for physrc ABI 2.1.0, this host speaks ABI 1.x",
+            "was built for physrc ABI 2.2.0, this host speaks ABI 1.x",
         ),
         broken(
             "grid-value",
@@ -311,7 +311,7 @@ fn a_library_of_another_abi_named_by_id_is_explained_not_just_missing() {
         "{stderr}"
     );
     assert!(
-        stderr.contains("libwrong_major.so was built for physrc ABI 2.1.0"),
+        stderr.contains("libwrong_major.so was built for physrc ABI 2.2.0"),
         "{stderr}"
     );
 }

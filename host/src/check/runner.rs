@@ -50,7 +50,7 @@ impl std::fmt::Display for Outcome {
             Verdict::Pass(note) => write!(f, "PASS {} ({note})", self.name),
             Verdict::Fail(reason) => write!(f, "FAIL {}: {reason}", self.name),
             Verdict::Skip(reason) => write!(f, "SKIP {}: {reason}", self.name),
-            Verdict::NotApplicable(reason) => write!(f, "N/A  {}: {reason}", self.name),
+            Verdict::NotApplicable(reason) => write!(f, "N/A {}: {reason}", self.name),
         }
     }
 }
