@@ -260,6 +260,11 @@ fn booleans_integers_and_enumerations_are_set_and_read_within_their_ranges() {
         assert_eq!(r.code, Some(2), "{set}: {}", r.stdout);
         assert!(r.stderr.contains(expected), "{set}: {}", r.stderr);
         assert!(
+            r.stderr.contains(&format!("{}: '", path.display())),
+            "{set}: the file is not named: {}",
+            r.stderr
+        );
+        assert!(
             r.stderr.contains(&format!("--set '{set}'")),
             "{set}: {}",
             r.stderr

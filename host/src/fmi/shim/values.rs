@@ -192,7 +192,8 @@ impl ShimInstance {
                         var.desc.name.clone()
                     };
                     return error(format!(
-                        "'{element}': {v} does not fit {}{} ({min}..={max})",
+                        "{}: '{element}': {v} does not fit {}{} ({min}..={max})",
+                        self.shared.file,
                         if v3 { "FMI 3.0 " } else { "an FMI 2.0 " },
                         type_name(var.kind, v3)
                     ));
@@ -253,8 +254,8 @@ impl ShimInstance {
                         (
                             physrc_abi::ffi::PHYSRC_ERROR,
                             format!(
-                                "'{}': the FMU's value {v} does not fit physrc's i64",
-                                self.shared.vars[i].desc.name
+                                "{}: '{}': the FMU's value {v} does not fit physrc's i64",
+                                self.shared.file, self.shared.vars[i].desc.name
                             ),
                         )
                     })?;
