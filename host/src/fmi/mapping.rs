@@ -20,7 +20,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
         None => vec![v.value_ref],
     };
     for v in &variables {
-        if !used.insert((v.value_ref, v.kind == Kind::Float64)) {
+        if !used.insert((v.value_ref, v.kind.v2_space())) {
             continue; // an FMI 2.0 alias of a variable already mapped
         }
         let start = start_values(v)?;
@@ -35,6 +35,7 @@ pub fn map_variables(md: &ModelDescription) -> Result<(Vec<ShimVar>, ComponentDe
                     {
                         last.desc.length += 1;
                         last.fmi_vrs.extend(refs(v));
+                        last.declared_start &= !v.start.is_empty();
                         match (&mut last.desc.start, start) {
                             (Start::F64(a), Start::F64(b)) => a.extend(b),
                             (Start::I64(a), Start::I64(b)) => a.extend(b),
@@ -194,6 +195,7 @@ fn shim_var(v: &FmuVar, name: &str, start: Start, value_ref: u32, fmi_vrs: Vec<u
         },
         fmi_vrs,
         kind: v.kind,
+        declared_start: !v.start.is_empty(),
         int64_pair,
     }
 }
@@ -231,11 +233,106 @@ fn start_values(v: &FmuVar) -> Result<Start, String> {
                 .collect::<Result<_, _>>()?,
         ),
         _ if words.is_empty() => Start::I64(vec![0; n]),
-        _ => Start::I64(
+        kind => Start::I64(
             words
                 .iter()
-                .map(|w| w.parse().map_err(|_| bad(w)))
+                .map(|w| integer_start(v, kind, w))
                 .collect::<Result<_, _>>()?,
         ),
     })
+}
+
+/// One start value of an integer, Boolean or enumeration variable, as the
+/// i64 physrc holds it (a Boolean is 0 or 1).
+fn integer_start(v: &FmuVar, kind: Kind, word: &str) -> Result<i64, String> {
+    let value: i128 = match (kind, word) {
+        (Kind::Boolean, "true") => 1,
+        (Kind::Boolean, "false") => 0,
+        _ => word.parse().map_err(|_| {
+            format!(
+                "variable '{}': start value '{word}' is not {}",
+                v.name,
+                if kind == Kind::Boolean {
+                    "true, false, 1 or 0"
+                } else {
+                    "an integer"
+                }
+            )
+        })?,
+    };
+    let (min, max) = kind.range();
+    if value < min || value > max {
+        return Err(format!(
+            "variable '{}': start value {word} is outside the range of {}",
+            v.name,
+            kind.name()
+        ));
+    }
+    i64::try_from(value).map_err(|_| {
+        format!(
+            "variable '{}': start value {word} does not fit physrc's i64 (a UInt64 above 2^63 - 1)",
+            v.name
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(kind: Kind, start: &[&str]) -> FmuVar {
+        FmuVar {
+            name: "v".into(),
+            value_ref: 1,
+            kind,
+            causality: physrc_abi::Causality::Parameter,
+            length: start.len().max(1),
+            start: start.iter().map(|s| s.to_string()).collect(),
+            unit: String::new(),
+            description: String::new(),
+        }
+    }
+
+    #[test]
+    fn integer_starts_are_read_within_their_type_and_named_when_not() {
+        let ok = |kind, words: &[&str]| match start_values(&var(kind, words)).unwrap() {
+            Start::I64(v) => v,
+            Start::F64(_) => panic!("not an i64"),
+        };
+        assert_eq!(
+            ok(Kind::Boolean, &["true", "false", "1", "0"]),
+            [1, 0, 1, 0]
+        );
+        assert_eq!(ok(Kind::Int8, &["-128", "127"]), [-128, 127]);
+        assert_eq!(ok(Kind::UInt64, &["9223372036854775807"]), [i64::MAX]);
+        for (kind, word, expected) in [
+            (
+                Kind::Int8,
+                "128",
+                "start value 128 is outside the range of Int8",
+            ),
+            (
+                Kind::UInt16,
+                "-1",
+                "start value -1 is outside the range of UInt16",
+            ),
+            (
+                Kind::Boolean,
+                "yes",
+                "start value 'yes' is not true, false, 1 or 0",
+            ),
+            (Kind::Int32, "1.5", "start value '1.5' is not an integer"),
+            (
+                Kind::UInt64,
+                "18446744073709551615",
+                "does not fit physrc's i64",
+            ),
+        ] {
+            let e = start_values(&var(kind, &[word])).unwrap_err();
+            assert!(
+                e.contains("variable 'v'") && e.contains(expected),
+                "{word}: {e}"
+            );
+        }
+    }
 }

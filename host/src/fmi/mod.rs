@@ -15,6 +15,7 @@ mod exports;
 mod mapping;
 mod model;
 pub mod package;
+pub use model::Skipped;
 mod shim;
 mod table;
 
@@ -56,6 +57,37 @@ pub fn platform_folder(v3: bool) -> String {
     }
 }
 
+/// What the physrc table of an FMU leaves out or only stands in for, for
+/// `inspect` and `check`: variables not shown (with the reason) and the
+/// shown variables whose start values the FMU calculates itself.
+#[derive(Debug, Clone, Default)]
+pub struct ImportNotes {
+    pub skipped: Vec<Skipped>,
+    /// Names of the physrc variables without declared start values.
+    pub calculated: Vec<String>,
+    /// The model description's `version` attribute, absent or not.
+    pub version: Option<String>,
+}
+
+/// The [`ImportNotes`] of the FMU at `path` (read from the unpacked cache).
+pub fn import_notes(path: &Path) -> Result<ImportNotes, String> {
+    let unpacked = archive::unpack(path)?;
+    let md = model::ModelDescription::parse(&unpacked.model_description)?;
+    let (vars, _) = mapping::map_variables(&md)?;
+    let version = roxmltree::Document::parse(&unpacked.model_description)
+        .ok()
+        .and_then(|d| d.root_element().attribute("version").map(str::to_string));
+    Ok(ImportNotes {
+        skipped: md.skipped.clone(),
+        calculated: vars
+            .iter()
+            .filter(|v| !v.declared_start)
+            .map(|v| v.desc.name.clone())
+            .collect(),
+        version,
+    })
+}
+
 /// Load an FMU as a physrc library with one component.
 pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
     let fail = |reason: String| PluginError::Load {
@@ -91,8 +123,13 @@ pub fn open_library(path: &Path) -> Result<Arc<Library>, PluginError> {
             }
         )));
     }
+    // A binary whose initializers abort or crash must not take this
+    // process down: a child process loads the FMU first.
+    crate::plugin::probe::check(path)
+        .map_err(|reason| fail(format!("the FMU's binary {relative} {reason}")))?;
     let state = md.can_get_set_state && md.can_serialize_state;
-    let binary = binary::Binary::open(&binary_path, v3, state)
+    let kinds: Vec<model::Kind> = md.variables.iter().map(|v| v.kind).collect();
+    let binary = binary::Binary::open(&binary_path, v3, state, &kinds)
         .map_err(|e| fail(format!("{relative}: {e}")))?;
     let (vars, desc) = mapping::map_variables(&md).map_err(fail)?;
     let resources = unpacked.dir.join("resources");

@@ -30,6 +30,10 @@ pub struct ShimVar {
     /// An FMI 2.0 Int64 exported by physrc as two Integers per element
     /// (`physrc_abi::int64_pair`): `fmi_vrs` holds hi, lo for each element.
     pub int64_pair: bool,
+    /// Whether the model description gives start values; without them the
+    /// FMU calculates the value during initialization and the table's zeros
+    /// are placeholders.
+    pub declared_start: bool,
 }
 
 /// Everything instances of one imported FMU share.
@@ -106,6 +110,7 @@ impl ShimComponent {
                 get_state: Some(get_state),
                 set_state: Some(set_state),
                 last_error: Some(last_error),
+                terminate_requested: Some(terminate_requested),
             },
             shared,
             _descriptor: raw,
