@@ -164,6 +164,9 @@ fn int64_pairs(md: &ModelDescription) -> Result<(Vec<FmuVar>, HashMap<u32, u32>)
             name: base.to_string(),
             start,
             description,
+            // One 64-bit value; `ShimVar::int64_pair` says it travels as two
+            // Integers.
+            kind: Kind::Int64,
             ..v.clone()
         });
         i += 2;

@@ -208,7 +208,8 @@ impl ShimInstance {
         }
         for ((kind, pair), positions) in by_kind(&self.shared, &indices) {
             self.expand(&positions.iter().map(|p| p.0).collect::<Vec<_>>());
-            let slot = Slot::of(kind, v3);
+            // The halves of an Int64 pair are FMI 2.0 Integers (C ints).
+            let slot = if pair { Slot::I32 } else { Slot::of(kind, v3) };
             let mut buffer = vec![0u64; 2 * values.len()];
             let mut n = 0;
             for &(_, start, len) in &positions {
@@ -253,7 +254,8 @@ impl ShimInstance {
         let v3 = matches!(self.shared.binary.api, Api::V3(_));
         for ((kind, pair), positions) in by_kind(&self.shared, &indices) {
             self.expand(&positions.iter().map(|p| p.0).collect::<Vec<_>>());
-            let slot = Slot::of(kind, v3);
+            // The halves of an Int64 pair are FMI 2.0 Integers (C ints).
+            let slot = if pair { Slot::I32 } else { Slot::of(kind, v3) };
             let words = if pair { 2 } else { 1 };
             let total: usize = words * positions.iter().map(|p| p.2).sum::<usize>();
             let mut buffer = vec![0u64; total];
