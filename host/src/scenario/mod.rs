@@ -19,7 +19,7 @@ pub use error::ScenarioError;
 use error::{one_line, plain_serde};
 pub use seeds::{fnv1a, UNHASHED};
 pub use spec::*;
-pub use sweep::Point;
+pub use sweep::{reads_only, Point};
 
 use std::path::{Path, PathBuf};
 

@@ -356,10 +356,16 @@ pub fn write(s: &mut String, t: &Table, variants: &Variants) {
         }
         let _ = writeln!(s);
     }
-    if keys.iter().any(|k| k != "seed" && t.keys.contains(k)) {
+    let unpaired: Vec<&String> = keys
+        .iter()
+        .filter(|k| *k != "seed" && t.keys.contains(k) && !crate::scenario::reads_only(k))
+        .collect();
+    if !unpaired.is_empty() {
+        let list: Vec<String> = unpaired.iter().map(|k| format!("`{k}`")).collect();
         let _ = writeln!(
             s,
-            "A grid axis other than `seed` also changes the trial seeds (a trial's seed follows from the scenario seed and all the point's grid values), so variants along it differ in their random inputs too; variants in separate folders with the same `seed` and (A, τ) grid share them.\n"
+            "The grid axis {} also changes the trial seeds (a trial's seed follows from the scenario seed and the point's values of every axis that decides the simulation), so variants along it differ in their random inputs too. Readout, task and capacity axes keep the seeds (paired variants), and variants in separate folders with the same `seed` and (A, τ) grid share them.\n",
+            list.join(", ")
         );
     }
     let mut header = vec!["variant".to_string()];
