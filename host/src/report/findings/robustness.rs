@@ -193,10 +193,13 @@ pub fn columns(t: &Table, variants: &Variants) -> Vec<Column> {
     out
 }
 
-/// The keys on which the columns differ, in key order.
+/// The keys on which the columns differ, in key order. The information
+/// processing capacity analysis (`[capacity]`) is left out: no finding is
+/// decided on it, so a run with it and one without are the same variant.
 pub fn differing(columns: &[Column]) -> Vec<String> {
     let keys: BTreeSet<&String> = columns.iter().flat_map(|c| c.settings.keys()).collect();
     keys.into_iter()
+        .filter(|k| *k != "capacity" && !k.starts_with("capacity."))
         .filter(|k| {
             let first = value(&columns[0], k);
             columns.iter().any(|c| value(c, k) != first)

@@ -160,11 +160,13 @@ fn settings(pairs: &[(&str, &str)]) -> Settings {
 
 #[test]
 fn a_folder_variant_is_classed_by_the_settings_it_differs_in() {
-    let base = settings(&[("seed", "2018"), ("readout.nodes", "[\"tip[0..9]\"]")]);
+    let mut base = settings(&[("seed", "2018"), ("readout.nodes", "[\"tip[0..9]\"]")]);
     let t = table(slice(&[], &paper_nmse, 0));
-    // A converged run that differs only in tolerance, and loses finding 1.
+    // A converged run that differs only in tolerance, and loses finding 1;
+    // it has no IPC analysis, which decides no finding and so no variant.
     let mut converged = base.clone();
     converged.insert("model.parameters.tolerance".into(), "1e-7".into());
+    base.insert("capacity.max_degree".into(), "3".into());
     // A q-node run: a modelling choice of its own, where finding 1 fails.
     let mut q = base.clone();
     q.insert("readout.nodes".into(), "[\"q[0..9]\"]".into());
