@@ -392,7 +392,13 @@ fn failing_trials_are_recorded_and_the_sweep_goes_on() {
     );
     assert_eq!(failed.len(), 30 - ok);
     assert!(
-        stderr.contains(&format!("{} trial(s) failed", failed.len())),
+        stderr.contains(&format!("{} trial(s) failed:", failed.len())),
+        "{stderr}"
+    );
+    // The terminal names the reasons, not only the count: the failed
+    // initialisation of the last point's trials is among them.
+    assert!(
+        stderr.contains("× simulation failed during set-up: flaky: exit_initialization returned ERROR: fail_mode = 7"),
         "{stderr}"
     );
     // The summary counts the failures per point.

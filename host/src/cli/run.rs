@@ -98,10 +98,51 @@ pub(super) fn conclude(summary: crate::run::RunSummary, quiet: bool, sharded: bo
         .filter(|r| r.status == TrialStatus::Failed)
         .count();
     if failed_total > 0 {
-        crate::say!("{failed_total} trial(s) failed; see the 'error' field of their records in trials.jsonl");
+        crate::say!("{failed_total} trial(s) failed:");
+        for line in failure_reasons(&summary.records, MAX_REASONS) {
+            crate::say!("  {line}");
+        }
+        crate::say!("(every reason is in the 'error' field of its record in trials.jsonl)");
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// How many distinct failure reasons the terminal gets.
+const MAX_REASONS: usize = 5;
+
+/// The failed records' reasons, most frequent first (ties in trial order),
+/// each with how many trials gave it and the first of them; at most `max`
+/// lines, then one saying how many more there are.
+fn failure_reasons(records: &[TrialRecord], max: usize) -> Vec<String> {
+    let mut reasons: Vec<(&str, usize, &TrialRecord)> = Vec::new();
+    for r in records.iter().filter(|r| r.status == TrialStatus::Failed) {
+        let text = r.error.as_deref().unwrap_or("no reason recorded");
+        match reasons.iter_mut().find(|(t, _, _)| *t == text) {
+            Some((_, n, _)) => *n += 1,
+            None => reasons.push((text, 1, r)),
+        }
+    }
+    reasons.sort_by_key(|(_, n, _)| std::cmp::Reverse(*n));
+    let mut lines: Vec<String> = reasons
+        .iter()
+        .take(max)
+        .map(|(text, n, first)| {
+            let more = if *n > 1 {
+                format!(" and {} more", n - 1)
+            } else {
+                String::new()
+            };
+            format!(
+                "{n}× {text} (trial {} at {}{more})",
+                first.trial, first.point_label
+            )
+        })
+        .collect();
+    if reasons.len() > max {
+        lines.push(format!("… and {} other reason(s)", reasons.len() - max));
+    }
+    lines
 }
 
 /// This process's command line, quoted for a POSIX shell.
