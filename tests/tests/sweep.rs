@@ -334,3 +334,41 @@ fn readout_and_task_variants_are_paired_and_simulated_once_with_the_same_results
     }
     assert_eq!(shared, alone, "a shared simulation changed a result");
 }
+
+#[test]
+fn validate_plans_every_point_runs_nothing_and_says_what_the_output_holds() {
+    let dir = tempdir("sweep-validate");
+    let scenario = dir.join("sweep.toml");
+    std::fs::write(&scenario, sweep()).unwrap();
+    let out = dir.join("out");
+    let validate = |path: &Path| {
+        physrc(&[
+            OsStr::new("validate"),
+            path.as_os_str(),
+            OsStr::new("--output"),
+            out.as_os_str(),
+        ])
+    };
+    let first = validate(&scenario);
+    let text = String::from_utf8_lossy(&first.stdout).to_string();
+    assert!(first.status.success(), "{text}");
+    assert!(
+        text.contains("4 point(s) × 3 trial(s) = 12 trial(s)"),
+        "{text}"
+    );
+    assert!(text.contains("new (created by the run)"), "{text}");
+    assert!(!out.exists(), "validate created the output folder");
+    run_scenario(&scenario, &out, &["--jobs", "2"]);
+    let again = String::from_utf8_lossy(&validate(&scenario).stdout).to_string();
+    assert!(again.contains("holds 12 finished trial(s)"), "{again}");
+    // A node the model lacks is refused with its file, line and key.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, sweep().replacen("x[0..30]", "y[0..30]", 1)).unwrap();
+    let refused = validate(&bad);
+    let err = String::from_utf8_lossy(&refused.stderr).to_string();
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.toml:") && err.contains("readout.nodes"),
+        "{err}"
+    );
+}

@@ -19,6 +19,7 @@ mod report;
 mod run;
 mod simulate;
 mod trial;
+mod validate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -46,6 +47,8 @@ enum Command {
     Check(check::Args),
     /// Run a scenario: one point or a sweep, resumable; writes records, summary, figures and report.
     Run(run::Args),
+    /// Check a scenario as `run` would before its first trial (plan every point); run nothing.
+    Validate(validate::Args),
     /// Analyse recordings made outside physrc (CSV, .npy, .npz) as `run` analyses a simulation.
     Analyse(analyse::Args),
     /// Apply a saved readout (`[dump] readouts = true`) to node data; print NMSE where targets are given.
@@ -141,6 +144,7 @@ fn execute(command: Command) -> CliResult {
         Command::Report(args) => report::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Validate(args) => validate::run(args),
         Command::Trial(args) => trial::run(args),
         Command::ProbeLibrary { library } => {
             Ok(ExitCode::from(crate::plugin::probe::child(&library) as u8))

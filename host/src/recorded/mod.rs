@@ -180,6 +180,17 @@ fn run_trial(
 
 /// `physrc run` of a `[data]` scenario: every recording of every point, on
 /// `options.jobs` threads, into the output folder `run` writes.
+/// Plan every point of a `[data]` scenario against its recordings, as
+/// [`run`] does before its first trial (`physrc validate`).
+pub fn plan_all(scenario: &Scenario, points: &[Point]) -> anyhow::Result<()> {
+    let search = SearchPath::standard(Some(&scenario.dir()));
+    let mut tables = BTreeMap::new();
+    for p in points {
+        plan_point(scenario, p, &search, &mut tables)?;
+    }
+    Ok(())
+}
+
 pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSummary> {
     if options.shard.is_some() {
         anyhow::bail!(

@@ -123,6 +123,25 @@ impl OutputDir {
     }
 }
 
+/// What a run of `scenario` would find in `dir`, in words: a new folder,
+/// trials of this scenario to resume from, or another scenario's results
+/// (which `run` refuses without `--force`). Reads only.
+pub fn status(dir: &Path, scenario: &Scenario) -> anyhow::Result<String> {
+    if std::fs::symlink_metadata(dir).is_err() {
+        return Ok("new (created by the run)".into());
+    }
+    Ok(match existing_scenario(dir)? {
+        None => "holds no results; the run starts afresh".into(),
+        Some((name, hash)) if hash != scenario.hash => format!(
+            "holds results of another scenario ('{name}', hash {hash}): `physrc run` refuses              it without --force"
+        ),
+        Some(_) => {
+            let done = finished(&read_log(dir)?).len();
+            format!("holds {done} finished trial(s) of this scenario; the run resumes after them")
+        }
+    })
+}
+
 /// The (name, hash) of the scenario whose results `dir` holds: from
 /// `meta.json`, or else from the first record of the trial log (a folder
 /// whose meta file was deleted); None for a new folder.
