@@ -599,3 +599,27 @@ fn compare_finds_a_moved_mean_in_standard_errors() {
         out.stderr
     );
 }
+
+#[test]
+fn outputs_take_the_node_selectors_ranges_included() {
+    let table = "time,u\n0,1\n1,2\n";
+    let out = simulate_with(
+        "outputs-range",
+        table,
+        &["--set", "taps=3", "--outputs", "y[1..3],y[0]"],
+    );
+    assert!(out.success(), "{out:?}");
+    assert_eq!(
+        out.stdout,
+        // The delay line's taps: y[0] is u one step late, y[1] two.
+        "time,y[1],y[2],y[0]\n0.0,0.0,0.0,0.0\n1.0,0.0,0.0,1.0\n2.0,1.0,0.0,2.0\n"
+    );
+    // A range past the array is refused with its length.
+    let out = simulate_with(
+        "outputs-bad-range",
+        table,
+        &["--set", "taps=3", "--outputs", "y[1..4]"],
+    );
+    assert!(!out.success(), "{out:?}");
+    assert!(out.stderr.contains("a < b <= 3"), "{}", out.stderr);
+}

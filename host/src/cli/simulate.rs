@@ -22,13 +22,13 @@ pub struct Args {
     #[arg(long, value_name = "FILE.csv")]
     input: Option<PathBuf>,
     /// Simulated time to stop at (s): a whole number of steps, at most
-    /// `MAX_STEPS` of them.
+    /// 10 000 000 of them.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     stop_time: f64,
     /// Communication step (s).
     #[arg(long, value_name = "H", allow_negative_numbers = true)]
     step: f64,
-    /// Output columns to write (comma-separated `name` or `name[i]`); default: every output.
+    /// Output columns to write (comma-separated `name`, `name[i]` or `name[a..b]`); default: every output.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     outputs: Vec<String>,
     /// Write the CSV here instead of stdout.
@@ -223,11 +223,10 @@ fn output_columns(desc: &ComponentDesc, selected: &[String]) -> anyhow::Result<V
         return Ok(columns);
     }
     for name in selected {
-        let (var, element) = desc.address(name).map_err(|e| anyhow!("--outputs: {e}"))?;
-        match element {
-            Some(i) => columns.push(column(var, i)),
-            None => columns.extend((0..var.length).map(|i| column(var, i))),
-        }
+        // The selectors of a scenario's nodes: `name`, `name[i]`, `name[a..b]`.
+        let (var, elements) =
+            crate::experiment::selection(desc, name).map_err(|e| anyhow!("--outputs: {e}"))?;
+        columns.extend(elements.into_iter().map(|i| column(var, i)));
     }
     Ok(columns)
 }

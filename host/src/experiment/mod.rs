@@ -8,6 +8,7 @@ mod record;
 mod score;
 mod simulate;
 
+pub(crate) use plan::selection;
 pub use plan::{plan, plan_tasks, Assignment, Layout, Plan, TaskPlan};
 pub(crate) use record::lenient;
 pub use record::{CapacityResult, TargetResult, Timings, TrialRecord, TrialStatus};

@@ -15,6 +15,7 @@ mod lookup;
 mod model;
 mod nodes;
 mod select;
+pub(crate) use select::selection;
 mod tasks;
 
 use super::noise::NodeNoise;

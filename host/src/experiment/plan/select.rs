@@ -6,8 +6,12 @@ use super::Reading;
 use crate::plugin::{parse_address, ComponentDesc, VarDesc};
 use physrc_abi::{Causality, VarType};
 
-/// `name`, `name[i]` or `name[a..b]` → variable and elements.
-fn selection<'a>(desc: &'a ComponentDesc, text: &str) -> Result<(&'a VarDesc, Vec<usize>), String> {
+/// `name`, `name[i]` or `name[a..b]` → variable and elements (also what
+/// `physrc simulate --outputs` takes, so both read the same syntax).
+pub(crate) fn selection<'a>(
+    desc: &'a ComponentDesc,
+    text: &str,
+) -> Result<(&'a VarDesc, Vec<usize>), String> {
     if let Some((name, range)) = text.split_once('[').filter(|(_, r)| r.contains("..")) {
         let inner = range
             .strip_suffix(']')
