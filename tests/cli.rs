@@ -623,3 +623,28 @@ fn outputs_take_the_node_selectors_ranges_included() {
     assert!(!out.success(), "{out:?}");
     assert!(out.stderr.contains("a < b <= 3"), "{}", out.stderr);
 }
+
+#[test]
+fn a_set_input_that_the_table_overrides_gets_a_note() {
+    let table = "time,u\n1,2\n";
+    let out = simulate_with(
+        "set-overridden",
+        table,
+        &["--set", "u=5", "--set", "taps=2"],
+    );
+    assert!(out.success(), "{out:?}");
+    assert!(
+        out.stderr
+            .contains("note: --set 'u=5' holds only until t = 1")
+            && out.stderr.contains("u.csv sets 'u'"),
+        "{}",
+        out.stderr
+    );
+    // The --set held before the table's first row: y[0] at t = 1 is 5.
+    assert_eq!(
+        out.stdout,
+        "time,y[0],y[1]\n0.0,0.0,0.0\n1.0,5.0,0.0\n2.0,2.0,5.0\n"
+    );
+    // A parameter the table cannot set gets no note.
+    assert!(!out.stderr.contains("taps=2"), "{}", out.stderr);
+}

@@ -89,6 +89,15 @@ impl InputTable {
         })
     }
 
+    /// The time from which a column sets element `element` (None: any
+    /// element) of the variable at `value_ref`, if one does.
+    pub fn sets_from(&self, value_ref: u32, element: Option<usize>) -> Option<f64> {
+        self.targets
+            .iter()
+            .any(|&(vr, e, _)| vr == value_ref && element.is_none_or(|x| x == e))
+            .then(|| self.times[0])
+    }
+
     /// Set the inputs held at time `t`: the last row whose time is <= t.
     /// Before the first row nothing is set (start values hold).
     pub fn apply(&self, inst: &mut Instance, t: f64) -> anyhow::Result<()> {

@@ -82,6 +82,24 @@ pub fn run(args: Args) -> CliResult {
         Some(path) => Some(InputTable::read(path, &desc)?),
         None => None,
     };
+    if let (Some(table), Some(path)) = (&table, &args.input) {
+        // A --set of an input that the table also sets holds only until
+        // the table's first row: say so rather than let it vanish.
+        for set in &args.sets {
+            let name = set.split_once('=').map_or(set.as_str(), |(n, _)| n).trim();
+            let Ok((var, element)) = desc.address(name) else {
+                continue;
+            };
+            if var.causality == Causality::Input {
+                if let Some(t0) = table.sets_from(var.value_ref, element) {
+                    crate::say!(
+                        "note: --set '{set}' holds only until t = {t0}: from then on {} sets '{name}'",
+                        path.display()
+                    );
+                }
+            }
+        }
+    }
     let columns = output_columns(&desc, &args.outputs)?;
 
     inst.enter_initialization(0.0)?;
