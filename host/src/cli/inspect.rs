@@ -202,21 +202,44 @@ fn calculated_values<'a>(
         .collect()
 }
 
-/// A short rendering of start values: the value, or the common value of an
-/// array, or its first few entries.
+/// A short rendering of start values: the value, the common value of an
+/// array, the whole array up to [`SHOWN`] entries, or its first entries and
+/// how many more (`--json` has every value).
 fn start_summary(start: &Start) -> String {
+    const SHOWN: usize = 6;
     fn summarize<T: PartialEq + std::fmt::Display>(v: &[T]) -> String {
         match v {
             [one] => one.to_string(),
             [first, rest @ ..] if rest.iter().all(|x| x == first) => format!("all {first}"),
             _ => {
-                let head: Vec<String> = v.iter().take(3).map(|x| x.to_string()).collect();
-                format!("[{}, …]", head.join(", "))
+                let head: Vec<String> = v.iter().take(SHOWN).map(|x| x.to_string()).collect();
+                if v.len() <= SHOWN {
+                    format!("[{}]", head.join(", "))
+                } else {
+                    format!("[{}, … {} more]", head.join(", "), v.len() - SHOWN)
+                }
             }
         }
     }
     match start {
         Start::F64(v) => summarize(v),
         Start::I64(v) => summarize(v),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::start_summary;
+    use crate::plugin::Start;
+
+    #[test]
+    fn short_arrays_are_shown_whole_and_long_ones_say_how_many_more() {
+        assert_eq!(start_summary(&Start::F64(vec![2.5])), "2.5");
+        assert_eq!(start_summary(&Start::I64(vec![3, 3, 3])), "all 3");
+        assert_eq!(start_summary(&Start::I64(vec![1, 2, 3, 4])), "[1, 2, 3, 4]");
+        assert_eq!(
+            start_summary(&Start::I64((0..9).collect())),
+            "[0, 1, 2, 3, 4, 5, … 3 more]"
+        );
     }
 }
