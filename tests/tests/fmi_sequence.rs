@@ -100,25 +100,26 @@ type SetState = unsafe extern "C" fn(Inst, *mut c_void) -> i32;
 type StateSize = unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> i32;
 type Serialize = unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> i32;
 type Deserialize = unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> i32;
+/// `fmi3InstantiateCoSimulation`.
+type Instantiate3 = unsafe extern "C" fn(
+    *const c_char,
+    *const c_char,
+    *const c_char,
+    bool,
+    bool,
+    bool,
+    bool,
+    *const u32,
+    usize,
+    *mut c_void,
+    Option<unsafe extern "C" fn(*mut c_void, i32, *const c_char, *const c_char)>,
+    *const c_void,
+) -> Inst;
 
 #[test]
 fn fmi3_refuses_the_calls_the_standard_forbids() {
     let fmu = unpacked(3, "sequence");
-    type Instantiate = unsafe extern "C" fn(
-        *const c_char,
-        *const c_char,
-        *const c_char,
-        bool,
-        bool,
-        bool,
-        bool,
-        *const u32,
-        usize,
-        *mut c_void,
-        Option<unsafe extern "C" fn(*mut c_void, i32, *const c_char, *const c_char)>,
-        *const c_void,
-    ) -> Inst;
-    let instantiate: Instantiate = fmu.f("fmi3InstantiateCoSimulation");
+    let instantiate: Instantiate3 = fmu.f("fmi3InstantiateCoSimulation");
     let enter: Enter3 = fmu.f("fmi3EnterInitializationMode");
     let exit: Plain = fmu.f("fmi3ExitInitializationMode");
     let terminate: Plain = fmu.f("fmi3Terminate");
@@ -329,21 +330,7 @@ fn states_are_checked(
 #[test]
 fn fmi3_deserialization_refuses_junk_truncation_and_altered_bytes() {
     let fmu = unpacked(3, "states");
-    type Instantiate = unsafe extern "C" fn(
-        *const c_char,
-        *const c_char,
-        *const c_char,
-        bool,
-        bool,
-        bool,
-        bool,
-        *const u32,
-        usize,
-        *mut c_void,
-        Option<unsafe extern "C" fn(*mut c_void, i32, *const c_char, *const c_char)>,
-        *const c_void,
-    ) -> Inst;
-    let instantiate: Instantiate = fmu.f("fmi3InstantiateCoSimulation");
+    let instantiate: Instantiate3 = fmu.f("fmi3InstantiateCoSimulation");
     let enter: Enter3 = fmu.f("fmi3EnterInitializationMode");
     let exit: Plain = fmu.f("fmi3ExitInitializationMode");
     let do_step: Step3 = fmu.f("fmi3DoStep");
