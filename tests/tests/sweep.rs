@@ -372,3 +372,66 @@ fn validate_plans_every_point_runs_nothing_and_says_what_the_output_holds() {
         "{err}"
     );
 }
+
+/// `compare --paired` reads the trial logs and compares only the trials
+/// both runs hold: half a sweep against the whole is identical on its half,
+/// and two logs whose seeds differ are refused, not compared.
+#[test]
+fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
+    let dir = tempdir("sweep-paired");
+    let scenario = dir.join("sweep.toml");
+    std::fs::write(&scenario, sweep()).unwrap();
+    let (whole, half) = (dir.join("whole"), dir.join("half"));
+    run_scenario(&scenario, &whole, &["--jobs", "2"]);
+    run_scenario(&scenario, &half, &["--shard", "1/2", "--jobs", "2"]);
+    let compare = |run: &Path| {
+        physrc(&[
+            OsStr::new("compare"),
+            whole.as_os_str(),
+            run.as_os_str(),
+            OsStr::new("--paired"),
+            OsStr::new("--max-z"),
+            OsStr::new("0"),
+        ])
+    };
+    let out = compare(&half);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains(
+            "paired: 6 trial(s) in both runs; 6 only in the reference, 0 only in the run"
+        ),
+        "{stdout}"
+    );
+    let first = stdout.lines().nth(1).unwrap_or_default();
+    let compared: usize = first.split(' ').next().unwrap().parse().unwrap();
+    assert!(compared > 0, "{stdout}");
+    assert!(
+        first.ends_with(&format!("; {compared} identical to the last bit")),
+        "every value over the common trials is the same: {stdout}"
+    );
+
+    // One record of the half run with another seed: not a paired run.
+    let log = half.join("trials.jsonl");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut record: serde_json::Value = serde_json::from_str(&lines[0]).unwrap();
+    let seed = record["seed"].as_u64().unwrap();
+    record["seed"] = serde_json::json!(seed ^ 1);
+    lines[0] = record.to_string();
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let out = compare(&half);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "has seed {seed} in the reference and {}",
+            seed ^ 1
+        )) && stderr.contains("cannot be paired"),
+        "{stderr}"
+    );
+}

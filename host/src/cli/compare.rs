@@ -27,6 +27,12 @@ pub struct Args {
     /// Exit with status 1 if any deviation exceeds this many standard errors.
     #[arg(long, value_name = "Z")]
     max_z: Option<f64>,
+    /// Compare only the trials both runs hold (same point and trial number,
+    /// which must have the same seed), read from their trial logs: for a
+    /// run still in progress, or one with failed trials. The standard error
+    /// is then that of the reference's mean over those trials.
+    #[arg(long)]
+    paired: bool,
 }
 
 fn short(v: f64) -> String {
@@ -43,8 +49,16 @@ pub fn run(args: Args) -> CliResult {
             anyhow::bail!("--max-z: must be a number ≥ 0, got {z}");
         }
     }
-    let reference = compare::read(&args.reference)?;
-    let run = compare::read(&args.run)?;
+    let (reference, run) = if args.paired {
+        let (reference, run, p) = compare::paired(&args.reference, &args.run)?;
+        println!(
+            "paired: {} trial(s) in both runs; {} only in the reference, {} only in the run (left out)",
+            p.common, p.reference_only, p.run_only
+        );
+        (reference, run)
+    } else {
+        (compare::read(&args.reference)?, compare::read(&args.run)?)
+    };
     let c = Comparison::new(&reference, &run, &args.metrics);
     if c.values.is_empty() {
         anyhow::bail!(

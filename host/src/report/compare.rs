@@ -117,6 +117,81 @@ pub fn read(path: &Path) -> anyhow::Result<Summary> {
     parse(&file, &text)
 }
 
+/// How the trials of two runs were paired by `paired`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pairing {
+    /// Trials ok in both runs with the same point, trial number and seed.
+    pub common: usize,
+    /// Ok trials of one run that the other lacks (not run yet, or failed).
+    pub reference_only: usize,
+    pub run_only: usize,
+}
+
+/// Both runs' summaries over only the trials both hold, matched by point
+/// and trial number. The runs must have drawn the same seeds: then the
+/// means compare the same input sequences and a run still in progress (a
+/// converged reference takes many times a sweep's CPU time) can be
+/// compared on what it has, without the seed-to-seed spread of comparing
+/// 5 trials with 20. The logs are only read, so a run may still be
+/// writing to one.
+pub fn paired(reference: &Path, run: &Path) -> anyhow::Result<(Summary, Summary, Pairing)> {
+    use crate::experiment::{TrialRecord, TrialStatus};
+    let load = |dir: &Path| -> anyhow::Result<Vec<TrialRecord>> {
+        let log = dir.join(crate::run::output::TRIALS);
+        if !log.is_file() {
+            bail!(
+                "{}: no {} (--paired needs run folders, not summaries)",
+                dir.display(),
+                crate::run::output::TRIALS
+            );
+        }
+        let records = crate::run::output::read_records(&log)?;
+        Ok(crate::run::output::settle(records)
+            .into_iter()
+            .filter(|r| r.status == TrialStatus::Ok)
+            .collect())
+    };
+    let (a, b) = (load(reference)?, load(run)?);
+    let seeds = |records: &[TrialRecord]| -> BTreeMap<(String, u32), u64> {
+        records
+            .iter()
+            .map(|r| ((r.point_label.clone(), r.trial), r.seed))
+            .collect()
+    };
+    let (sa, sb) = (seeds(&a), seeds(&b));
+    for (key, seed) in &sa {
+        if let Some(other) = sb.get(key) {
+            if other != seed {
+                bail!(
+                    "{} and {}: point {:?} trial {} has seed {seed} in the reference and {other} in \
+                     the run: the runs did not draw the same seeds, so they cannot be paired",
+                    reference.display(),
+                    run.display(),
+                    key.0,
+                    key.1
+                );
+            }
+        }
+    }
+    let common = |records: Vec<TrialRecord>, other: &BTreeMap<(String, u32), u64>| {
+        records
+            .into_iter()
+            .filter(|r| other.contains_key(&(r.point_label.clone(), r.trial)))
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (common(a, &sb), common(b, &sa));
+    let pairing = Pairing {
+        common: a.len(),
+        reference_only: sa.len() - a.len(),
+        run_only: sb.len() - b.len(),
+    };
+    let summary_of = |dir: &Path, records: &[TrialRecord]| {
+        let table = super::aggregate::Table::from_records(records);
+        parse(&dir.join(crate::run::output::TRIALS), &summary::csv(&table))
+    };
+    Ok((summary_of(reference, &a)?, summary_of(run, &b)?, pairing))
+}
+
 /// Which metrics are compared: the named ones, or by default every metric
 /// of the body's readout (the mean-only and input-only baselines do not
 /// depend on the body, so they only repeat the comparison of the inputs).
