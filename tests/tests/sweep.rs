@@ -415,6 +415,97 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
         "every value over the common trials is the same: {stdout}"
     );
 
+    // Another body on the same seeds (a leakier network), half its trials:
+    // each mean is over the common trials, each standard error that of the
+    // whole reference, not of the trials kept.
+    let leaky = dir.join("leaky.toml");
+    std::fs::write(
+        &leaky,
+        sweep().replace("seed = 4 }", "seed = 4, leak = 0.7 }"),
+    )
+    .unwrap();
+    let other = dir.join("other");
+    run_scenario(&leaky, &other, &["--shard", "2/2", "--jobs", "2"]);
+    let out = physrc(&[
+        OsStr::new("compare"),
+        whole.as_os_str(),
+        other.as_os_str(),
+        OsStr::new("--paired"),
+        OsStr::new("--metric"),
+        OsStr::new("nmse_paper"),
+        OsStr::new("--top"),
+        OsStr::new("1000"),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let nmse = |r: &serde_json::Value, target: &str| {
+        r["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"] == target)
+            .unwrap()["readout"]["nmse_paper"]
+            .as_f64()
+            .unwrap()
+    };
+    let (reference, run) = (records(&whole), records(&other));
+    let mut rows = 0;
+    let mut subset_would_differ = false;
+    for line in stdout
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with('z'))
+        .skip(1)
+    {
+        let cells: Vec<&str> = line.split_whitespace().collect();
+        let (z, target, point) = (
+            cells[0].parse::<f64>().unwrap(),
+            cells[1],
+            cells[cells.len() - 1],
+        );
+        let at = |rs: &[serde_json::Value]| -> Vec<(u64, f64)> {
+            rs.iter()
+                .filter(|r| r["point_label"] == point)
+                .map(|r| (r["trial"].as_u64().unwrap(), nmse(r, target)))
+                .collect()
+        };
+        let (all, mine) = (at(&reference), at(&run));
+        let kept: Vec<f64> = all
+            .iter()
+            .filter(|(t, _)| mine.iter().any(|(u, _)| u == t))
+            .map(|x| x.1)
+            .collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let se = |v: &[f64]| {
+            let m = mean(v);
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64 / v.len() as f64)
+                .sqrt()
+        };
+        let values: Vec<f64> = all.iter().map(|x| x.1).collect();
+        let run_mean = mean(&mine.iter().map(|x| x.1).collect::<Vec<_>>());
+        let expected = (run_mean - mean(&kept)) / se(&values);
+        assert!(
+            (z - expected).abs() < 6e-3 * expected.abs().max(1.0),
+            "{line}: expected z {expected}"
+        );
+        if kept.len() > 1 {
+            let loose = (run_mean - mean(&kept)) / se(&kept);
+            subset_would_differ |= (loose - expected).abs() > 0.05 * expected.abs();
+        }
+        rows += 1;
+    }
+    assert!(
+        rows >= 4 * 9,
+        "every point and NARMA target listed: {stdout}"
+    );
+    assert!(
+        subset_would_differ,
+        "the check must tell the two standard errors apart: {stdout}"
+    );
+
     // One record of the half run with another seed: not a paired run.
     let log = half.join("trials.jsonl");
     let text = std::fs::read_to_string(&log).unwrap();

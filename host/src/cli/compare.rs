@@ -29,8 +29,9 @@ pub struct Args {
     max_z: Option<f64>,
     /// Compare only the trials both runs hold (same point and trial number,
     /// which must have the same seed), read from their trial logs: for a
-    /// run still in progress, or one with failed trials. The standard error
-    /// is then that of the reference's mean over those trials.
+    /// run still in progress, a check on a few trials, or one with failed
+    /// trials. The standard error stays that of the reference's mean over
+    /// all its trials.
     #[arg(long)]
     paired: bool,
 }

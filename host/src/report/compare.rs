@@ -132,8 +132,8 @@ pub struct Pairing {
 /// means compare the same input sequences and a run still in progress (a
 /// converged reference takes many times a sweep's CPU time) can be
 /// compared on what it has, without the seed-to-seed spread of comparing
-/// 5 trials with 20. The logs are only read, so a run may still be
-/// writing to one.
+/// 5 trials with 20. The reference's standard error stays that of all its
+/// trials. The logs are only read, so a run may still be writing to one.
 pub fn paired(reference: &Path, run: &Path) -> anyhow::Result<(Summary, Summary, Pairing)> {
     use crate::experiment::{TrialRecord, TrialStatus};
     let load = |dir: &Path| -> anyhow::Result<Vec<TrialRecord>> {
@@ -179,17 +179,29 @@ pub fn paired(reference: &Path, run: &Path) -> anyhow::Result<(Summary, Summary,
             .filter(|r| other.contains_key(&(r.point_label.clone(), r.trial)))
             .collect::<Vec<_>>()
     };
+    let summary_of = |dir: &Path, records: &[TrialRecord]| {
+        let table = super::aggregate::Table::from_records(records);
+        parse(&dir.join(crate::run::output::TRIALS), &summary::csv(&table))
+    };
+    let whole = summary_of(reference, &a)?;
     let (a, b) = (common(a, &sb), common(b, &sa));
     let pairing = Pairing {
         common: a.len(),
         reference_only: sa.len() - a.len(),
         run_only: sb.len() - b.len(),
     };
-    let summary_of = |dir: &Path, records: &[TrialRecord]| {
-        let table = super::aggregate::Table::from_records(records);
-        parse(&dir.join(crate::run::output::TRIALS), &summary::csv(&table))
-    };
-    Ok((summary_of(reference, &a)?, summary_of(run, &b)?, pairing))
+    // The means are over the common trials; the precision is that of the
+    // reference as a reader has it, over all its trials, so a check run on
+    // a few of a complete reference's trials is held to the full
+    // reference's standard error, not to the looser one of its subset.
+    let mut reference_common = summary_of(reference, &a)?;
+    for (key, value) in reference_common.iter_mut() {
+        if let Some(all) = whole.get(key) {
+            value.std = all.std;
+            value.n = all.n;
+        }
+    }
+    Ok((reference_common, summary_of(run, &b)?, pairing))
 }
 
 /// Which metrics are compared: the named ones, or by default every metric
