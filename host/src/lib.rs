@@ -14,6 +14,7 @@ macro_rules! say {
 pub(crate) use say;
 
 pub mod capacity;
+pub mod catalog;
 pub mod check;
 pub mod cli;
 pub mod experiment;

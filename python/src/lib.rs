@@ -20,8 +20,7 @@ fn command(py: Python<'_>, args: Vec<String>) -> PyResult<bool> {
 #[pyfunction]
 fn variables(plugin: &str) -> PyResult<String> {
     let search = physrc::plugin::SearchPath::standard(None);
-    let component = search
-        .resolve(plugin)
+    let component = physrc::catalog::resolve(&search, plugin)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     serde_json::to_string(&component.desc().variables)
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))

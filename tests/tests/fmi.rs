@@ -706,9 +706,11 @@ fn an_fmu_without_variable_steps_refuses_a_step_size_change() {
     let dir = scratch("fmi-fixed-step");
     // shift2 declares canHandleVariableCommunicationStepSize="false".
     let fmu = c_fmu(&dir, "shift2", &[], None, "shift2.fmu");
-    let component = physrc::plugin::SearchPath::standard(None)
-        .resolve(fmu.to_str().unwrap())
-        .unwrap();
+    let component = physrc::catalog::resolve(
+        &physrc::plugin::SearchPath::standard(None),
+        fmu.to_str().unwrap(),
+    )
+    .unwrap();
     let mut inst = physrc::plugin::Instance::new(&component, "t").unwrap();
     inst.enter_initialization(0.0).unwrap();
     inst.exit_initialization().unwrap();

@@ -4,7 +4,7 @@
 //! last progress mark.
 
 use super::{find, CheckResult, LOAD};
-use crate::plugin::{Library, SearchPath};
+use crate::plugin::SearchPath;
 use physrc_abi::ffi;
 use std::io::Write;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -65,8 +65,7 @@ pub fn run_child(name: &str, component: Option<&str>, plugin: &str) -> ExitCode 
 /// check's failure. On success, announce the library and its components.
 fn load(plugin: &str) -> CheckResult {
     mark("loading the library");
-    let components = SearchPath::standard(None)
-        .resolve_all(plugin)
+    let components = crate::catalog::resolve_all(&SearchPath::standard(None), plugin)
         .map_err(|e| e.to_string())?;
     let Some(first) = components.first() else {
         return Err("the library holds no components (component_count is 0)".into());
@@ -139,7 +138,7 @@ fn run_check(name: &str, component: Option<&str>, path: &str) -> CheckResult {
     let check = find(name).ok_or_else(|| format!("checker error: no check named '{name}'"))?;
     let id = component.ok_or("checker error: --component is required with --run-one")?;
     mark("loading the library");
-    let library = Library::open(Path::new(path)).map_err(|e| e.to_string())?;
+    let library = crate::catalog::open(Path::new(path)).map_err(|e| e.to_string())?;
     let component = library
         .components()
         .into_iter()

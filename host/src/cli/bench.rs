@@ -162,9 +162,8 @@ pub fn run(args: Args) -> CliResult {
         args.seconds, args.repeat
     );
     for model in &args.models {
-        let component = search
-            .resolve(model)
-            .map_err(|e| anyhow::anyhow!("{model}: {e}"))?;
+        let component =
+            crate::catalog::resolve(&search, model).map_err(|e| anyhow::anyhow!("{model}: {e}"))?;
         let desc = component.desc();
         let counters = desc.variable("steps").is_some() && desc.variable("rhs_evals").is_some();
         let tolerance = match desc.variable("tolerance").map(|v| &v.start) {

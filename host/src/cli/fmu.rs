@@ -90,7 +90,7 @@ fn export(args: ExportArgs) -> CliResult {
         plugins: added("--add-plugin", &args.add_plugin)?,
     };
     let search = SearchPath::standard(None);
-    let component = search.resolve(&args.component)?;
+    let component = crate::catalog::resolve(&search, &args.component)?;
     let adapter = package::find_adapter(&search).map_err(|e| anyhow!(e))?;
     let notes = package::export(&component, &args.sets, &options, &adapter, &args.output)
         .map_err(|e| anyhow!(e))?;

@@ -19,7 +19,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> CliResult {
-    let mut components = SearchPath::standard(None).resolve_all(&args.plugin)?;
+    let mut components = crate::catalog::resolve_all(&SearchPath::standard(None), &args.plugin)?;
     let mut pairs = Vec::new();
     for set in &args.sets {
         let (name, value) = set

@@ -15,7 +15,7 @@ pub fn run(args: Args) -> CliResult {
     let search = SearchPath::standard(None);
     let mut rows = Vec::new();
     let mut broken = Vec::new();
-    for library in search.discover() {
+    for library in crate::catalog::discover(&search) {
         match library {
             Ok(library) => {
                 for c in library.components() {

@@ -147,7 +147,7 @@ fn execute(command: Command) -> CliResult {
         Command::Validate(args) => validate::run(args),
         Command::Trial(args) => trial::run(args),
         Command::ProbeLibrary { library } => {
-            Ok(ExitCode::from(crate::plugin::probe::child(&library) as u8))
+            Ok(ExitCode::from(crate::catalog::probe_child(&library) as u8))
         }
         Command::Bench(args) => bench::run(args),
         Command::Plot(args) => plot::run(args),

@@ -55,7 +55,7 @@ pub fn run(args: Args) -> CliResult {
         );
     }
     let steps = step_count(args.stop_time, args.step)?;
-    let component = SearchPath::standard(None).resolve(&args.plugin)?;
+    let component = crate::catalog::resolve(&SearchPath::standard(None), &args.plugin)?;
     let mut sets = Vec::new();
     for set in &args.sets {
         let (name, value) = set

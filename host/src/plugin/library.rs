@@ -48,36 +48,6 @@ pub struct Component {
     resolved: Option<Arc<ComponentDesc>>,
 }
 
-/// Libraries already opened by this process, by file identity. Planning
-/// resolves every component of every grid point, and each resolution by id
-/// scans the whole search path: without this, every point re-read every
-/// library's descriptors (and re-unpacked and re-verified every FMU), about
-/// 0.3 MB and several ms per point, so grids inside the documented limit
-/// could not be planned.
-type Opened = std::collections::HashMap<(PathBuf, Vec<u64>), Arc<Library>>;
-static OPENED: std::sync::Mutex<Option<Opened>> = std::sync::Mutex::new(None);
-
-/// What identifies the file at `path`: the path as given (a library keeps
-/// the path it was opened by, which messages show), and the file's device,
-/// inode, size and modification time, so a rebuilt library is opened anew.
-fn identity(path: &Path) -> Option<(PathBuf, Vec<u64>)> {
-    let meta = std::fs::metadata(path).ok()?;
-    let mtime = meta
-        .modified()
-        .ok()?
-        .duration_since(std::time::UNIX_EPOCH)
-        .ok()?
-        .as_nanos() as u64;
-    #[cfg(unix)]
-    let id = {
-        use std::os::unix::fs::MetadataExt;
-        vec![meta.dev(), meta.ino(), meta.len(), mtime]
-    };
-    #[cfg(not(unix))]
-    let id = vec![meta.len(), mtime];
-    Some((path.to_path_buf(), id))
-}
-
 /// The ELF machine code of this build's target, where known.
 fn host_machine() -> Option<u16> {
     match std::env::consts::ARCH {
@@ -129,30 +99,9 @@ pub(crate) fn explain_load_error(path: &Path, error: String) -> String {
 }
 
 impl Library {
-    /// Load the library at `path` and read its components, or return the
-    /// one this process already loaded from the same file.
+    /// Load the physrc plugin library at `path` and read its components.
+    /// Each call loads anew; `catalog::open` keeps one per file.
     pub fn open(path: &Path) -> Result<Arc<Library>, PluginError> {
-        let key = identity(path);
-        if let Some(key) = &key {
-            let opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(library) = opened.as_ref().and_then(|m| m.get(key)) {
-                return Ok(library.clone());
-            }
-        }
-        let library = Library::open_file(path)?;
-        if let Some(key) = key {
-            let mut opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
-            opened
-                .get_or_insert_with(Default::default)
-                .insert(key, library.clone());
-        }
-        Ok(library)
-    }
-
-    fn open_file(path: &Path) -> Result<Arc<Library>, PluginError> {
-        if crate::fmi::is_fmu(path) {
-            return crate::fmi::open_library(path);
-        }
         let fail = |reason: String| PluginError::Load {
             path: path.to_path_buf(),
             reason,

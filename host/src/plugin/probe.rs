@@ -5,7 +5,8 @@
 //! 6, SIGABRT)`), not the command. Libraries named explicitly by path are
 //! the user's choice and are loaded directly; an FMU's binary, which the
 //! user did not build into a physrc plugin, is probed the same way before
-//! it is loaded (`fmi::open_library`).
+//! it is loaded. The child itself is `catalog::probe_child`, which opens
+//! whatever kind of file the parent would.
 //!
 //! Verdicts are kept per process, keyed by the file's path, length and
 //! modification time. A parent that has probed the path hands the
@@ -104,14 +105,5 @@ fn crash_reason(status: &std::process::ExitStatus) -> String {
     match status.code() {
         Some(c) => format!("crashed while loading (exit status {c})"),
         None => "crashed while loading".into(),
-    }
-}
-
-/// The child's side: load the library and say how it went by exit status.
-pub fn child(path: &Path) -> i32 {
-    isolated();
-    match super::Library::open(path) {
-        Ok(_) => 0,
-        Err(_) => PROBE_REFUSED,
     }
 }

@@ -2,7 +2,7 @@
 //! helpful message when it cannot be found.
 
 use super::Context;
-use crate::plugin::{Component, Library, PluginError, SearchPath};
+use crate::plugin::{Component, PluginError, SearchPath};
 use crate::scenario::ScenarioError;
 use physrc_abi::Role;
 use std::path::Path;
@@ -14,14 +14,12 @@ pub(super) fn component(
     name: &str,
     role: Role,
 ) -> Result<Component, ScenarioError> {
-    let name = if crate::plugin::looks_like_path(name) && Path::new(name).is_relative() {
+    let name = if crate::catalog::looks_like_path(name) && Path::new(name).is_relative() {
         cx.scenario.dir().join(name).to_string_lossy().into_owned()
     } else {
         name.to_string()
     };
-    let component = cx
-        .search
-        .resolve(&name)
+    let component = crate::catalog::resolve(cx.search, &name)
         .map_err(|e| cx.err(key, explain_not_found(cx.search, &name, e)))?;
     if component.desc().role != role {
         let article = if role == Role::Input { "an" } else { "a" };
@@ -54,7 +52,7 @@ fn explain_not_found(search: &SearchPath, name: &str, error: PluginError) -> Str
     for dir in &search.dirs {
         let path = dir.join(&conventional);
         if path.is_file() {
-            if let Err(e) = Library::open(&path) {
+            if let Err(e) = crate::catalog::open(&path) {
                 return e.to_string();
             }
         }
