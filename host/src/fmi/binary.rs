@@ -175,7 +175,7 @@ impl Binary {
             // SAFETY: loading runs the FMU's initializers; an FMU is trusted code.
             unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
                 .map_err(|e| {
-                    let e = crate::plugin::explain_load_error(path, e.to_string());
+                    let e = physrc_abi_host::explain_load_error(path, e.to_string());
                     format!("cannot load the binary: {e}")
                 })?
                 .into()

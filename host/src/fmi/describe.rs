@@ -11,6 +11,7 @@
 //! applies the same rules when it maps FMI calls back onto the plugin.
 
 use crate::plugin::{ComponentDesc, Start, VarDesc};
+use physrc_abi::fmi_numbering::{self, Half};
 use physrc_abi::{Causality, VarType};
 use std::fmt::Write;
 
@@ -225,12 +226,7 @@ pub fn fmi3(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
     s += &units(desc);
     s += &categories_and_experiment(extras);
     s += "  <ModelVariables>\n";
-    let time_vr = desc
-        .variables
-        .iter()
-        .map(|v| v.value_ref)
-        .max()
-        .map_or(0, |m| m + 1);
+    let time_vr = fmi_numbering::time_value_ref(desc.variables.iter().map(|v| v.value_ref));
     let _ = writeln!(
         s,
         "    <Float64 name=\"time\" valueReference=\"{time_vr}\" causality=\"independent\" variability=\"continuous\"/>"
@@ -307,40 +303,12 @@ pub fn fmi3(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
     s
 }
 
-/// Whether FMI 2.0 shows `v` as a pair of 32-bit Integers: every Int64 but
-/// a structural parameter, which stays one Integer (a fixed
-/// `calculatedParameter` whose value the adapter checks fits when read).
-pub fn is_int64_pair(v: &VarDesc) -> bool {
-    v.var_type == VarType::I64 && v.range.is_none()
-}
-
-/// One half of an Int64 in FMI 2.0 (`physrc_abi::int64_pair`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Half {
-    Hi,
-    Lo,
-}
-
-impl Half {
-    fn of(self, v: i64) -> i32 {
-        match self {
-            Half::Hi => physrc_abi::int64_pair::hi(v),
-            Half::Lo => physrc_abi::int64_pair::lo(v),
-        }
-    }
-
-    fn suffix(self) -> &'static str {
-        match self {
-            Half::Hi => "hi",
-            Half::Lo => "lo",
-        }
-    }
-
-    fn word(self) -> &'static str {
-        match self {
-            Half::Hi => "high",
-            Half::Lo => "low",
-        }
+/// The name suffix and the word for one half of an Int64 in FMI 2.0.
+fn half_names(half: Half) -> (&'static str, &'static str) {
+    match half {
+        Half::Hi => ("hi", "high"),
+        Half::Lo => ("lo", "low"),
+        Half::Whole => ("", ""),
     }
 }
 
@@ -378,18 +346,14 @@ pub fn fmi2(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
                 v.name.clone()
             };
             // An Int64 is two 32-bit Integers, `.hi` then `.lo`.
-            let halves: &[Option<Half>] = if is_int64_pair(v) {
-                &[Some(Half::Hi), Some(Half::Lo)]
-            } else {
-                &[None]
-            };
-            for half in halves {
+            let halves = Half::of_element(v.var_type == VarType::I64, v.range.is_some());
+            for &half in halves {
                 let (name, note) = match half {
-                    Some(h) => (
-                        format!("{name}.{}", h.suffix()),
+                    Half::Hi | Half::Lo => (
+                        format!("{name}.{}", half_names(half).0),
                         format!(
                             "{} 32 bits of the Int64 '{name}' = hi * 2^32 + (lo as unsigned 32 bits){}",
-                            h.word(),
+                            half_names(half).1,
                             if v.description.is_empty() {
                                 String::new()
                             } else {
@@ -397,7 +361,7 @@ pub fn fmi2(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
                             }
                         ),
                     ),
-                    None => (name.clone(), String::new()),
+                    Half::Whole => (name.clone(), String::new()),
                 };
                 let attrs = if note.is_empty() {
                     attributes(v)
@@ -412,7 +376,9 @@ pub fn fmi2(desc: &ComponentDesc, token: &str, extras: &Extras) -> String {
                 index += 1;
                 if variability(v).1 && v.range.is_none() {
                     let text = match (half, &v.start) {
-                        (Some(h), Start::I64(x)) => h.of(x[e]).to_string(),
+                        (Half::Hi | Half::Lo, Start::I64(x)) => {
+                            half.of(x[e]).expect("a half fits").to_string()
+                        }
                         _ => start_text(&v.start, e..e + 1),
                     };
                     let _ = write!(s, " start=\"{text}\"");

@@ -4,6 +4,7 @@
 
 use super::library::Component;
 use physrc_abi::{ffi, Status};
+use physrc_abi_host::Calls;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::fmt;
 use std::sync::Mutex;
@@ -75,28 +76,6 @@ unsafe extern "C" fn log_callback(
     }
 }
 
-/// One typed get/set: the value references and a buffer holding the sum of
-/// their lengths, passed straight to the plugin's function.
-macro_rules! value_access {
-    ($name:ident, $field:ident, $values:ty, $ptr:ident) => {
-        pub fn $name(&mut self, vrs: &[u32], values: $values) -> CallResult {
-            let f = self.component.raw().$field.expect("checked at load");
-            // SAFETY: both slices are valid for the call; the plugin checks
-            // the counts against its variable table.
-            let code = unsafe {
-                f(
-                    self.raw,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    values.$ptr(),
-                    values.len(),
-                )
-            };
-            self.check(stringify!($name), code)
-        }
-    };
-}
-
 /// One live instance of a component.
 pub struct Instance {
     component: Component,
@@ -120,10 +99,12 @@ impl Instance {
             host_data: &*log as *const LogSink as *mut c_void,
             log: Some(log_callback),
         });
+        // SAFETY: the component's own table pointer and its checked copy;
+        // the plugin copies the arguments.
         let cname = CString::new(name.replace('\0', " ")).expect("NULs were replaced");
-        let instantiate = component.raw().instantiate.expect("checked at load");
-        // SAFETY: arguments are valid for the call; the plugin copies them.
-        let raw = unsafe { instantiate(component.raw_ptr(), &*host, cname.as_ptr()) };
+        let raw = unsafe {
+            physrc_abi_host::instantiate(component.raw_ptr(), component.raw(), &host, &cname)
+        };
         if raw.is_null() {
             let message = log
                 .messages
@@ -150,15 +131,16 @@ impl Instance {
         &self.component
     }
 
+    /// The typed calls on this instance.
+    fn calls(&self) -> Calls<'_> {
+        // SAFETY: `raw` came from this component's instantiate and is freed
+        // only on drop; `&mut self` on every call serializes them.
+        unsafe { Calls::new(self.component.raw(), self.raw) }
+    }
+
     /// The instance's last-error string.
     pub fn last_error(&mut self) -> String {
-        let f = self.component.raw().last_error.expect("checked at load");
-        // SAFETY: returns a string valid until the next call on the instance.
-        let p = unsafe { f(self.raw) };
-        if p.is_null() {
-            return String::new();
-        }
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        self.calls().last_error()
     }
 
     /// Messages the plugin has logged, oldest first, and clear them.
@@ -198,82 +180,73 @@ impl Instance {
         }
     }
 
-    value_access!(set_f64, set_f64, &[f64], as_ptr);
-    value_access!(get_f64, get_f64, &mut [f64], as_mut_ptr);
-    value_access!(set_i64, set_i64, &[i64], as_ptr);
-    value_access!(get_i64, get_i64, &mut [i64], as_mut_ptr);
+    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        let code = self.calls().set_f64(vrs, values);
+        self.check("set_f64", code)
+    }
+
+    pub fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> CallResult {
+        let code = self.calls().get_f64(vrs, values);
+        self.check("get_f64", code)
+    }
+
+    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> CallResult {
+        let code = self.calls().set_i64(vrs, values);
+        self.check("set_i64", code)
+    }
+
+    pub fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> CallResult {
+        let code = self.calls().get_i64(vrs, values);
+        self.check("get_i64", code)
+    }
 
     pub fn enter_initialization(&mut self, start_time: f64) -> CallResult {
-        let f = self
-            .component
-            .raw()
-            .enter_initialization
-            .expect("checked at load");
-        let code = unsafe { f(self.raw, start_time) };
+        let code = self.calls().enter_initialization(start_time);
         self.check("enter_initialization", code)
     }
 
     pub fn exit_initialization(&mut self) -> CallResult {
-        let f = self
-            .component
-            .raw()
-            .exit_initialization
-            .expect("checked at load");
-        let code = unsafe { f(self.raw) };
+        let code = self.calls().exit_initialization();
         self.check("exit_initialization", code)
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
-        let f = self.component.raw().do_step.expect("checked at load");
-        let code = unsafe { f(self.raw, t, h) };
+        let code = self.calls().do_step(t, h);
         self.check("do_step", code)
     }
 
     /// After `do_step` returned DISCARD: `Some(time)` if the component
-    /// ended the step because its model asks to end the simulation, its
-    /// outputs holding the values at `time`; `None` if the step failed (or
-    /// the component predates ABI 1.2, where every DISCARD is a failure).
+    /// asks to end the simulation there (see [`Calls::terminate_requested`]).
     pub fn terminate_requested(&mut self) -> Option<f64> {
-        let f = self.component.raw().terminate_requested?;
-        let (mut requested, mut time) = (0i32, f64::NAN);
-        // SAFETY: two valid out-pointers; the instance is live.
-        let code = unsafe { f(self.raw, &mut requested, &mut time) };
-        (code == ffi::PHYSRC_OK && requested != 0 && time.is_finite()).then_some(time)
+        self.calls().terminate_requested()
     }
 
     pub fn terminate(&mut self) -> CallResult {
-        let f = self.component.raw().terminate.expect("checked at load");
-        let code = unsafe { f(self.raw) };
+        let code = self.calls().terminate();
         self.check("terminate", code)
     }
 
     pub fn reset(&mut self) -> CallResult {
-        let f = self.component.raw().reset.expect("checked at load");
-        let code = unsafe { f(self.raw) };
+        let code = self.calls().reset();
         self.check("reset", code)
     }
 
     /// A state snapshot; ERROR-like failure if the component has none.
     pub fn get_state(&mut self) -> CallResult<Vec<u8>> {
-        let raw = self.component.raw();
-        let (Some(size_fn), Some(get_fn)) = (raw.state_size, raw.get_state) else {
-            return Err(self.unsupported("get_state"));
-        };
-        let mut size = 0usize;
-        let code = unsafe { size_fn(self.raw, &mut size) };
-        self.check("state_size", code)?;
-        let mut buffer = vec![0u8; size];
-        let code = unsafe { get_fn(self.raw, buffer.as_mut_ptr(), size) };
-        self.check("get_state", code)?;
-        Ok(buffer)
+        match self.calls().get_state() {
+            None => Err(self.unsupported("get_state")),
+            Some(Ok(state)) => Ok(state),
+            Some(Err((function, code))) => Err(self
+                .check(function, code)
+                .expect_err("a failed status is an error")),
+        }
     }
 
     pub fn set_state(&mut self, state: &[u8]) -> CallResult {
-        let Some(f) = self.component.raw().set_state else {
-            return Err(self.unsupported("set_state"));
-        };
-        let code = unsafe { f(self.raw, state.as_ptr(), state.len()) };
-        self.check("set_state", code)
+        match self.calls().set_state(state) {
+            None => Err(self.unsupported("set_state")),
+            Some(code) => self.check("set_state", code),
+        }
     }
 
     fn unsupported(&self, function: &'static str) -> CallError {
@@ -293,9 +266,8 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
-        let f = self.component.raw().free_instance.expect("checked at load");
-        // SAFETY: raw came from this component's instantiate and is freed once.
-        unsafe { f(self.raw) };
+        // Freed once, here.
+        self.calls().free();
     }
 }
 

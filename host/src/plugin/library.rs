@@ -1,11 +1,13 @@
-//! Loading a plugin library: open it with RTLD_NOW, resolve the entry
-//! symbol, check the ABI version and struct sizes, and copy out the
-//! component descriptors. The library stays mapped as long as any
-//! [`Component`] or instance made from it lives.
+//! A loaded plugin library as the host keeps it: the checks of
+//! `physrc_abi_host::load` (entry symbol, version, struct sizes, tables,
+//! descriptors) turned into [`PluginError`]s, and the components, which
+//! keep the library mapped as long as any [`Component`] or instance made
+//! from it lives. Tables built in the host (the FMU import) are kept the
+//! same way.
 
-use super::descriptor::{read_descriptor, ComponentDesc};
 use super::PluginError;
 use physrc_abi::ffi;
+use physrc_abi_host::{ComponentDesc, LoadError, Table};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -13,15 +15,8 @@ use std::sync::Arc;
 pub struct Library {
     path: PathBuf,
     abi_version: ffi::physrc_version_t,
-    /// Each component's descriptor, its own table pointer (handed back to
-    /// `instantiate`) and a copy of the table holding only the fields its
-    /// `struct_size` covers (later minor versions' fields read as absent).
-    components: Vec<(
-        ComponentDesc,
-        *const ffi::physrc_component_t,
-        Box<ffi::physrc_component_t>,
-    )>,
-    // Dropped last: the pointers above point into it.
+    components: Vec<Table>,
+    // Dropped last: the tables above point into it.
     _lib: Keep,
 }
 
@@ -48,56 +43,6 @@ pub struct Component {
     resolved: Option<Arc<ComponentDesc>>,
 }
 
-/// The ELF machine code of this build's target, where known.
-fn host_machine() -> Option<u16> {
-    match std::env::consts::ARCH {
-        "x86_64" => Some(62),
-        "x86" => Some(3),
-        "aarch64" => Some(183),
-        "arm" => Some(40),
-        "riscv64" => Some(243),
-        "powerpc64" => Some(21),
-        "s390x" => Some(22),
-        _ => None,
-    }
-}
-
-/// A loader's error, made clear when the file is an ELF library of another
-/// architecture or word size (the loader may only say "No such file or
-/// directory" or "wrong ELF class").
-pub(crate) fn explain_load_error(path: &Path, error: String) -> String {
-    let mut head = [0u8; 20];
-    let read =
-        std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
-    if read.is_err() || head[..4] != *b"\x7fELF" {
-        return error;
-    }
-    let bits = match head[4] {
-        1 => 32,
-        2 => 64,
-        _ => return error,
-    };
-    let machine = if head[5] == 2 {
-        u16::from_be_bytes([head[18], head[19]])
-    } else {
-        u16::from_le_bytes([head[18], head[19]])
-    };
-    let host_bits = if cfg!(target_pointer_width = "64") {
-        64
-    } else {
-        32
-    };
-    match host_machine() {
-        Some(host) if host != machine || bits != host_bits => format!(
-            "{} is a {bits}-bit library for another architecture (ELF machine {machine}; this \
-             physrc is {}, ELF machine {host}): {error}",
-            path.display(),
-            std::env::consts::ARCH
-        ),
-        _ => error,
-    }
-}
-
 impl Library {
     /// Load the physrc plugin library at `path` and read its components.
     /// Each call loads anew; `catalog::open` keeps one per file.
@@ -120,109 +65,19 @@ impl Library {
         if load_path.exists() {
             crate::files::check_regular(load_path).map_err(|e| fail(e.to_string()))?;
         }
-        #[cfg(unix)]
-        let lib: libloading::Library = {
-            use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
-            // SAFETY: loading runs the library's initializers; plugins are
-            // trusted code by definition.
-            unsafe { UnixLibrary::open(Some(load_path), RTLD_NOW | RTLD_LOCAL) }
-                .map_err(|e| fail(explain_load_error(load_path, e.to_string())))?
-                .into()
-        };
-        #[cfg(not(unix))]
-        let lib =
-            unsafe { libloading::Library::new(load_path) }.map_err(|e| fail(e.to_string()))?;
-
-        // SAFETY: the symbol's type is fixed by the ABI.
-        let get_entry: ffi::physrc_get_entry_fn = unsafe {
-            *lib.get::<ffi::physrc_get_entry_fn>(ffi::PHYSRC_ENTRY_SYMBOL)
-                .map_err(|_| fail("no 'physrc_get_entry' symbol: not a physrc plugin".into()))?
-        };
-        // SAFETY: see the header: returns a static entry or NULL.
-        let entry = unsafe { get_entry() };
-        if entry.is_null() {
-            return Err(fail("physrc_get_entry returned NULL".into()));
-        }
-        // Read the version before trusting the rest of the struct's layout.
-        let entry_size = unsafe { (*entry).struct_size } as usize;
-        if entry_size < size_of::<u32>() + size_of::<ffi::physrc_version_t>() {
-            return Err(fail(format!(
-                "entry struct_size {entry_size} is too small to hold a version"
-            )));
-        }
-        let version = unsafe { (*entry).abi_version };
-        if version.major != ffi::PHYSRC_ABI_MAJOR {
-            return Err(PluginError::AbiMismatch {
+        let loaded = physrc_abi_host::load(load_path).map_err(|e| match e {
+            LoadError::AbiMismatch(version) => PluginError::AbiMismatch {
                 path: path.to_path_buf(),
                 found: format!("{}.{}.{}", version.major, version.minor, version.patch),
                 expected: ffi::PHYSRC_ABI_MAJOR,
-            });
-        }
-        if entry_size < size_of::<ffi::physrc_entry_t>() {
-            return Err(fail(format!(
-                "entry struct_size is {entry_size}, ABI {} needs at least {}",
-                ffi::PHYSRC_ABI_MAJOR,
-                size_of::<ffi::physrc_entry_t>()
-            )));
-        }
-        let entry = unsafe { &*entry };
-        let (Some(count), Some(get)) = (entry.component_count, entry.component) else {
-            return Err(fail("entry has a NULL factory function".into()));
-        };
-        let mut components = Vec::new();
-        for i in 0..count() {
-            let c = get(i);
-            if c.is_null() {
-                return Err(fail(format!("component {i} of {} is NULL", count())));
-            }
-            let size = unsafe { (*c).struct_size } as usize;
-            if size < ffi::PHYSRC_COMPONENT_SIZE_1_0 {
-                return Err(fail(format!(
-                    "component {i}: struct_size is {size}, ABI 1 needs at least {}",
-                    ffi::PHYSRC_COMPONENT_SIZE_1_0
-                )));
-            }
-            let desc = unsafe { read_descriptor((*c).descriptor) }
-                .map_err(|e| fail(format!("component {i}: {e}")))?;
-            let table = unsafe { copy_table(c, size) };
-            let table = &table;
-            let missing = [
-                ("instantiate", table.instantiate.is_none()),
-                ("free_instance", table.free_instance.is_none()),
-                ("set_f64", table.set_f64.is_none()),
-                ("get_f64", table.get_f64.is_none()),
-                ("set_i64", table.set_i64.is_none()),
-                ("get_i64", table.get_i64.is_none()),
-                ("enter_initialization", table.enter_initialization.is_none()),
-                ("exit_initialization", table.exit_initialization.is_none()),
-                ("do_step", table.do_step.is_none()),
-                ("terminate", table.terminate.is_none()),
-                ("reset", table.reset.is_none()),
-                ("last_error", table.last_error.is_none()),
-            ];
-            if let Some((name, _)) = missing.iter().find(|(_, m)| *m) {
-                return Err(fail(format!(
-                    "component '{}': required function '{name}' is NULL",
-                    desc.id
-                )));
-            }
-            if desc.supports_state()
-                && (table.state_size.is_none()
-                    || table.get_state.is_none()
-                    || table.set_state.is_none())
-            {
-                return Err(fail(format!(
-                    "component '{}' advertises state snapshots but a state function is NULL",
-                    desc.id
-                )));
-            }
-            components.push((desc, c, Box::new(*table)));
-        }
+            },
+            other => fail(other.to_string()),
+        })?;
         Ok(Arc::new(Library {
             path: path.to_path_buf(),
-            abi_version: version,
-            components,
-            _lib: Keep::Loaded(lib),
+            abi_version: loaded.version,
+            components: loaded.components,
+            _lib: Keep::Loaded(loaded.library),
         }))
     }
 
@@ -242,7 +97,11 @@ impl Library {
             components: components
                 .into_iter()
                 // SAFETY: the caller's tables are complete host-built structs.
-                .map(|(desc, c)| (desc, c, Box::new(unsafe { *c })))
+                .map(|(desc, ptr)| Table {
+                    ptr,
+                    table: unsafe { *ptr },
+                    desc,
+                })
                 .collect(),
             _lib: Keep::InProcess(keep),
         })
@@ -277,7 +136,7 @@ impl Component {
     pub fn desc(&self) -> &ComponentDesc {
         match &self.resolved {
             Some(desc) => desc,
-            None => &self.library.components[self.index].0,
+            None => &self.library.components[self.index].desc,
         }
     }
 
@@ -285,7 +144,7 @@ impl Component {
     /// reference, value): `desc()` then gives the lengths an instance has
     /// once those values are set. Out-of-range values are an error.
     pub fn with_structure(&self, values: &[(u32, i64)]) -> Result<Component, String> {
-        let base = &self.library.components[self.index].0;
+        let base = &self.library.components[self.index].desc;
         let relevant: Vec<(u32, i64)> = values
             .iter()
             .copied()
@@ -312,11 +171,11 @@ impl Component {
     pub(crate) fn raw(&self) -> &ffi::physrc_component_t {
         // A copy made at load; its pointers point into the library, which
         // `self` keeps loaded.
-        &self.library.components[self.index].2
+        &self.library.components[self.index].table
     }
 
     pub(crate) fn raw_ptr(&self) -> *const ffi::physrc_component_t {
-        self.library.components[self.index].1
+        self.library.components[self.index].ptr
     }
 }
 
@@ -329,21 +188,6 @@ impl std::fmt::Debug for Component {
             self.library.path.display()
         )
     }
-}
-
-/// The component table at `c`, of which the plugin provides `size` bytes:
-/// fields a later minor version appended read as absent (NULL) when the
-/// plugin's table ends before them (see docs/architecture.md, versioning).
-///
-/// # Safety
-/// `c` points to at least `size` readable bytes, `size` ≥ the 1.0 size.
-unsafe fn copy_table(c: *const ffi::physrc_component_t, size: usize) -> ffi::physrc_component_t {
-    let mut table = std::mem::MaybeUninit::<ffi::physrc_component_t>::zeroed();
-    let n = size.min(size_of::<ffi::physrc_component_t>());
-    std::ptr::copy_nonoverlapping(c as *const u8, table.as_mut_ptr() as *mut u8, n);
-    // SAFETY: every field is an integer, a pointer or an Option of a
-    // function pointer, for which all-zero bytes are valid (0, NULL, None).
-    table.assume_init()
 }
 
 #[cfg(test)]

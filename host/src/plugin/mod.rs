@@ -3,15 +3,13 @@
 //! safe types. Which file a name means (a library, an FMU) is decided above
 //! this module, in `catalog`.
 
-mod descriptor;
 mod instance;
 mod library;
 pub mod probe;
 
-pub use descriptor::{parse_address, ComponentDesc, Dimension, LengthFrom, Start, VarDesc};
 pub use instance::{CallError, CallResult, Instance};
-pub(crate) use library::explain_load_error;
 pub use library::{Component, Library};
+pub use physrc_abi_host::{parse_address, ComponentDesc, Dimension, LengthFrom, Start, VarDesc};
 
 use std::path::{Path, PathBuf};
 

@@ -24,6 +24,12 @@ impl Status {
         }
     }
 
+    /// Whether the call failed: DISCARD, ERROR or FATAL (an unknown code
+    /// decodes as FATAL, so it fails too).
+    pub fn failed(self) -> bool {
+        self > Status::Warning
+    }
+
     /// Decode a status; an unknown code is treated as FATAL since nothing
     /// about the instance can be trusted after it.
     pub fn from_code(code: i32) -> Status {

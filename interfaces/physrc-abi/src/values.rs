@@ -4,6 +4,7 @@
 //! calls read and write it, and the plugin's [`crate::Component`] methods see
 //! it, so a plugin never parses raw pointers.
 
+use crate::dimension;
 use crate::types::{Causality, VarType};
 use std::sync::Arc;
 
@@ -72,22 +73,20 @@ impl Layout {
         let mut by_ref: Vec<(u32, usize)> = Vec::new();
         let (mut f64_start, mut i64_start) = (Vec::new(), Vec::new());
         for (index, v) in vars.iter().enumerate() {
-            let repeats = v.length_from.map_or(1, |p| {
-                structure
-                    .iter()
-                    .find(|&&(r, _)| r == p)
-                    .map_or(1, |&(_, n)| usize::try_from(n).unwrap_or(0))
-            });
+            let value = v
+                .length_from
+                .and_then(|p| structure.iter().find(|&&(r, _)| r == p).map(|&(_, n)| n));
+            let len = value.map_or(v.len(), |n| dimension::length(v.len(), n));
             let (offset, len) = match v.var_type {
                 VarType::F64 => {
                     let offset = f64_start.len();
-                    (0..repeats).for_each(|_| f64_start.extend_from_slice(&v.start_f64));
-                    (offset, f64_start.len() - offset)
+                    f64_start.extend(dimension::repeat(&v.start_f64, v.len(), len));
+                    (offset, len)
                 }
                 VarType::I64 => {
                     let offset = i64_start.len();
-                    (0..repeats).for_each(|_| i64_start.extend_from_slice(&v.start_i64));
-                    (offset, i64_start.len() - offset)
+                    i64_start.extend(dimension::repeat(&v.start_i64, v.len(), len));
+                    (offset, len)
                 }
             };
             if !by_ref.iter().any(|&(r, _)| r == v.value_ref) {

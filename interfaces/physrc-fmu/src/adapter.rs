@@ -4,7 +4,8 @@
 
 use crate::config::{Config, StartValues};
 use crate::plugin::Plugin;
-use physrc_abi::{ffi, int64_pair};
+use physrc_abi::{dimension, ffi, fmi_numbering, Status};
+use physrc_abi_host::Calls;
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
@@ -13,6 +14,11 @@ pub const OK: c_int = 0;
 pub const DISCARD: c_int = 2;
 pub const ERROR: c_int = 3;
 pub const FATAL: c_int = 4;
+
+/// Whether a physrc (or FMI: the codes agree) status is a failure.
+pub fn failed(code: c_int) -> bool {
+    Status::from_code(code).failed()
+}
 
 /// FMI 3.0 `fmi3LogMessageCallback`.
 pub type Log3 = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
@@ -148,67 +154,8 @@ pub enum Phase {
     Broken,
 }
 
-/// One typed get/set on the plugin instance (lengths are the plugin's to check).
-macro_rules! plugin_value_access {
-    ($name:ident, $values:ty, $ptr:ident) => {
-        pub fn $name(&mut self, vrs: &[u32], values: $values) -> c_int {
-            let f = self
-                .plugin
-                .table
-                .$name
-                .expect("checked when the plugin was opened");
-            // SAFETY: both slices are valid for the call.
-            let code = unsafe {
-                f(
-                    self.raw,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    values.$ptr(),
-                    values.len(),
-                )
-            };
-            self.status(code)
-        }
-    };
-}
-
-/// Which part of a physrc element an FMI 2.0 scalar is: an Int64 is two
-/// 32-bit Integers (`physrc_abi::int64_pair`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Half {
-    Whole,
-    Hi,
-    Lo,
-}
-
-impl Half {
-    /// This half of `v` as an FMI 2.0 Integer; None if `Whole` does not fit.
-    pub fn of(self, v: i64) -> Option<i32> {
-        match self {
-            Half::Whole => i32::try_from(v).ok(),
-            Half::Hi => Some(int64_pair::hi(v)),
-            Half::Lo => Some(int64_pair::lo(v)),
-        }
-    }
-
-    /// `v` with this half replaced by `part`.
-    pub fn with(self, v: i64, part: i32) -> i64 {
-        match self {
-            Half::Whole => i64::from(part),
-            Half::Hi => int64_pair::join(part, int64_pair::lo(v)),
-            Half::Lo => int64_pair::join(int64_pair::hi(v), part),
-        }
-    }
-}
-
-/// One FMI 2.0 scalar: element `element` of variable `var` (an index into
-/// the plugin's table), or one half of it.
-#[derive(Debug, Clone, Copy)]
-pub struct Scalar {
-    pub var: usize,
-    pub element: usize,
-    pub half: Half,
-}
+pub use physrc_abi::fmi_numbering::{Half, Scalar};
+pub use physrc_abi::raw::{slice, slice_mut};
 
 pub struct Adapter {
     pub plugin: Plugin,
@@ -322,11 +269,10 @@ impl Adapter {
             host_data: &*sink as *const Sink as *mut c_void,
             log: Some(plugin_log),
         });
-        let Some(instantiate) = plugin.table.instantiate else {
-            return refuse(&sink, "the plugin has no instantiate function".into());
-        };
-        // SAFETY: valid arguments; the plugin copies them.
-        let raw = unsafe { instantiate(plugin.table, &*host, sink.name.as_ptr()) };
+        // SAFETY: the loaded table and its own pointer; the plugin copies
+        // the arguments.
+        let raw =
+            unsafe { physrc_abi_host::instantiate(plugin.ptr, &plugin.table, &host, &sink.name) };
         if raw.is_null() {
             let message = format!(
                 "the plugin component '{}' failed to instantiate",
@@ -334,12 +280,7 @@ impl Adapter {
             );
             return refuse(&sink, message);
         }
-        let time_vr = plugin
-            .vars
-            .iter()
-            .map(|v| v.value_ref)
-            .max()
-            .map_or(0, |m| m + 1);
+        let time_vr = fmi_numbering::time_value_ref(plugin.vars.iter().map(|v| v.value_ref));
         let mut adapter = Box::new(Adapter {
             plugin,
             raw,
@@ -356,7 +297,7 @@ impl Adapter {
             stop_time: None,
         });
         adapter.v3 = matches!(adapter.sink.logger, Logger::V3(..));
-        if adapter.apply_starts() > 1 {
+        if failed(adapter.apply_starts()) {
             adapter.fail(ERROR, "the start values set at export were refused");
             return None;
         }
@@ -373,32 +314,20 @@ impl Adapter {
             };
             let mut n = [0i64];
             let code = self.get_i64(&[by], &mut n);
-            if code > 1 {
+            if failed(code) {
                 return code;
             }
             if let Some(v) = self.plugin.vars.iter_mut().find(|v| v.value_ref == array) {
-                v.length = factor * n[0].max(0) as usize;
+                v.length = dimension::length(factor, n[0]);
             }
         }
-        let mut scalars = Vec::new();
-        for (var, v) in self.plugin.vars.iter().enumerate() {
-            // The same rule as the host's model description writer.
-            let halves: &[Half] = if !v.f64 && !v.structural {
-                &[Half::Hi, Half::Lo]
-            } else {
-                &[Half::Whole]
-            };
-            for element in 0..v.length {
-                for half in halves {
-                    scalars.push(Scalar {
-                        var,
-                        element,
-                        half: *half,
-                    });
-                }
-            }
-        }
-        self.scalars = scalars;
+        // The same numbering as the host's model description writer.
+        self.scalars = fmi_numbering::scalars(
+            self.plugin
+                .vars
+                .iter()
+                .map(|v| (v.length, !v.f64, v.structural)),
+        );
         OK
     }
 
@@ -422,7 +351,7 @@ impl Adapter {
                     self.set_i64(&[*vr], &v)
                 }
             };
-            if status > 1 {
+            if failed(status) {
                 return status;
             }
         }
@@ -510,10 +439,32 @@ impl Adapter {
         code
     }
 
-    plugin_value_access!(set_f64, &[f64], as_ptr);
-    plugin_value_access!(get_f64, &mut [f64], as_mut_ptr);
-    plugin_value_access!(set_i64, &[i64], as_ptr);
-    plugin_value_access!(get_i64, &mut [i64], as_mut_ptr);
+    /// The typed calls on the plugin instance.
+    fn calls(&self) -> Calls<'_> {
+        // SAFETY: `raw` came from this table's instantiate and is freed only
+        // on drop; FMI serializes the calls on one instance.
+        unsafe { Calls::new(&self.plugin.table, self.raw) }
+    }
+
+    pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> c_int {
+        let code = self.calls().set_f64(vrs, values);
+        self.status(code)
+    }
+
+    pub fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> c_int {
+        let code = self.calls().get_f64(vrs, values);
+        self.status(code)
+    }
+
+    pub fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> c_int {
+        let code = self.calls().set_i64(vrs, values);
+        self.status(code)
+    }
+
+    pub fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> c_int {
+        let code = self.calls().get_i64(vrs, values);
+        self.status(code)
+    }
 
     /// The FMI 2.0 scalar `vr` of type f64 (`want_f64`) or i64.
     pub fn scalar(&mut self, vr: u32, want_f64: bool) -> Result<Scalar, c_int> {
@@ -524,13 +475,9 @@ impl Adapter {
     }
 
     pub fn enter_initialization(&mut self, start: f64, stop: Option<f64>) -> c_int {
-        let f = self
-            .plugin
-            .table
-            .enter_initialization
-            .expect("checked when the plugin was opened");
-        let code = self.status(unsafe { f(self.raw, start) });
-        if code <= 1 {
+        let code = self.calls().enter_initialization(start);
+        let code = self.status(code);
+        if !failed(code) {
             self.time = start;
             self.stop_time = stop;
             self.phase = Phase::Initialization;
@@ -539,26 +486,18 @@ impl Adapter {
     }
 
     pub fn exit_initialization(&mut self) -> c_int {
-        let f = self
-            .plugin
-            .table
-            .exit_initialization
-            .expect("checked when the plugin was opened");
-        let code = self.status(unsafe { f(self.raw) });
-        if code <= 1 {
+        let code = self.calls().exit_initialization();
+        let code = self.status(code);
+        if !failed(code) {
             self.phase = Phase::Step;
         }
         code
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> c_int {
-        let f = self
-            .plugin
-            .table
-            .do_step
-            .expect("checked when the plugin was opened");
-        let code = self.status(unsafe { f(self.raw, t, h) });
-        if code <= 1 {
+        let code = self.calls().do_step(t, h);
+        let code = self.status(code);
+        if !failed(code) {
             self.time = t + h;
         } else if code == DISCARD && !self.v3 {
             self.phase = Phase::StepFailed;
@@ -567,26 +506,18 @@ impl Adapter {
     }
 
     pub fn terminate(&mut self) -> c_int {
-        let f = self
-            .plugin
-            .table
-            .terminate
-            .expect("checked when the plugin was opened");
-        let code = self.status(unsafe { f(self.raw) });
-        if code <= 1 {
+        let code = self.calls().terminate();
+        let code = self.status(code);
+        if !failed(code) {
             self.phase = Phase::Terminated;
         }
         code
     }
 
     pub fn reset(&mut self) -> c_int {
-        let f = self
-            .plugin
-            .table
-            .reset
-            .expect("checked when the plugin was opened");
-        let code = self.status(unsafe { f(self.raw) });
-        if code <= 1 {
+        let code = self.calls().reset();
+        let code = self.status(code);
+        if !failed(code) {
             self.phase = Phase::Instantiated;
             self.time = 0.0;
             self.stop_time = None;
@@ -597,20 +528,11 @@ impl Adapter {
 
     /// A snapshot in the checked format of state.rs.
     pub fn snapshot(&mut self) -> Result<Vec<u8>, c_int> {
-        let t = self.plugin.table;
-        let (Some(size_fn), Some(get_fn)) = (t.state_size, t.get_state) else {
-            return Err(self.fail(ERROR, "the component does not support state snapshots"));
+        let bytes = match self.calls().get_state() {
+            None => return Err(self.fail(ERROR, "the component does not support state snapshots")),
+            Some(Err((_, code))) => return Err(self.status(code)),
+            Some(Ok(bytes)) => bytes,
         };
-        let mut size = 0usize;
-        let code = self.status(unsafe { size_fn(self.raw, &mut size) });
-        if code > 1 {
-            return Err(code);
-        }
-        let mut bytes = vec![0u8; size];
-        let code = self.status(unsafe { get_fn(self.raw, bytes.as_mut_ptr(), size) });
-        if code > 1 {
-            return Err(code);
-        }
         Ok(crate::state::encode(
             &self.config.token,
             self.phase,
@@ -628,16 +550,17 @@ impl Adapter {
     }
 
     pub fn restore(&mut self, function: &str, bytes: &[u8]) -> c_int {
-        let Some(set_fn) = self.plugin.table.set_state else {
+        if self.plugin.table.set_state.is_none() {
             return self.fail(ERROR, "the component does not support state snapshots");
-        };
+        }
         let decoded = match crate::state::decode(bytes, &self.config.token) {
             Ok(d) => d,
             Err(why) => return self.fail(ERROR, &format!("{function}: the FMU state {why}")),
         };
         let (phase, time, plugin) = (decoded.phase, decoded.time, decoded.plugin);
-        let code = self.status(unsafe { set_fn(self.raw, plugin.as_ptr(), plugin.len()) });
-        if code <= 1 {
+        let code = self.calls().set_state(plugin).unwrap_or(ERROR);
+        let code = self.status(code);
+        if !failed(code) {
             self.time = time;
             self.phase = phase;
         }
@@ -647,10 +570,8 @@ impl Adapter {
 
 impl Drop for Adapter {
     fn drop(&mut self) {
-        if let Some(f) = self.plugin.table.free_instance {
-            // SAFETY: created by this component's instantiate, freed once.
-            unsafe { f(self.raw) };
-        }
+        // Created by this component's instantiate, freed once, here.
+        self.calls().free();
     }
 }
 
@@ -670,7 +591,7 @@ pub unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Adapter) -> c_int)
         );
     }
     let ptr = adapter as *mut Adapter;
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&mut *ptr))) {
+    match physrc_abi::contain(|| f(&mut *ptr)) {
         Ok(code) => {
             let adapter = &mut *ptr;
             if code == ERROR && adapter.phase != Phase::Broken {
@@ -687,23 +608,6 @@ pub unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Adapter) -> c_int)
             adapter.phase = Phase::Broken;
             adapter.fail(FATAL, "internal error (panic) in the physrc FMU adapter")
         }
-    }
-}
-
-/// Slices from raw arguments; NULL with a non-zero count is refused.
-pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    match (n, p.is_null()) {
-        (0, _) => Some(&[]),
-        (_, true) => None,
-        _ => Some(std::slice::from_raw_parts(p, n)),
-    }
-}
-
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    match (n, p.is_null()) {
-        (0, _) => Some(&mut []),
-        (_, true) => None,
-        _ => Some(std::slice::from_raw_parts_mut(p, n)),
     }
 }
 

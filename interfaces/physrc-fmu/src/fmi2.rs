@@ -5,7 +5,7 @@
 //! (or half) changed.
 
 use crate::adapter::{
-    own_resources, slice, slice_mut, uri_path, with, Adapter, Half, Logger, Scalar, Sink,
+    failed, own_resources, slice, slice_mut, uri_path, with, Adapter, Half, Logger, Scalar, Sink,
     ALL_CATEGORIES, DISCARD, ERROR, OK,
 };
 use crate::fmi3;
@@ -206,7 +206,7 @@ fn read<T: Wide>(a: &mut Adapter, vr: u32) -> Result<Scalar, c_int> {
     buf.resize(n, T::default());
     let code = T::get(a, pvr, &mut buf);
     *T::buffer(a) = buf;
-    if code > 1 {
+    if failed(code) {
         return Err(code);
     }
     Ok(scalar)
@@ -294,7 +294,7 @@ unsafe fn set_scalars<T: Wide, U: Copy>(
             buf[e] = widen(buf[e], *v, half);
             let code = T::set(a, a.plugin.vars[i].value_ref, &buf);
             *T::buffer(a) = buf;
-            if code > 1 {
+            if failed(code) {
                 return code;
             }
         }

@@ -3,8 +3,8 @@
 //! outside co-simulation without events answer with an error.
 
 use crate::adapter::{
-    own_resources, slice, slice_mut, with, Adapter, Logger, Phase, Sink, StateBox, ALL_CATEGORIES,
-    ERROR, OK,
+    failed, own_resources, slice, slice_mut, with, Adapter, Logger, Phase, Sink, StateBox,
+    ALL_CATEGORIES, ERROR, OK,
 };
 use std::cell::Cell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -275,7 +275,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
                 values[at] = a.time;
             } else {
                 let code = a.get_f64(&[*vr], &mut values[at..at + n]);
-                if code > 1 {
+                if failed(code) {
                     return code;
                 }
             }
@@ -709,7 +709,7 @@ pub unsafe extern "C" fn fmi3SetUInt64(
             return a.fail(ERROR, "fmi3SetUInt64: value out of range");
         };
         let code = a.set_i64(vrs, &narrow);
-        if code > 1 {
+        if failed(code) {
             return code;
         }
         a.refresh_lengths()

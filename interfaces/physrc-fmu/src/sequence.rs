@@ -7,7 +7,7 @@
 
 use crate::adapter::Phase::{self, *};
 use crate::plugin::Var;
-use physrc_abi::ffi;
+use physrc_abi::Causality;
 
 /// FMI 3.0 "FMU State Settable": every state but Configuration Mode.
 const SETTABLE3: &[Phase] = &[Instantiated, Initialization, Step, Terminated];
@@ -122,8 +122,8 @@ pub fn name(phase: Phase, v3: bool) -> &'static str {
 
 /// Why the standard forbids setting `var` in `phase`, or None if it allows it.
 pub fn may_set(var: &Var, phase: Phase, v3: bool) -> Option<&'static str> {
-    let parameter = var.causality == ffi::PHYSRC_CAUSALITY_PARAMETER;
-    let input = var.causality == ffi::PHYSRC_CAUSALITY_INPUT;
+    let parameter = var.causality == Causality::Parameter;
+    let input = var.causality == Causality::Input;
     if v3 {
         match phase {
             Configuration if var.structural => None,
@@ -162,7 +162,7 @@ pub fn may_set(var: &Var, phase: Phase, v3: bool) -> Option<&'static str> {
 /// in initialization mode only outputs and the initial unknowns (the
 /// structural parameters) may be read.
 pub fn may_get2(var: &Var, phase: Phase) -> Option<&'static str> {
-    let listed = var.causality == ffi::PHYSRC_CAUSALITY_OUTPUT || var.structural;
+    let listed = var.causality == Causality::Output || var.structural;
     (phase == Initialization && !listed)
         .then_some("in InitializationMode only outputs and InitialUnknowns may be read")
 }

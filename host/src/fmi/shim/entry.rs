@@ -2,26 +2,33 @@
 //! instance's error reporting, instantiation and freeing.
 
 use super::super::binary::{Api, Callbacks2, Status};
-use super::instance::{error, starts, Outcome, Phase, ShimInstance};
+use super::instance::{error, starts, Call, Outcome, Phase, ShimInstance};
 #[cfg(unix)]
 use super::sink::{allocate, release};
 use super::sink::{log2, log3, Sink};
 use super::ShimComponent;
 use physrc_abi::ffi;
+use physrc_abi::raw::{slice, slice_mut};
 use std::cell::RefCell;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Arc;
 
-/// Run one instance call: report a failure through the host log and
-/// `last_error`, and return its status.
+/// Run one instance call inside the panic guard: report a failure through
+/// the host log and `last_error`, and return its status. A panic in the
+/// shim (a host bug) must not unwind into the C caller, which would abort
+/// physrc: it becomes FATAL, and so does every later call on the instance.
 unsafe fn call(
     instance: *mut ffi::physrc_instance_t,
     f: impl FnOnce(&mut ShimInstance) -> Outcome,
 ) -> Status {
-    let Some(inst) = (instance as *mut ShimInstance).as_mut() else {
+    let inst = instance as *mut ShimInstance;
+    let Some(mut panicked) = inst.as_ref().map(|i| i.panicked) else {
         return ffi::PHYSRC_ERROR;
     };
-    match f(inst) {
+    let outcome = guarded(&mut panicked, || f(&mut *inst));
+    let inst = &mut *inst;
+    inst.panicked = panicked;
+    match outcome {
         Ok(()) => {
             inst.last_error = CString::default();
             ffi::PHYSRC_OK
@@ -40,6 +47,24 @@ unsafe fn call(
             status
         }
     }
+}
+
+/// `body`'s outcome, or FATAL if it panics now or panicked before
+/// (`panicked` is the instance's flag).
+fn guarded(panicked: &mut bool, body: impl FnOnce() -> Outcome) -> Outcome {
+    if *panicked {
+        return Err((
+            ffi::PHYSRC_FATAL,
+            "the instance is unusable after an earlier fatal error".into(),
+        ));
+    }
+    physrc_abi::contain(body).unwrap_or_else(|panic| {
+        *panicked = true;
+        Err((
+            ffi::PHYSRC_FATAL,
+            format!("the FMU import panicked: {panic}"),
+        ))
+    })
 }
 
 pub(super) unsafe extern "C" fn instantiate(
@@ -131,6 +156,8 @@ pub(super) unsafe extern "C" fn instantiate(
         shared,
         fmu,
         phase: Phase::Instantiated,
+        fatal: false,
+        panicked: false,
         sink,
         _callbacks: callbacks,
         last_error: CString::default(),
@@ -149,23 +176,6 @@ pub(super) unsafe extern "C" fn free_instance(instance: *mut ffi::physrc_instanc
     match &inst.shared.binary.api {
         Api::V3(a) => (a.free_instance)(inst.fmu),
         Api::V2(a) => (a.free_instance)(inst.fmu),
-    }
-}
-
-/// Slices from the raw arguments; NULL with a non-zero count is an error.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    match (p.is_null(), n) {
-        (_, 0) => Some(&[]),
-        (true, _) => None,
-        (false, _) => Some(std::slice::from_raw_parts(p, n)),
-    }
-}
-
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    match (p.is_null(), n) {
-        (_, 0) => Some(&mut []),
-        (true, _) => None,
-        (false, _) => Some(std::slice::from_raw_parts_mut(p, n)),
     }
 }
 
@@ -204,7 +214,7 @@ pub(super) unsafe extern "C" fn exit_initialization(
     instance: *mut ffi::physrc_instance_t,
 ) -> Status {
     call(instance, |inst| {
-        inst.plain(&[Phase::Initialization], Phase::Step, |api| match api {
+        inst.plain(Call::ExitInitialization, |api| match api {
             Api::V3(a) => ("fmi3ExitInitializationMode", a.exit_initialization),
             Api::V2(a) => ("fmi2ExitInitializationMode", a.exit_initialization),
         })
@@ -221,7 +231,7 @@ pub(super) unsafe extern "C" fn do_step(
 
 pub(super) unsafe extern "C" fn terminate(instance: *mut ffi::physrc_instance_t) -> Status {
     call(instance, |inst| {
-        inst.require(&[Phase::Initialization, Phase::Step], "terminate")?;
+        inst.next(Call::Terminate, "terminate")?;
         inst.terminate()
     })
 }
@@ -235,7 +245,13 @@ pub(super) unsafe extern "C" fn terminate_requested(
         if requested.is_null() || time.is_null() {
             return error("NULL requested or time pointer");
         }
-        inst.require(&[Phase::Step], "terminate_requested")?;
+        inst.usable("terminate_requested")?;
+        if inst.phase != Phase::Step {
+            return error(format!(
+                "terminate_requested is illegal in state {:?}",
+                inst.phase
+            ));
+        }
         *requested = i32::from(inst.terminate_at.is_some());
         *time = inst.terminate_at.unwrap_or(f64::NAN);
         Ok(())
@@ -313,5 +329,32 @@ pub(super) unsafe extern "C" fn last_error(instance: *mut ffi::physrc_instance_t
     match (instance as *const ShimInstance).as_ref() {
         Some(inst) => inst.last_error.as_ptr(),
         None => c"NULL instance".as_ptr(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::guarded;
+    use physrc_abi::ffi;
+
+    /// A panic inside a shim call is FATAL with its message, not an abort,
+    /// and the instance stays FATAL without running anything more.
+    #[test]
+    fn a_panic_in_a_shim_call_is_a_fatal_status() {
+        let mut panicked = false;
+        let outcome = guarded(&mut panicked, || panic!("value table out of step"));
+        let (status, message) = outcome.expect_err("a panic is an error");
+        assert_eq!(status, ffi::PHYSRC_FATAL);
+        assert!(message.contains("value table out of step"), "{message}");
+        assert!(panicked);
+        let mut ran = false;
+        let again = guarded(&mut panicked, || {
+            ran = true;
+            Ok(())
+        });
+        assert_eq!(again.map_err(|e| e.0), Err(ffi::PHYSRC_FATAL));
+        assert!(!ran, "a call after a panic ran its body");
+        let mut fresh = false;
+        assert_eq!(guarded(&mut fresh, || Ok(())), Ok(()));
     }
 }

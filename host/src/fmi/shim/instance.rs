@@ -6,18 +6,9 @@ use super::sink::Sink;
 use super::Shared;
 use crate::plugin::Start;
 use physrc_abi::ffi;
+pub(super) use physrc_abi::lifecycle::{Call, Phase};
 use std::ffi::CString;
 use std::sync::Arc;
-
-/// The physrc lifecycle states.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Phase {
-    Instantiated,
-    Initialization,
-    Step,
-    Terminated,
-    Fatal,
-}
 
 /// One instance: the FMU instance, the physrc state and the values set
 /// before initialization (FMI forbids reading them back then).
@@ -25,6 +16,10 @@ pub(super) struct ShimInstance {
     pub(super) shared: Arc<Shared>,
     pub(super) fmu: FmuInstance,
     pub(super) phase: Phase,
+    /// The FMU returned a fatal (or unknown) status: only freeing is legal.
+    pub(super) fatal: bool,
+    /// Shim code panicked (a bug of the host): FATAL from then on.
+    pub(super) panicked: bool,
     pub(super) sink: Box<Sink>,
     pub(super) _callbacks: Box<Callbacks2>,
     pub(super) last_error: CString,
@@ -54,7 +49,7 @@ impl ShimInstance {
             ffi::PHYSRC_OK | ffi::PHYSRC_WARNING => Ok(()),
             _ => {
                 if code >= ffi::PHYSRC_FATAL || !(0..=4).contains(&code) {
-                    self.phase = Phase::Fatal;
+                    self.fatal = true;
                 }
                 let logged = std::mem::take(&mut *self.sink.fmu_error.borrow_mut());
                 let status = ["OK", "Warning", "Discard", "Error", "Fatal"]
@@ -70,22 +65,29 @@ impl ShimInstance {
         }
     }
 
-    pub(super) fn require(&self, allowed: &[Phase], what: &str) -> Outcome {
-        if self.phase == Phase::Fatal {
+    /// Refuse any call but freeing after a fatal FMU status.
+    pub(super) fn usable(&self, what: &str) -> Outcome {
+        if self.fatal {
             return Err((
                 ffi::PHYSRC_ERROR,
                 format!("{what}: the instance failed fatally; only free_instance is legal"),
             ));
         }
-        if allowed.contains(&self.phase) {
-            Ok(())
-        } else {
-            error(format!("{what} is illegal in state {:?}", self.phase))
+        Ok(())
+    }
+
+    /// The state `call` leads to, or the refusal of a call the lifecycle
+    /// table (`physrc_abi::lifecycle`) does not allow here.
+    pub(super) fn next(&self, call: Call, what: &str) -> Outcome<Phase> {
+        self.usable(what)?;
+        match self.phase.after(call) {
+            Some(next) => Ok(next),
+            None => error(format!("{what} is illegal in state {:?}", self.phase)),
         }
     }
 
     pub(super) fn enter_initialization(&mut self, start_time: f64) -> Outcome {
-        self.require(&[Phase::Instantiated], "enter_initialization")?;
+        let next = self.next(Call::EnterInitialization, "enter_initialization")?;
         if !start_time.is_finite() {
             return error(format!("start time {start_time} is not finite"));
         }
@@ -104,18 +106,17 @@ impl ShimInstance {
                 self.fmi("fmi2EnterInitializationMode", code)?;
             }
         }
-        self.phase = Phase::Initialization;
+        self.phase = next;
         Ok(())
     }
 
     pub(super) fn plain(
         &mut self,
-        allowed: &[Phase],
-        next: Phase,
+        call: Call,
         which: fn(&Api) -> (&'static str, unsafe extern "C" fn(FmuInstance) -> Status),
     ) -> Outcome {
         let (name, f) = which(&self.shared.binary.api);
-        self.require(allowed, name)?;
+        let next = self.next(call, name)?;
         let code = unsafe { f(self.fmu) };
         self.fmi(name, code)?;
         self.phase = next;
@@ -125,7 +126,7 @@ impl ShimInstance {
     pub(super) fn do_step(&mut self, t: f64, h: f64) -> Outcome {
         // A request belongs to the step that made it, not to a later one.
         self.terminate_at = None;
-        self.require(&[Phase::Step], "do_step")?;
+        self.next(Call::DoStep, "do_step")?;
         if !(h.is_finite() && h > 0.0 && t.is_finite()) {
             return error(format!(
                 "do_step(t={t}, h={h}): t must be finite and h finite and > 0"
@@ -223,32 +224,23 @@ impl ShimInstance {
     /// initialization first.
     pub(super) fn terminate(&mut self) -> Outcome {
         if self.phase == Phase::Initialization {
-            self.plain(&[Phase::Initialization], Phase::Step, |api| match api {
+            self.plain(Call::ExitInitialization, |api| match api {
                 Api::V3(a) => ("fmi3ExitInitializationMode", a.exit_initialization),
                 Api::V2(a) => ("fmi2ExitInitializationMode", a.exit_initialization),
             })?;
         }
         self.terminate_at = None;
-        self.plain(&[Phase::Step], Phase::Terminated, |api| match api {
+        self.plain(Call::Terminate, |api| match api {
             Api::V3(a) => ("fmi3Terminate", a.terminate),
             Api::V2(a) => ("fmi2Terminate", a.terminate),
         })
     }
 
     pub(super) fn reset(&mut self) -> Outcome {
-        self.plain(
-            &[
-                Phase::Instantiated,
-                Phase::Initialization,
-                Phase::Step,
-                Phase::Terminated,
-            ],
-            Phase::Instantiated,
-            |api| match api {
-                Api::V3(a) => ("fmi3Reset", a.reset),
-                Api::V2(a) => ("fmi2Reset", a.reset),
-            },
-        )?;
+        self.plain(Call::Reset, |api| match api {
+            Api::V3(a) => ("fmi3Reset", a.reset),
+            Api::V2(a) => ("fmi2Reset", a.reset),
+        })?;
         self.values = starts(&self.shared);
         self.first_h = None;
         self.terminate_at = None;
@@ -260,7 +252,7 @@ impl ShimInstance {
         &mut self,
         use_state: impl FnOnce(&super::super::binary::State3, FmuInstance, FmuState) -> (Status, T),
     ) -> Outcome<T> {
-        self.require(&[Phase::Step], "get_state")?;
+        self.next(Call::Snapshot, "get_state")?;
         let shared = Arc::clone(&self.shared);
         let s = state_functions(&shared)?;
         let mut state: FmuState = std::ptr::null_mut();
@@ -273,7 +265,7 @@ impl ShimInstance {
     }
 
     pub(super) fn set_state(&mut self, bytes: &[u8]) -> Outcome {
-        self.require(&[Phase::Step], "set_state")?;
+        self.next(Call::Snapshot, "set_state")?;
         let shared = Arc::clone(&self.shared);
         let s = state_functions(&shared)?;
         let mut state: FmuState = std::ptr::null_mut();

@@ -12,6 +12,17 @@ use physrc_abi::{Causality, VarType};
 use std::ffi::c_void;
 
 impl ShimInstance {
+    /// Refuse a set in a state where nothing may be set (the rule per
+    /// variable is in `lookup`).
+    fn settable(&self, what: &str) -> Outcome {
+        self.usable(what)?;
+        if self.phase.may_set(Causality::Input, false) {
+            Ok(())
+        } else {
+            error(format!("{what} is illegal in state {:?}", self.phase))
+        }
+    }
+
     /// Check a get/set request and return the variable indices.
     pub(super) fn lookup(
         &self,
@@ -35,13 +46,9 @@ impl ShimInstance {
             }
             if set {
                 let legal = match var.causality {
-                    Causality::Parameter => {
-                        matches!(self.phase, Phase::Instantiated | Phase::Initialization)
+                    Causality::Parameter | Causality::Input => {
+                        self.phase.may_set(var.causality, false)
                     }
-                    Causality::Input => matches!(
-                        self.phase,
-                        Phase::Instantiated | Phase::Initialization | Phase::Step
-                    ),
                     _ => {
                         return error(format!(
                             "'{}' is an {} and cannot be set",
@@ -108,10 +115,7 @@ impl ShimInstance {
     }
 
     pub(super) fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
-        self.require(
-            &[Phase::Instantiated, Phase::Initialization, Phase::Step],
-            "set_f64",
-        )?;
+        self.settable("set_f64")?;
         let indices = self.lookup(vrs, values.len(), VarType::F64, true)?;
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
             return error(format!("non-finite value {v}"));
@@ -139,15 +143,7 @@ impl ShimInstance {
     }
 
     pub(super) fn get_f64(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
-        self.require(
-            &[
-                Phase::Instantiated,
-                Phase::Initialization,
-                Phase::Step,
-                Phase::Terminated,
-            ],
-            "get_f64",
-        )?;
+        self.usable("get_f64")?;
         let indices = self.lookup(vrs, values.len(), VarType::F64, false)?;
         if self.phase == Phase::Instantiated {
             self.recall(&indices, values, f64s);
@@ -174,10 +170,7 @@ impl ShimInstance {
     }
 
     pub(super) fn set_i64(&mut self, vrs: &[u32], values: &[i64]) -> Outcome {
-        self.require(
-            &[Phase::Instantiated, Phase::Initialization, Phase::Step],
-            "set_i64",
-        )?;
+        self.settable("set_i64")?;
         let indices = self.lookup(vrs, values.len(), VarType::I64, true)?;
         // Every value must fit its FMU type before any is set.
         let v3 = matches!(self.shared.binary.api, Api::V3(_));
@@ -237,15 +230,7 @@ impl ShimInstance {
     }
 
     pub(super) fn get_i64(&mut self, vrs: &[u32], values: &mut [i64]) -> Outcome {
-        self.require(
-            &[
-                Phase::Instantiated,
-                Phase::Initialization,
-                Phase::Step,
-                Phase::Terminated,
-            ],
-            "get_i64",
-        )?;
+        self.usable("get_i64")?;
         let indices = self.lookup(vrs, values.len(), VarType::I64, false)?;
         if self.phase == Phase::Instantiated {
             self.recall(&indices, values, i64s);

@@ -6,11 +6,10 @@ use super::tables::{c_string, Built};
 use super::Exported;
 use crate::ffi::{self, physrc_instance_t};
 use crate::lifecycle::{Call, Phase};
-use crate::panic::panic_message;
+use crate::panic::contain;
 use crate::types::Status;
 use crate::values::Values;
 use std::ffi::CString;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 pub(super) struct Instance<C> {
     pub(super) built: &'static Built,
@@ -110,16 +109,16 @@ pub(super) unsafe fn guard<C: Exported>(
         );
         return Status::Fatal.code();
     }
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+    match contain(|| body(&mut *inst)) {
         Ok(Ok(status)) => status.code(),
         Ok(Err((status, message))) => {
             (*inst).report(status, &message);
             status.code()
         }
-        Err(payload) => {
+        Err(panic) => {
             (*inst).poisoned = true;
             (*inst).component = None;
-            let message = format!("plugin panicked: {}", panic_message(&*payload));
+            let message = format!("plugin panicked: {panic}");
             (*inst).report(Status::Fatal, &message);
             Status::Fatal.code()
         }
@@ -132,16 +131,7 @@ pub(super) unsafe fn slice<'a, T>(
     n: usize,
     what: &str,
 ) -> Result<&'a [T], (Status, String)> {
-    if n == 0 {
-        Ok(&[])
-    } else if p.is_null() {
-        fail(
-            Status::Error,
-            format!("{what} is NULL but its count is {n}"),
-        )
-    } else {
-        Ok(std::slice::from_raw_parts(p, n))
-    }
+    crate::raw::slice(p, n).ok_or_else(|| null_with_count(what, n))
 }
 
 pub(super) unsafe fn slice_mut<'a, T>(
@@ -149,14 +139,12 @@ pub(super) unsafe fn slice_mut<'a, T>(
     n: usize,
     what: &str,
 ) -> Result<&'a mut [T], (Status, String)> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if p.is_null() {
-        fail(
-            Status::Error,
-            format!("{what} is NULL but its count is {n}"),
-        )
-    } else {
-        Ok(std::slice::from_raw_parts_mut(p, n))
-    }
+    crate::raw::slice_mut(p, n).ok_or_else(|| null_with_count(what, n))
+}
+
+fn null_with_count(what: &str, n: usize) -> (Status, String) {
+    (
+        Status::Error,
+        format!("{what} is NULL but its count is {n}"),
+    )
 }

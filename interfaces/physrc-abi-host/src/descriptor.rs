@@ -1,25 +1,25 @@
 //! Owned, validated copies of a component's descriptor and variable table,
 //! read once from the plugin's static C structs.
 
-use physrc_abi::ffi;
+use physrc_abi::{dimension, ffi};
 use physrc_abi::{Causality, Role, VarType};
-use serde::Serialize;
 use std::ffi::{c_char, CStr};
 
 /// Start values of a variable.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize), serde(untagged))]
 pub enum Start {
     F64(Vec<f64>),
     I64(Vec<i64>),
 }
 
 /// One variable, as the host sees it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct VarDesc {
     pub name: String,
     pub value_ref: u32,
-    #[serde(rename = "type")]
+    #[cfg_attr(feature = "serde", serde(rename = "type"))]
     pub var_type: VarType,
     pub causality: Causality,
     pub length: usize,
@@ -27,16 +27,17 @@ pub struct VarDesc {
     pub unit: String,
     pub description: String,
     /// ABI 1.1: for an array sized by a structural parameter, which one.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub length_from: Option<LengthFrom>,
     /// ABI 1.1: for a structural parameter, its legal values (inclusive).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub range: Option<(i64, i64)>,
 }
 
 /// How an array's length follows a structural parameter: `factor` elements
 /// per unit of the parameter.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct LengthFrom {
     pub parameter: String,
     pub value_ref: u32,
@@ -44,7 +45,8 @@ pub struct LengthFrom {
 }
 
 /// One entry of the plugin's dimension table, as read (for the checker).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Dimension {
     pub value_ref: u32,
     pub length_ref: u32,
@@ -54,7 +56,8 @@ pub struct Dimension {
 }
 
 /// A component's descriptor, as the host sees it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ComponentDesc {
     pub id: String,
     pub name: String,
@@ -64,7 +67,7 @@ pub struct ComponentDesc {
     pub capabilities: u64,
     pub variables: Vec<VarDesc>,
     /// ABI 1.1: the raw dimension table (empty for a 1.0 plugin).
-    #[serde(skip)]
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub dimensions: Vec<Dimension>,
 }
 
@@ -148,11 +151,10 @@ impl ComponentDesc {
             let Some(&(_, n)) = structure.iter().find(|(r, _)| *r == rule.value_ref) else {
                 continue;
             };
-            let length = rule.factor * n.max(0) as usize;
-            let period = rule.factor.max(1);
+            let length = dimension::length(rule.factor, n);
             var.start = match &var.start {
-                Start::F64(s) => Start::F64((0..length).map(|i| s[i % period]).collect()),
-                Start::I64(s) => Start::I64((0..length).map(|i| s[i % period]).collect()),
+                Start::F64(s) => Start::F64(dimension::repeat(s, rule.factor, length)),
+                Start::I64(s) => Start::I64(dimension::repeat(s, rule.factor, length)),
             };
             var.length = length;
         }
