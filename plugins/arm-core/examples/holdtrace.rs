@@ -5,12 +5,11 @@
 //! docs/arm-profile.md, "Why a long hold does not settle").
 //!
 //! `cargo run --release -p physrc-arm --example holdtrace [tau] [holds]`
-//! (defaults 4 s and 4 holds; `SEED` the input stream, default 7, amplitude 6;
-//! `METHOD=jumplifted` steps without the hold lift, as the first table in
-//! that section was taken).
+//! (defaults 4 s and 4 holds; `SEED` the input stream, default 7, amplitude 6).
+//! The first table in that section was taken without the hold lift, with a
+//! scheme since removed (docs/arm-profile.md, "The integrator as it stands").
 
 use physrc_arm::drive::PaperInput;
-use physrc_arm::integrator::Method;
 use physrc_arm::statics::static_equilibrium;
 use physrc_arm::{Arm, ArmParams, Model};
 
@@ -25,10 +24,7 @@ fn main() {
     let holds = arg(2, 4.0) as usize;
     let seed = std::env::var("SEED").map_or(7, |s| s.parse().expect("SEED is an integer"));
     let model = Model::Integral;
-    let mut params = ArmParams::for_model(model);
-    if std::env::var("METHOD").is_ok_and(|m| m == "jumplifted") {
-        params.method = Method::JumpLifted;
-    }
+    let params = ArmParams::for_model(model);
     let mut arm = Arm::new(params, model).expect("valid");
     let mut input = PaperInput::new(6.0, seed, arm.params().p_deadzone);
     let mut p = vec![0.0; arm.dof()];

@@ -8,13 +8,13 @@
 //! `TOL` and `MAXSTEP` in the environment override the default tolerance and
 //! step cap (for trying settings; the first-tenth column uses the defaults),
 //! `LMIN` moves the compression wall (l_min, m), `DAMPING` sets d, `AMP` the
-//! input amplitude (default 6), `NODES=q` reads the PMA lengths instead of the tips, `SEED` the input stream's seed (default 7), `METHOD` the integrator
-//! (`lifted`, the default, `jumplifted` (without the hold lift), `hybrid`, `ros34pw2` or `w6s4os`), `REFMETHOD` the reference's.
+//! input amplitude (default 6), `NODES=q` reads the PMA lengths instead of the tips, `SEED` the input stream's seed (default 7).
+//! (`METHOD` and `REFMETHOD`, which chose among the integrator's earlier
+//! schemes, went with them; docs/arm-profile.md, "The integrator as it stands".)
 //! The results and what they mean are in docs/arm-profile.md.
 
 use physrc_arm::accuracy::worst_node_error;
 use physrc_arm::drive::{run_paper_input, PaperInput};
-use physrc_arm::integrator::Method;
 use physrc_arm::{Arm, ArmParams, Model};
 use std::time::Instant;
 
@@ -36,20 +36,6 @@ fn first_interval_steps(model: Model, tau: f64, steps: usize, seed: u64) -> f64 
         }
     }
     first as f64 / steps as f64
-}
-
-/// The integrator's method by name (`ros34pw2`, `w6s4os`).
-fn method(name: &str) -> Method {
-    match name {
-        "ros34pw2" => Method::Ros34pw2,
-        "w6s4os" => Method::W6s4os,
-        "hybrid" => Method::Hybrid,
-        "lifted" => Method::Lifted,
-        "jumplifted" => Method::JumpLifted,
-        _ => {
-            panic!("METHOD/REFMETHOD: unknown method {name:?} (ros34pw2, w6s4os, hybrid, jumplifted or lifted)")
-        }
-    }
 }
 
 /// The paper input at `AMP` (default 6) read through `NODES` (`tips`, the
@@ -88,9 +74,6 @@ fn main() {
         if let Some(t) = std::env::var("TOL").ok().and_then(|s| s.parse().ok()) {
             params.tolerance = t;
         }
-        if let Ok(m) = std::env::var("METHOD") {
-            params.method = method(&m);
-        }
         if let Some(t) = std::env::var("LMIN").ok().and_then(|s| s.parse().ok()) {
             params.l_min = t;
         }
@@ -100,13 +83,10 @@ fn main() {
         if let Some(t) = std::env::var("MAXSTEP").ok().and_then(|s| s.parse().ok()) {
             params.max_step = t;
         }
-        let mut fine = ArmParams {
+        let fine = ArmParams {
             tolerance: params.tolerance * 1e-4,
             ..params.clone()
         };
-        if let Ok(m) = std::env::var("REFMETHOD") {
-            fine.method = method(&m);
-        }
         let steps = (sim / tau).round() as usize;
         let mut arm = Arm::new(params, model).expect("valid");
         let t0 = Instant::now();

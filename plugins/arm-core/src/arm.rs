@@ -4,10 +4,12 @@
 use crate::dynamics::{Dynamics, Terms};
 use crate::error::ArmError;
 use crate::forces::{actuation_force, Springs};
-use crate::integrator::{HoldStage, Integrator, SecondOrderSystem, Stats, StepFailure};
+use crate::integrator::{HoldStage, Integrator, Stats};
 use crate::lift::Lift;
 use crate::linalg::{Mat, Vect};
 use crate::params::{ArmParams, Model, MAX_DOF};
+use crate::stepper::StepFailure;
+use crate::system::SecondOrderSystem;
 
 /// How far outside [l_min, l_max] a PMA may be pushed before the run is
 /// declared diverged (m). The walls stop it within ~1 mm at full force.
@@ -104,7 +106,7 @@ impl Arm {
         let mut arm = Self {
             dynamics,
             springs,
-            integrator: Integrator::with_method(params.method, params.tolerance, params.max_step),
+            integrator: Integrator::new(params.tolerance, params.max_step),
             terms: Terms::default(),
             here: Terms::default(),
             q: [0.0; MAX_DOF],

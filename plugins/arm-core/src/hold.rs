@@ -9,7 +9,7 @@
 //! diagonal of the damping in that basis, so it is one damped oscillator
 //! with a closed form. Only the modes that outlive a fraction of a second
 //! are kept ([`SLOW_DECAY`]). The integrator steps the difference between
-//! the arm and this response (see `integrator.rs`, "The hold lift"), so the
+//! the arm and this response (see `integrator`), so the
 //! steps follow only what the linear model misses.
 //!
 //! The response is an approximation of the arm and need not be exact: the
@@ -17,10 +17,10 @@
 //! steps integrate is exact for any smooth x(t). A better model only makes
 //! the difference smaller and the steps longer.
 
-use crate::integrator::SecondOrderSystem;
 use crate::lift::{LiftPath, PATH_POINTS};
 use crate::linalg::{cholesky, sym_eigen, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
+use crate::system::SecondOrderSystem;
 use nalgebra::Complex;
 
 /// A mode is followed when its amplitude decays slower than this (1/s):

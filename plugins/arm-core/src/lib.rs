@@ -32,6 +32,9 @@ pub mod plugin;
 pub mod quadrature;
 pub mod series;
 pub mod statics;
+pub mod stepper;
+pub mod system;
+pub mod tableau;
 
 pub use arm::Arm;
 pub use error::ArmError;

@@ -5,13 +5,13 @@
 //! M₀ ẍ + d ẋ + k x = ΔF decouples into one damped oscillator per
 //! eigenvector of M₀ with a closed-form step response. Only the overdamped
 //! modes are kept (see `SEPARATION`). The integrator steps the difference
-//! between the arm and this response (see `integrator.rs`, "The lift"), so
+//! between the arm and this response (see `integrator`), so
 //! the boundary layer and the overdamped transient after a jump are carried
 //! by the formula, not by the steps.
 
-use crate::integrator::MAX_STAGES;
 use crate::linalg::{sym_eigen, Mat, Vect, ZERO_MAT};
 use crate::params::MAX_DOF;
+use crate::tableau::MAX_STAGES;
 
 /// A mode is lifted when its fast root is at least this many times its
 /// slow one: the overdamped directions, whose fast decay a step of the

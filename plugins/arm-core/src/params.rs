@@ -3,7 +3,6 @@
 //! validation.
 
 use crate::error::ArmError;
-use crate::integrator::Method;
 
 /// Largest number of sections the fixed-size workspaces are sized for.
 pub const MAX_SECTIONS: usize = 4;
@@ -76,9 +75,6 @@ pub struct ArmParams {
     pub tolerance: f64,
     /// Largest internal step of the integrator (s).
     pub max_step: f64,
-    /// The integrator's W-method (not a plugin parameter: the old scheme stays
-    /// selectable for comparisons, see docs/arm-profile.md).
-    pub method: Method,
 }
 
 impl Default for ArmParams {
@@ -103,7 +99,6 @@ impl Default for ArmParams {
             cog_beta: 1.0,
             tolerance: DEFAULT_TOLERANCE,
             max_step: DEFAULT_MAX_STEP,
-            method: Method::default(),
         }
     }
 }
