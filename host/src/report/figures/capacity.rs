@@ -5,7 +5,7 @@
 
 use super::heatmap::{self, HeatMap};
 use super::layout::{Layout, Shape};
-use super::lines::{self, Line, LinePanel};
+use super::lines::{self, Legend, Line, LinePanel};
 use super::{render, Figure, FOLDER};
 use crate::report::aggregate::{CapacityAgg, PointAgg, Table};
 use crate::report::grid::num;
@@ -115,6 +115,11 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                         y_label: "C_n (mean ± std)".into(),
                         x_ticks: Some(ticks.clone()),
                         log_y: false,
+                        legend: if lines_.len() > 1 {
+                            Legend::Fit
+                        } else {
+                            Legend::None
+                        },
                         lines: lines_,
                     },
                 )
@@ -155,6 +160,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                             line("readout", |c| &c.capacity),
                             line("input-only", |c| &c.input_only),
                         ],
+                        legend: Legend::Fit,
                     },
                 )
             })?;
@@ -277,6 +283,11 @@ fn mf_profiles(task: &str, degrees: usize, layout: &Layout) -> anyhow::Result<Ve
                         y_label: "MF (0–1, mean ± std)".into(),
                         x_ticks: None,
                         log_y: false,
+                        legend: if lines_.len() > 1 {
+                            Legend::Fit
+                        } else {
+                            Legend::None
+                        },
                         lines: lines_,
                     },
                 )?;

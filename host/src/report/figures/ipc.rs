@@ -5,6 +5,7 @@
 use super::colour::palette;
 use super::heatmap::{self, HeatMap};
 use super::layout::{Layout, Shape};
+use super::legend::{self, Entry, Mark};
 use super::{render, Area, Figure, FOLDER};
 use crate::report::aggregate::{PointAgg, Table};
 use crate::report::grid::num;
@@ -76,8 +77,21 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
         .map(|(_, i)| i.total.mean.max(i.rank.mean))
         .filter(|v| v.is_finite())
         .fold(1.0, f64::max)
-        * 1.45; // room for the legend above the bars
-                // Short tick labels: "A/τ" on an (A, τ) grid, the point's values otherwise.
+        * 1.08;
+    let mut entries: Vec<Entry> = (0..degrees)
+        .map(|n| Entry {
+            name: format!("degree {}", n + 1),
+            colour: palette(n),
+            mark: Mark::Box,
+        })
+        .collect();
+    entries.push(Entry::line("rank r", BLACK));
+    let (root, key) = legend::split(
+        root,
+        legend::width(entries.iter().map(|e| e.name.as_str()), 12),
+    );
+    let root = &root;
+    // Short tick labels: "A/τ" on an (A, τ) grid, the point's values otherwise.
     let paper_axes = points
         .iter()
         .all(|(p, _)| p.point.len() == 2 && p.slice_label().is_empty());
@@ -127,10 +141,7 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
                 Rectangle::new([(x - 0.38, below), (x + 0.38, below + c)], colour.filled())
             })
         });
-        chart
-            .draw_series(series)?
-            .label(format!("degree {}", n + 1))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour.filled()));
+        chart.draw_series(series)?;
     }
     let ticks = points
         .iter()
@@ -143,16 +154,7 @@ fn bars(root: &Area, points: &[(&PointAgg, &IpcAgg)]) -> anyhow::Result<()> {
                 BLACK.stroke_width(2),
             )
         });
-    chart
-        .draw_series(ticks)?
-        .label("rank r")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    chart.draw_series(ticks)?;
+    legend::draw(&key, &entries, 12, 10 + 12)?;
     Ok(())
 }

@@ -1,8 +1,9 @@
 //! A line panel: series of mean ± std (error bars) over a numeric or
-//! categorical x axis, on a linear or log y axis, with a legend.
+//! categorical x axis, on a linear or log y axis, with a legend beside it.
 
 use super::axis::Axis;
 use super::colour::palette;
+use super::legend::{self, Entry};
 use super::Area;
 use plotters::prelude::*;
 
@@ -20,9 +21,45 @@ pub struct LinePanel {
     pub x_ticks: Option<Vec<String>>,
     pub log_y: bool,
     pub lines: Vec<Line>,
+    /// Whether a legend column at the right names the lines, and how wide.
+    pub legend: Legend,
 }
 
+/// The legend column of a [`LinePanel`]. Panels stacked in one figure
+/// should have the same width, so that their x axes line up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Legend {
+    None,
+    /// As wide as the panel's line names need.
+    Fit,
+    /// This many pixels wide.
+    Width(u32),
+}
+
+impl LinePanel {
+    /// The width [`Legend::Fit`] gives this panel's legend column (px).
+    pub fn fitted_legend_width(&self) -> u32 {
+        legend::width(self.lines.iter().map(|l| l.name.as_str()), LEGEND_FONT)
+    }
+}
+
+/// Font size of the legend entries (px).
+const LEGEND_FONT: u32 = 11;
+
 pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
+    let width = match p.legend {
+        Legend::None => None,
+        Legend::Fit => Some(p.fitted_legend_width()),
+        Legend::Width(w) => Some(w),
+    };
+    let (area, key) = match width {
+        Some(w) => {
+            let (plot, key) = legend::split(area, w);
+            (plot, Some(key))
+        }
+        None => (area.clone(), None),
+    };
+    let area = &area;
     let ty = |v: f64| -> Option<f64> {
         if !v.is_finite() || (p.log_y && v <= 0.0) {
             None
@@ -129,15 +166,10 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.0, p.1)),
-                colour.stroke_width(2),
-            ))?
-            .label(l.name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-            });
+        chart.draw_series(LineSeries::new(
+            pts.iter().map(|p| (p.0, p.1)),
+            colour.stroke_width(2),
+        ))?;
         chart.draw_series(
             pts.iter()
                 .map(|p| Circle::new((p.0, p.1), 3, colour.filled())),
@@ -154,28 +186,18 @@ pub fn draw(area: &Area, p: &LinePanel) -> anyhow::Result<()> {
             }
         }
     }
-    if p.lines.len() > 1 {
-        legend_box(&mut chart, 11)?;
+    if let Some(key) = key {
+        let entries: Vec<Entry> = p
+            .lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| Entry::line(l.name.clone(), palette(i)))
+            .collect();
+        // The first row level with the plot's top (margin, then the caption).
+        let top = 10 + if p.title.is_empty() { 0 } else { 22 } + LEGEND_FONT as i32;
+        legend::draw(&key, &entries, LEGEND_FONT, top)?;
     }
     Ok(())
-}
-
-/// The legend of the labelled series of `chart`, framed, at the upper right.
-pub fn legend_box<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    font: u32,
-) -> anyhow::Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    chart
-        .configure_series_labels()
-        .border_style(RGBColor(160, 160, 160))
-        .background_style(WHITE.mix(0.85))
-        .label_font(("sans-serif", font))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// About `count` round tick values covering [lo, hi].

@@ -9,6 +9,7 @@ pub(crate) mod colour;
 pub(crate) mod heatmap;
 mod ipc;
 mod layout;
+pub mod legend;
 pub mod lines;
 mod nmse;
 mod timeseries;

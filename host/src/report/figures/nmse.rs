@@ -4,7 +4,7 @@
 
 use super::heatmap::{self, HeatMap};
 use super::layout::{Layout, Shape};
-use super::lines::{self, Line, LinePanel};
+use super::lines::{self, Legend, Line, LinePanel};
 use super::{render, Figure, FOLDER};
 use crate::report::aggregate::{PointAgg, ScoreAgg, Table, TargetAgg};
 use crate::report::grid::num;
@@ -102,6 +102,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                                 x_ticks: Some(ticks.clone()),
                                 log_y: true,
                                 lines: baselines(&line),
+                                legend: Legend::Fit,
                             },
                         )?;
                     }
@@ -149,6 +150,7 @@ pub fn figures(table: &Table, layout: &Layout) -> anyhow::Result<Vec<Figure>> {
                             x_ticks: Some(names.clone()),
                             log_y: true,
                             lines: baselines(&line),
+                            legend: Legend::Fit,
                         },
                     )?;
                 }

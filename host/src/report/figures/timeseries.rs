@@ -5,6 +5,7 @@
 
 use super::axis::Axis;
 use super::colour::palette;
+use super::legend::{self, Entry};
 use super::{lines::nice_ticks, lines::short, render, Area};
 use crate::report::grid::num;
 use crate::report::series::Series;
@@ -49,6 +50,14 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
                 .flat_map(|(k, &v)| [(x0 + k as f64, v), (x0 + k as f64 + 1.0, v)])
                 .collect();
         let last = panels.len() - 1;
+        // One legend column for every panel, so that the x axes line up.
+        let key = legend::width(
+            s.node_names
+                .iter()
+                .map(String::as_str)
+                .chain(["target", "output"]),
+            LEGEND_FONT,
+        );
         panel(
             &panels[0],
             &format!("input u — {}", s.point_label),
@@ -57,6 +66,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
             x1,
             vec![("u".into(), u, palette(0))],
             last == 0,
+            key,
         )?;
         let spp = s.samples_per_step.max(1) as f64;
         let nodes: Vec<Trace> = s
@@ -90,6 +100,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
             x1,
             nodes,
             last == 1,
+            key,
         )?;
         for (k, name) in names.iter().enumerate() {
             let t = &s.targets[*name];
@@ -110,6 +121,7 @@ pub fn svg(s: &Series) -> anyhow::Result<String> {
                     ("output".into(), at(&t.output), RGBColor(214, 39, 40)),
                 ],
                 last == 2 + k,
+                key,
             )?;
         }
         Ok(())
@@ -121,6 +133,8 @@ type Trace = (String, Vec<(f64, f64)>, RGBColor);
 /// Traces up to which a panel gets a legend; beyond, colours only tell
 /// lines apart and the caption names what they are.
 const LEGEND_MAX: usize = 12;
+/// Font size of the legend entries (px).
+const LEGEND_FONT: u32 = 10;
 
 #[allow(clippy::too_many_arguments)]
 fn panel(
@@ -131,7 +145,10 @@ fn panel(
     x1: f64,
     traces: Vec<Trace>,
     bottom: bool,
+    key_width: u32,
 ) -> anyhow::Result<()> {
+    let (area, key) = legend::split(area, key_width);
+    let area = &area;
     let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
     for (_, pts, _) in &traces {
         for &(_, y) in pts.iter().filter(|p| p.1.is_finite()) {
@@ -175,6 +192,7 @@ fn panel(
         .draw()?;
     let many = traces.len() > 3;
     let legend = traces.len() > 1 && traces.len() <= LEGEND_MAX;
+    let mut entries = Vec::new();
     for (name, pts, colour) in traces {
         let stride = pts.len().div_ceil(MAX_POINTS).max(1);
         let style = if many {
@@ -182,18 +200,15 @@ fn panel(
         } else {
             colour.stroke_width(1)
         };
-        let drawn = chart.draw_series(LineSeries::new(
+        chart.draw_series(LineSeries::new(
             pts.into_iter().step_by(stride).filter(|p| p.1.is_finite()),
             style,
         ))?;
         if legend {
-            drawn.label(name).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-            });
+            entries.push(Entry::line(name, colour));
         }
     }
-    if legend {
-        super::lines::legend_box(&mut chart, 10)?;
-    }
+    // The first row level with the plot's top (margin, then the caption).
+    legend::draw(&key, &entries, LEGEND_FONT, 6 + 20 + LEGEND_FONT as i32)?;
     Ok(())
 }
