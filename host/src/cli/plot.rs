@@ -18,7 +18,8 @@ use std::process::ExitCode;
 Without --y, each quantity gets a panel of its own: the elements of an array \
 (tip[0], tip[1], …) share one, and so do scalar columns with the same unit \
 when --units knows it; an array of more than 10 elements is split evenly over \
-several panels. Each panel has a legend beside it naming its lines.
+several panels. When a panel has more than one line, every panel gets a \
+legend column beside its plot, naming its lines, where it covers no data.
 
 Examples:
   physrc simulate cc-arm --input docs/figures/step.csv --stop-time 3 --step 0.02 \\
@@ -46,8 +47,8 @@ pub struct Args {
     #[arg(long = "y-label", value_name = "LABEL")]
     y_labels: Vec<String>,
     /// Title above the panels (default: none).
-    #[arg(long, value_name = "TEXT", default_value = "")]
-    title: String,
+    #[arg(long, value_name = "TEXT")]
+    title: Option<String>,
     /// Plugin id, plugin library or FMU whose declared outputs give the
     /// columns' units, for the default y-axis labels and panels: the
     /// component the CSV came from (e.g. `cc-arm`).
@@ -254,7 +255,7 @@ pub fn run(args: Args) -> CliResult {
         }
     }
     let height = 80 + 300 * specs.len() as u32;
-    let svg = render(900, height, &args.title, |area| {
+    let svg = render(900, height, args.title.as_deref().unwrap_or(""), |area| {
         for (panel, spec) in area.split_evenly((specs.len(), 1)).iter().zip(&specs) {
             draw(panel, spec)?;
         }
