@@ -141,6 +141,50 @@ fn centered_sum_of_squares(values: &[f64]) -> f64 {
     values.iter().map(|v| (v - m) * (v - m)).sum()
 }
 
+/// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN;
+/// the trial record and the capacity analysis's `ipc` result use them.
+pub(crate) mod lenient {
+    use super::TargetScore;
+    use serde::{Deserialize, Deserializer};
+
+    fn nan(x: Option<f64>) -> f64 {
+        x.unwrap_or(f64::NAN)
+    }
+
+    pub fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Option::<f64>::deserialize(d).map(nan)
+    }
+
+    pub fn numbers<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?
+            .into_iter()
+            .map(nan)
+            .collect())
+    }
+
+    pub fn matrix<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+        Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
+            .into_iter()
+            .map(|row| row.into_iter().map(nan).collect())
+            .collect())
+    }
+
+    pub fn score<'de, D: Deserializer<'de>>(d: D) -> Result<TargetScore, D::Error> {
+        #[derive(Deserialize)]
+        struct Score {
+            nmse_paper: Option<f64>,
+            nmse_var: Option<f64>,
+            mf: Option<f64>,
+        }
+        let s = Score::deserialize(d)?;
+        Ok(TargetScore {
+            nmse_paper: nan(s.nmse_paper),
+            nmse_var: nan(s.nmse_var),
+            mf: nan(s.mf),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 //! written as JSON `null` and read back as NaN, as in the rest of the record.
 
 use super::basis::Factor;
-use crate::experiment::lenient;
+use crate::metrics::lenient;
 use serde::{Deserialize, Serialize};
 
 /// The information processing capacity of one trial.

@@ -208,33 +208,3 @@ fn uncorrelated_but_dependent_terms_fool_the_plain_chi2_rule_but_not_the_robust_
         "robust keeps {kept} of the 20 real terms"
     );
 }
-
-/// A scenario around the delay line with `section` as its `[capacity]`.
-fn parse(section: &str) -> Result<crate::scenario::Scenario, String> {
-    let text = format!(
-        "seed = 1\n[model]\nplugin = \"delay-line\"\n[input]\nplugin = \"random-input\"\n\
-         [drive]\ninputs = [\"u\"]\namplitude = 1.0\n[timing]\ntau = 1.0\n[readout]\nnodes = [\"y\"]\n\
-         [phases]\nwashout = 50\ntrain = 100\neval = 100\n[[task]]\nplugin = \"narma\"\n[capacity]\n{section}\n"
-    );
-    crate::scenario::Scenario::parse(std::path::Path::new("s.toml"), &text)
-        .map_err(|e| e.to_string())
-}
-
-#[test]
-fn bad_capacity_values_are_located_errors() {
-    assert!(parse("max_degree = 3\nwindows = [40, 10]").is_ok());
-    for (section, want) in [
-        ("max_degree = 0", "s.toml:20:14: key 'capacity.max_degree': must be in 1..=12, got 0"),
-        ("windows = [40, 60]", "key 'capacity.windows.1': a delay window of 60 steps reaches before the run: the washout has only 50 steps"),
-        ("windows = []", "key 'capacity.windows': list at least one delay window"),
-        ("p_value = 1.5", "key 'capacity.p_value': must be in (0, 1), got 1.5"),
-        ("threshold = \"fdr\"", "key 'capacity.threshold': unknown value `fdr`, expected one of `chi2`, `surrogate`, `robust`"),
-        ("threshold = \"surrogate\"\nsurrogates = 0", "key 'capacity.surrogates': must be in 1..=100000, got 0"),
-        ("patience = 0", "key 'capacity.patience': must be at least 1"),
-        ("max_degree = 12\nwindows = [50]", "key 'capacity.windows': these windows hold"),
-        ("degree = 3", "key 'capacity.degree': unknown key `degree`"),
-    ] {
-        let e = parse(section).expect_err(section);
-        assert!(e.contains(want), "{section}: {e}");
-    }
-}

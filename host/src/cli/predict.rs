@@ -4,9 +4,9 @@
 //! the data holds too, prints their NMSE.
 
 use super::CliResult;
-use crate::recorded::saved::SavedReadout;
 use crate::recorded::table::{list, Column};
 use crate::recorded::Table;
+use crate::run::saved::SavedReadout;
 use nalgebra::DMatrix;
 use std::io::Write;
 use std::path::PathBuf;

@@ -23,7 +23,7 @@ pub fn run(args: Args) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
     let points = scenario.points()?;
     if scenario.base.data.is_some() {
-        crate::recorded::plan_all(&scenario, &points)?;
+        crate::run::recorded::plan_all(&scenario, &points)?;
     } else {
         let search = SearchPath::standard(Some(&scenario.dir()));
         for p in &points {

@@ -10,7 +10,6 @@ mod simulate;
 
 pub(crate) use plan::selection;
 pub use plan::{plan, plan_tasks, Assignment, Layout, Plan, TaskPlan};
-pub(crate) use record::lenient;
 pub use record::{CapacityResult, TargetResult, Timings, TrialRecord, TrialStatus};
 pub use score::{score, score_tasks, Scores};
 pub use simulate::{simulate, task_targets, SimError, TrialData};

@@ -6,7 +6,7 @@
 //! NMSE_var of a constant target) as `null`, and every float here reads
 //! `null` back as NaN, so such a record never makes the log unreadable.
 
-use crate::metrics::TargetScore;
+use crate::metrics::{lenient, TargetScore};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -137,50 +137,6 @@ impl TrialRecord {
 
 fn one() -> u32 {
     1
-}
-
-/// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN;
-/// the capacity analysis's `ipc` result uses them too.
-pub(crate) mod lenient {
-    use crate::metrics::TargetScore;
-    use serde::{Deserialize, Deserializer};
-
-    fn nan(x: Option<f64>) -> f64 {
-        x.unwrap_or(f64::NAN)
-    }
-
-    pub fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Option::<f64>::deserialize(d).map(nan)
-    }
-
-    pub fn numbers<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<Option<f64>>::deserialize(d)?
-            .into_iter()
-            .map(nan)
-            .collect())
-    }
-
-    pub fn matrix<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
-        Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
-            .into_iter()
-            .map(|row| row.into_iter().map(nan).collect())
-            .collect())
-    }
-
-    pub fn score<'de, D: Deserializer<'de>>(d: D) -> Result<TargetScore, D::Error> {
-        #[derive(Deserialize)]
-        struct Score {
-            nmse_paper: Option<f64>,
-            nmse_var: Option<f64>,
-            mf: Option<f64>,
-        }
-        let s = Score::deserialize(d)?;
-        Ok(TargetScore {
-            nmse_paper: nan(s.nmse_paper),
-            nmse_var: nan(s.nmse_var),
-            mf: nan(s.mf),
-        })
-    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,8 @@ pub mod dump;
 mod interrupt;
 pub mod lock;
 pub mod output;
+pub mod recorded;
+pub mod saved;
 
 pub use crate::experiment::failed_record;
 mod progress;
@@ -108,7 +110,7 @@ pub(crate) enum JobResult {
 
 pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSummary> {
     if scenario.base.data.is_some() {
-        return crate::recorded::run(scenario, options);
+        return recorded::run(scenario, options);
     }
     let points = scenario.points()?;
     let search = SearchPath::standard(Some(&scenario.dir()));
@@ -494,14 +496,14 @@ pub(crate) fn save_readout(
         return;
     }
     if let Some(scores) = &outcome.scores {
-        let saved = crate::recorded::saved::SavedReadout::new(
+        let saved = saved::SavedReadout::new(
             &scenario.name(),
             &point.label(),
             trial,
             layout,
             &scores.readout,
         );
-        if let Err(e) = crate::recorded::saved::write(out_path, &saved) {
+        if let Err(e) = saved::write(out_path, &saved) {
             crate::say!(
                 "warning: cannot save the readout of trial {trial} at {}: {e}",
                 point.label()

@@ -362,6 +362,11 @@ pub struct RunOptions {
     pub trial_timeout: Option<f64>,
 }
 
+/// The profiles `[report] findings` may name. The list lives with the
+/// scenario so validation needs nothing of the report; the report's
+/// findings module implements each one (a test there holds it to that).
+pub const FINDINGS_PROFILES: &[&str] = &["torres2018"];
+
 /// What the report adds to the generic tables and figures.
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

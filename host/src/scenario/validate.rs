@@ -36,12 +36,12 @@ impl Scenario {
         let at = |key: &str| self.override_key(key, overrides);
         let err = |key: &str, reason: String| Err(self.error(&at(key), reason));
         if let Some(profile) = &spec.report.findings {
-            if !crate::report::findings::PROFILES.contains(&profile.as_str()) {
+            if !super::FINDINGS_PROFILES.contains(&profile.as_str()) {
                 return err(
                     "report.findings",
                     format!(
                         "no findings profile '{profile}'; known: {}",
-                        crate::report::findings::PROFILES.join(", ")
+                        super::FINDINGS_PROFILES.join(", ")
                     ),
                 );
             }

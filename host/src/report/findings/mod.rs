@@ -4,7 +4,7 @@
 //! without one gets the generic report only. This module is the one place
 //! that knows any paper: today the one profile `torres2018` (Torres,
 //! Nakajima & Godage 2018); a second paper's would sit beside it as its own
-//! submodules and an entry in [`PROFILES`] and [`section`].
+//! submodules, an entry in `scenario::FINDINGS_PROFILES` and one in [`section`].
 //!
 //! Pure functions of the aggregates (no I/O), so each criterion is
 //! unit-tested on synthetic tables where it holds and where it does not.
@@ -38,8 +38,9 @@ use crate::experiment::TrialRecord;
 pub use bootstrap::Confidence;
 pub use robustness::Variants;
 
-/// The profiles a scenario may name in `[report] findings`.
-pub const PROFILES: &[&str] = &["torres2018"];
+/// The profiles a scenario may name in `[report] findings` (the scenario
+/// owns the list, so that validating one needs nothing of the report).
+pub use crate::scenario::FINDINGS_PROFILES as PROFILES;
 
 /// The report section of `profile` (one of [`PROFILES`]) for table `t`,
 /// with each verdict's bootstrap share when `conf` is given and the

@@ -440,3 +440,23 @@ fn failed_points_are_ignored() {
     points.insert(0, bad);
     assert_eq!(verdict(&points, 1), Verdict::Reproduced);
 }
+
+#[test]
+fn every_profile_a_scenario_may_name_has_a_section() {
+    let t = Table {
+        scenario: "s.toml".into(),
+        scenario_hash: String::new(),
+        keys: vec![AMPLITUDE_KEY.into(), TAU_KEY.into()],
+        targets: Vec::new(),
+        capacities: Vec::new(),
+        points: grid_with(&paper_nmse, &paper_cap, 0.8),
+        duplicates: 0,
+    };
+    for profile in PROFILES {
+        let text = section(profile, &t, None, &Variants::default());
+        assert!(
+            !text.contains("unknown findings profile"),
+            "{profile}: {text}"
+        );
+    }
+}
