@@ -1,5 +1,5 @@
-//! `report.md`: the run at a glance — trials per point (done, failed,
-//! missing), NMSE per target beside its baselines, capacities, the figures,
+//! `report.md`: the run at a glance — a headline, the model's parameters,
+//! trials per point (done, failed, missing), NMSE per target beside its baselines, capacities, the figures,
 //! and, when the scenario names a findings profile, a paper's findings and
 //! whether this run reproduces them.
 
@@ -38,12 +38,26 @@ pub struct Inputs<'a> {
     pub confidence: Option<&'a findings::Confidence>,
     /// This run's settings and other runs for the findings' robustness table.
     pub variants: &'a findings::Variants,
+    /// The model as the scenario set it; None for recordings or without a
+    /// readable scenario copy.
+    pub model: Option<&'a ModelSettings>,
+}
+
+/// The body as the scenario copy sets it: runs that differ only in a
+/// model parameter (damping 100 or 200) must not read alike.
+pub struct ModelSettings {
+    /// The model plugin, or the swept plugins ("swept: a, b").
+    pub plugin: String,
+    /// (parameter, value) for every parameter the scenario sets or sweeps,
+    /// by name; a swept one reads "swept: 50, 100, 200".
+    pub parameters: Vec<(String, String)>,
 }
 
 pub fn render(i: &Inputs) -> String {
     let t = i.table;
     let mut s = String::new();
     let _ = writeln!(s, "# physrc report: {}\n", or_dash(&t.scenario));
+    let _ = writeln!(s, "{}\n", headline(i));
     let _ = writeln!(s, "- scenario hash: `{}`", or_dash(&t.scenario_hash));
     let _ = writeln!(
         s,
@@ -95,6 +109,9 @@ pub fn render(i: &Inputs) -> String {
     if t.failed() > 0 {
         let _ = writeln!(s, "\nFailed trials are left out of every mean and counted in the `failed` column; see their `error` field in `trials.jsonl`.");
     }
+    if let Some(m) = i.model {
+        model_section(&mut s, m);
+    }
     if let Some(profile) = i.findings {
         s.push_str(&findings::section(profile, t, i.confidence, i.variants));
     }
@@ -114,6 +131,107 @@ pub fn render(i: &Inputs) -> String {
         "\nThe tidy table of every mean, sample std (n − 1), n and failed count is `summary.csv`."
     );
     s
+}
+
+/// One line that says what the run found: the findings profile's verdict
+/// count when the scenario names one, else the best mean score per target
+/// and the highest capacity; failures first, since they qualify the rest.
+fn headline(i: &Inputs) -> String {
+    let t = i.table;
+    let mut parts = Vec::new();
+    if t.failed() > 0 {
+        parts.push(format!(
+            "**{} of {} trials failed** (left out of every mean).",
+            t.failed(),
+            t.ok() + t.failed()
+        ));
+    }
+    if let Some(h) = i.findings.and_then(|p| findings::headline(p, t)) {
+        parts.push(h);
+        return parts.join(" ");
+    }
+    let ok: Vec<&PointAgg> = t.points.iter().filter(|p| p.ok > 0).collect();
+    if ok.is_empty() {
+        parts.push("**No successful trial.**".into());
+        return parts.join(" ");
+    }
+    let at = |p: &PointAgg| {
+        if t.points.len() > 1 {
+            format!(" at {}", short_label(p))
+        } else {
+            String::new()
+        }
+    };
+    const SHOWN: usize = 3;
+    let mut best = Vec::new();
+    for (name, _) in t.targets.iter().take(SHOWN) {
+        let lowest = ok
+            .iter()
+            .filter_map(|p| Some((*p, p.target(name)?.readout.nmse_paper.mean)))
+            .filter(|(_, x)| x.is_finite())
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((p, x)) = lowest {
+            best.push(format!("{name} {x:.3e}{}", at(p)));
+        }
+    }
+    if !best.is_empty() {
+        let more = t.targets.len().saturating_sub(SHOWN);
+        parts.push(format!(
+            "**Lowest mean NMSE_paper**: {}{}.",
+            best.join("; "),
+            if more > 0 {
+                format!(" (and {more} more target(s) below)")
+            } else {
+                String::new()
+            }
+        ));
+    }
+    for (k, (task, _, _)) in t.capacities.iter().enumerate() {
+        let total = |p: &PointAgg| {
+            let c = p.capacities.get(k)?;
+            (c.capacity.first()?.n > 0).then(|| c.capacity.iter().map(|s| s.mean).sum::<f64>())
+        };
+        let highest = ok
+            .iter()
+            .filter_map(|p| Some((*p, total(p)?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((p, c)) = highest {
+            parts.push(format!("**Highest mean Σ C_n** ({task}): {c:.3}{}.", at(p)));
+        }
+    }
+    if parts.is_empty() {
+        parts.push(format!(
+            "{} successful trial(s); no scores to summarize.",
+            t.ok()
+        ));
+    }
+    parts.join(" ")
+}
+
+fn model_section(s: &mut String, m: &ModelSettings) {
+    let _ = writeln!(s, "\n## The model\n");
+    let defaults = if m.plugin.starts_with("swept:") {
+        "each plugin's defaults (`physrc inspect PLUGIN` lists them)".to_string()
+    } else {
+        format!(
+            "the plugin's defaults (`physrc inspect {}` lists them)",
+            m.plugin
+        )
+    };
+    if m.parameters.is_empty() {
+        let _ = writeln!(s, "`{}`, every parameter at {defaults}.", cell(&m.plugin));
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "`{}`, with these parameters as the scenario sets them; the others at {defaults}.\n",
+        cell(&m.plugin)
+    );
+    let _ = writeln!(s, "| parameter | value |");
+    let _ = writeln!(s, "|---|---|");
+    for (name, value) in &m.parameters {
+        let _ = writeln!(s, "| {} | {} |", cell(name), cell(value));
+    }
 }
 
 fn or_dash(s: &str) -> &str {

@@ -55,6 +55,7 @@ pub fn write_with(
     let copy = scenario_copy(dir);
     let expected = copy.as_ref().and_then(expected);
     let profile = copy.as_ref().and_then(|s| s.base.report.findings.clone());
+    let model = copy.as_ref().and_then(model_settings);
     let mut others = findings::Variants::default();
     if !variants.is_empty() {
         let copy_path = dir.join("scenario.toml");
@@ -92,6 +93,7 @@ pub fn write_with(
         findings: profile.as_deref(),
         confidence: confidence.as_ref(),
         variants: &others,
+        model: model.as_ref(),
     });
     let report = dir.join(markdown::FILE);
     crate::files::write_atomic(&report, text.as_bytes())?;
@@ -121,6 +123,38 @@ fn scenario_copy(dir: &Path) -> Option<crate::scenario::Scenario> {
     let path = dir.join("scenario.toml");
     let text = crate::files::read_own_text(&path).ok()?;
     crate::scenario::Scenario::parse(&path, &text).ok()
+}
+
+/// The model's plugin and the parameters the scenario sets or sweeps; None
+/// for recordings, which have no model.
+fn model_settings(scenario: &crate::scenario::Scenario) -> Option<markdown::ModelSettings> {
+    if scenario.base.data.is_some() {
+        return None;
+    }
+    let text = aggregate::value_text;
+    let model = &scenario.base.model;
+    let mut plugin = model.plugin.clone();
+    let mut parameters: Vec<(String, String)> = model
+        .parameters
+        .iter()
+        .map(|(k, v)| (k.clone(), text(v)))
+        .collect();
+    for (key, values) in &scenario.base.sweep.grid {
+        let swept = format!(
+            "swept: {}",
+            values.iter().map(text).collect::<Vec<_>>().join(", ")
+        );
+        if key == "model.plugin" {
+            plugin = swept;
+        } else if let Some(name) = key.strip_prefix("model.parameters.") {
+            match parameters.iter_mut().find(|(n, _)| n == name) {
+                Some(p) => p.1 = swept,
+                None => parameters.push((name.to_string(), swept)),
+            }
+        }
+    }
+    parameters.sort();
+    Some(markdown::ModelSettings { plugin, parameters })
 }
 
 /// Trials per point that the scenario expects; None if its grid is unusable.

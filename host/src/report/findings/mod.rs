@@ -52,6 +52,50 @@ pub fn section(profile: &str, t: &Table, conf: Option<&Confidence>, variants: &V
     }
 }
 
+/// The report's headline for `profile`: how many of the paper's findings
+/// this run reproduces, per slice of the grid when it has axes besides A
+/// and τ. None for a profile without one.
+pub fn headline(profile: &str, t: &Table) -> Option<String> {
+    if profile != "torres2018" {
+        return None;
+    }
+    let slices = calibration::by_slice(t);
+    let of = |s: &calibration::SliceFindings| {
+        format!("{} of {}", s.count(Verdict::Reproduced), s.found.len())
+    };
+    let paper = "findings of Torres, Nakajima & Godage (2018) reproduced";
+    Some(match slices.as_slice() {
+        [] => return None,
+        [one] => format!(
+            "**{} {paper}** ({} not reproduced, {} not testable).",
+            of(one),
+            one.count(Verdict::NotReproduced),
+            one.count(Verdict::NotTestable)
+        ),
+        many if many.len() > 8 => {
+            let counts = many.iter().map(|s| s.count(Verdict::Reproduced));
+            let (lo, hi) = (counts.clone().min().unwrap(), counts.max().unwrap());
+            let n = many[0].found.len();
+            format!(
+                "**F{}**: {lo} to {hi} of {n} over the {} slices of the grid (the overview table below).",
+                &paper[1..],
+                many.len()
+            )
+        }
+        many => {
+            let each: Vec<String> = many
+                .iter()
+                .map(|s| format!("{} at {}", of(s), s.label))
+                .collect();
+            format!(
+                "**F{}**, per slice of the grid: {}.",
+                &paper[1..],
+                each.join("; ")
+            )
+        }
+    })
+}
+
 /// The bootstrap confidence of `profile`'s verdicts over `records`.
 pub fn confidence(profile: &str, records: &[TrialRecord]) -> Option<Confidence> {
     (profile == "torres2018").then(|| bootstrap::confidence(records, bootstrap::RESAMPLES))
