@@ -371,4 +371,16 @@ fn validate_plans_every_point_runs_nothing_and_says_what_the_output_holds() {
         err.contains("bad.toml:") && err.contains("readout.nodes"),
         "{err}"
     );
+    // A structural parameter out of the plugin's range is refused at its key.
+    let huge = dir.join("huge.toml");
+    std::fs::write(&huge, sweep().replacen("n = 30,", "n = 401,", 1)).unwrap();
+    let refused = validate(&huge);
+    let err = String::from_utf8_lossy(&refused.stderr).to_string();
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("huge.toml:")
+            && err.contains("key 'model.parameters.n'")
+            && err.contains("1..=400, got 401"),
+        "{err}"
+    );
 }

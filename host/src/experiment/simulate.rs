@@ -127,20 +127,11 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
     let mut targets = DMatrix::zeros(steps, plan.target_count());
 
     let mut model_inputs = plan.model_inputs.clone();
-    let mut readings: Vec<Vec<f64>> = plan
-        .nodes
-        .iter()
-        .map(|(_, len, _)| vec![0.0; *len])
-        .collect();
+    let mut readings: Vec<Vec<f64>> = plan.nodes.iter().map(|r| vec![0.0; r.length]).collect();
     let mut task_buffers: Vec<Vec<Vec<f64>>> = plan
         .tasks
         .iter()
-        .map(|t| {
-            t.outputs
-                .iter()
-                .map(|(_, len, _)| vec![0.0; *len])
-                .collect()
-        })
+        .map(|t| t.outputs.iter().map(|r| vec![0.0; r.length]).collect())
         .collect();
     let mut uk = [0.0];
 
@@ -169,9 +160,9 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
             let last = k + 1 == steps && j + 1 == samples;
             step(&mut model, t, h, last, steps as f64 * tau).map_err(at)?;
             let mut col = j * per_sample;
-            for ((vr, _, elements), buffer) in plan.nodes.iter().zip(readings.iter_mut()) {
-                model.get_f64(&[*vr], buffer).map_err(at)?;
-                for &e in elements {
+            for (reading, buffer) in plan.nodes.iter().zip(readings.iter_mut()) {
+                model.get_f64(&[reading.value_ref], buffer).map_err(at)?;
+                for &e in &reading.elements {
                     nodes[(k, col)] = buffer[e];
                     col += 1;
                 }
@@ -187,9 +178,9 @@ pub fn simulate(plan: &Plan, seed: u64) -> Result<TrialData, SimError> {
             inst.set_f64(&[task.input_vr], &uk).map_err(at)?;
             let (t, last) = (k as f64 * tau, k + 1 == steps);
             step(inst, t, tau, last, steps as f64 * tau).map_err(at)?;
-            for ((vr, _, elements), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
-                inst.get_f64(&[*vr], buffer).map_err(at)?;
-                for &e in elements {
+            for (reading, buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
+                inst.get_f64(&[reading.value_ref], buffer).map_err(at)?;
+                for &e in &reading.elements {
                     targets[(k, col)] = buffer[e];
                     col += 1;
                 }
@@ -220,11 +211,7 @@ pub fn task_targets(tasks: &[TaskPlan], u: &[f64], tau: f64) -> Result<DMatrix<f
     for (i, task) in tasks.iter().enumerate() {
         let mut inst = Instance::new(&task.component, &format!("task{i}")).map_err(setup)?;
         start(&mut inst, &task.parameters).map_err(setup)?;
-        let mut buffers: Vec<Vec<f64>> = task
-            .outputs
-            .iter()
-            .map(|(_, len, _)| vec![0.0; *len])
-            .collect();
+        let mut buffers: Vec<Vec<f64>> = task.outputs.iter().map(|r| vec![0.0; r.length]).collect();
         for (k, &uk) in u.iter().enumerate() {
             let at = |error| SimError {
                 step: Some(k),
@@ -233,9 +220,9 @@ pub fn task_targets(tasks: &[TaskPlan], u: &[f64], tau: f64) -> Result<DMatrix<f
             inst.set_f64(&[task.input_vr], &[uk]).map_err(at)?;
             inst.do_step(k as f64 * tau, tau).map_err(at)?;
             let mut col = col0;
-            for ((vr, _, elements), buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
-                inst.get_f64(&[*vr], buffer).map_err(at)?;
-                for &e in elements {
+            for (reading, buffer) in task.outputs.iter().zip(buffers.iter_mut()) {
+                inst.get_f64(&[reading.value_ref], buffer).map_err(at)?;
+                for &e in &reading.elements {
                     targets[(k, col)] = buffer[e];
                     col += 1;
                 }

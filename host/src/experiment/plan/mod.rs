@@ -30,9 +30,16 @@ pub enum Assignment {
     I64(u32, Vec<i64>),
 }
 
-/// Elements read from one output each step: (value ref, resolved length,
-/// elements), for readout nodes and task targets alike.
-pub type Reading = (u32, usize, Vec<usize>);
+/// Elements read from one output each step, for readout nodes and task
+/// targets alike.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Reading {
+    pub value_ref: u32,
+    /// The output's length at the resolved structure (the buffer read into).
+    pub length: usize,
+    /// The elements taken from it, in selection order.
+    pub elements: Vec<usize>,
+}
 
 /// A task component and how its selected outputs become named targets.
 #[derive(Debug, Clone)]

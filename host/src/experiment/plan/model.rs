@@ -51,19 +51,24 @@ pub(super) fn with_parameters(
     let parameters = assignments(component.desc(), values, base, &|k, r| cx.err(k, r))?;
     let structure = structure(component.desc(), &parameters);
     let resolved = component.with_structure(&structure).map_err(|e| {
-        let name = structure
-            .iter()
-            .filter_map(|(vr, _)| {
+        // The refusal names no key, so find it by the values: the first
+        // structural parameter whose value, added to those before it, is
+        // refused is the one the error is about (a structure refused only
+        // as a whole is reported at `base`).
+        let failing = (1..=structure.len())
+            .find(|&n| component.with_structure(&structure[..n]).is_err())
+            .and_then(|n| {
+                let vr = structure[n - 1].0;
                 component
                     .desc()
                     .variables
                     .iter()
-                    .find(|v| v.value_ref == *vr)
-            })
-            .map(|v| v.name.clone())
-            .find(|n| e.contains(&format!("'{n}'")))
-            .unwrap_or_default();
-        cx.err(&format!("{base}.{name}"), e)
+                    .find(|v| v.value_ref == vr)
+            });
+        match failing {
+            Some(v) => cx.err(&format!("{base}.{}", v.name), e),
+            None => cx.err(base, e),
+        }
     })?;
     Ok((resolved, parameters))
 }

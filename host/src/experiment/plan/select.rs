@@ -60,5 +60,10 @@ pub(super) fn output(desc: &ComponentDesc, text: &str) -> Result<(Reading, Vec<S
             }
         })
         .collect();
-    Ok(((var.value_ref, var.length, elements), names))
+    let reading = Reading {
+        value_ref: var.value_ref,
+        length: var.length,
+        elements,
+    };
+    Ok((reading, names))
 }
