@@ -69,7 +69,7 @@ pub fn nmse_var(target: &[f64], output: &[f64]) -> f64 {
 /// If the lengths differ or are zero.
 pub fn memory_function(target: &[f64], output: &[f64]) -> f64 {
     check_lengths(target, output);
-    let (target_mean, output_mean) = (mean(target), mean(output));
+    let (target_mean, output_mean) = (exact_mean(target), exact_mean(output));
     let (mut cross, mut target_ss, mut output_ss) = (0.0, 0.0, 0.0);
     for (&t, &o) in target.iter().zip(output) {
         let (dt, d_o) = (t - target_mean, o - output_mean);
@@ -125,19 +125,28 @@ fn squared_error(target: &[f64], output: &[f64]) -> f64 {
         .sum()
 }
 
-/// Mean that is exact for a constant sequence, so its deviations are exactly
-/// zero and it is recognized as having no variance.
-fn mean(values: &[f64]) -> f64 {
+/// The arithmetic mean, NaN of nothing: the one every score, console line
+/// and report table averages with.
+pub fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// [`mean`], but exact for a constant sequence, so its deviations are
+/// exactly zero and it is recognized as having no variance.
+fn exact_mean(values: &[f64]) -> f64 {
     let first = values[0];
     if values.iter().all(|&v| v == first) {
         first
     } else {
-        values.iter().sum::<f64>() / values.len() as f64
+        mean(values)
     }
 }
 
 fn centered_sum_of_squares(values: &[f64]) -> f64 {
-    let m = mean(values);
+    let m = exact_mean(values);
     values.iter().map(|v| (v - m) * (v - m)).sum()
 }
 

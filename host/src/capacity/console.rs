@@ -4,8 +4,7 @@
 use super::Ipc;
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let v: Vec<f64> = values.collect();
-    v.iter().sum::<f64>() / v.len().max(1) as f64
+    crate::metrics::mean(&values.collect::<Vec<_>>())
 }
 
 /// Empty when no trial has an analysis.

@@ -3,6 +3,7 @@
 
 use super::CliResult;
 use crate::experiment::{TrialRecord, TrialStatus};
+use crate::report::aggregate::{PointAgg, Table};
 use crate::run::{run, RunOptions, Shard};
 use crate::scenario::Scenario;
 use std::path::PathBuf;
@@ -162,48 +163,34 @@ fn resume_command() -> String {
         .join(" ")
 }
 
-fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let v: Vec<f64> = values.collect();
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
-
 /// Points beyond which the console shows no tables (the report has them).
 const CONSOLE_POINTS: usize = 4;
 
 /// One table per grid point, each labelled by its own point (never an
-/// average across points); none for a larger grid.
+/// average across points); none for a larger grid. The means are the
+/// report's (`report::aggregate::Table`), so the console and `report.md`
+/// cannot disagree.
 pub fn print_point_tables(records: &[TrialRecord]) {
-    let mut points: Vec<usize> = records.iter().map(|r| r.point_index).collect();
-    points.dedup();
-    points.sort_unstable();
-    points.dedup();
-    if points.len() > CONSOLE_POINTS {
+    let table = Table::from_records(records);
+    if table.points.len() > CONSOLE_POINTS {
         println!(
             "{} grid points: see the report for the scores of each",
-            points.len()
+            table.points.len()
         );
         return;
     }
-    for p in points {
-        let of_point: Vec<TrialRecord> = records
+    for p in &table.points {
+        let ok: Vec<&TrialRecord> = records
             .iter()
-            .filter(|r| r.point_index == p)
-            .cloned()
+            .filter(|r| r.point_index == p.index && r.status == TrialStatus::Ok)
             .collect();
-        print_point_table(&of_point);
+        print_point_table(&table, p, &ok);
     }
 }
 
-/// The scores of the trials of one point, averaged, each beside its baselines.
-fn print_point_table(records: &[TrialRecord]) {
-    let ok: Vec<&TrialRecord> = records
-        .iter()
-        .filter(|r| r.status == TrialStatus::Ok)
-        .collect();
+/// The scores of the trials of one point, averaged, each beside its
+/// baselines; `ok` are the point's successful records, for its labels.
+fn print_point_table(table: &Table, p: &PointAgg, ok: &[&TrialRecord]) {
     let Some(first) = ok.first() else {
         println!("no successful trials to report");
         return;
@@ -218,14 +205,14 @@ fn print_point_table(records: &[TrialRecord]) {
         "\n{} — {drive}, τ = {} s, {} trial(s){}",
         first.scenario,
         first.tau,
-        ok.len(),
+        p.ok,
         if first.point_label != "base" {
             format!(" at {}", first.point_label)
         } else {
             String::new()
         }
     );
-    if !first.targets.is_empty() {
+    if !p.targets.is_empty() {
         println!(
             "\n{:<10} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>9}",
             "target",
@@ -237,33 +224,32 @@ fn print_point_table(records: &[TrialRecord]) {
             "(input)",
             "λ"
         );
-        for (i, t) in first.targets.iter().enumerate() {
-            let m = |f: &dyn Fn(&TrialRecord) -> f64| mean(ok.iter().map(|r| f(r)));
+        for t in &p.targets {
             println!(
                 "{:<10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10.4} {:>10.4} {:>10.4} {:>9.1e}",
                 t.name,
-                m(&|r| r.targets[i].readout.nmse_paper),
-                m(&|r| r.targets[i].mean_only.nmse_paper),
-                m(&|r| r.targets[i].input_only.nmse_paper),
-                m(&|r| r.targets[i].readout.nmse_var),
-                m(&|r| r.targets[i].mean_only.nmse_var),
-                m(&|r| r.targets[i].input_only.nmse_var),
-                m(&|r| r.targets[i].lambda),
+                t.readout.nmse_paper.mean,
+                t.mean_only.nmse_paper.mean,
+                t.input_only.nmse_paper.mean,
+                t.readout.nmse_var.mean,
+                t.mean_only.nmse_var.mean,
+                t.input_only.nmse_var.mean,
+                t.lambda.mean,
             );
         }
     }
-    for (i, c) in first.capacities.iter().enumerate() {
-        println!("\n{} capacities (Σ over {} delays of MF)", c.task, c.delays);
+    for ((task, _, delays), c) in table.capacities.iter().zip(&p.capacities) {
+        println!("\n{task} capacities (Σ over {delays} delays of MF)");
         println!("{:<6} {:>10} {:>12}", "degree", "C_n", "(input-only)");
-        for n in 0..c.degrees {
+        for (n, (cap, input)) in c.capacity.iter().zip(&c.input_only).enumerate() {
             println!(
                 "{:<6} {:>10.4} {:>12.4}",
                 format!("C_{}", n + 1),
-                mean(ok.iter().map(|r| r.capacities[i].capacity[n])),
-                mean(ok.iter().map(|r| r.capacities[i].input_only_capacity[n]))
+                cap.mean,
+                input.mean
             );
         }
-        let total = mean(ok.iter().map(|r| r.capacities[i].capacity.iter().sum()));
+        let total: f64 = c.capacity.iter().map(|s| s.mean).sum();
         println!("{:<6} {:>10.4}", "total", total);
     }
     let ipcs: Vec<_> = ok.iter().filter_map(|r| r.ipc.as_ref()).collect();

@@ -35,6 +35,8 @@ pub struct TargetAgg {
     pub readout: ScoreAgg,
     pub mean_only: ScoreAgg,
     pub input_only: ScoreAgg,
+    /// The ridge λ the readout used.
+    pub lambda: Stat,
 }
 
 /// A capacity task at one point: C_n per degree and MF per degree and delay.
@@ -297,6 +299,7 @@ fn aggregate_target(name: &str, task: &str, ok: &[&TrialRecord]) -> TargetAgg {
         readout: score(&|t| t.readout),
         mean_only: score(&|t| t.mean_only),
         input_only: score(&|t| t.input_only),
+        lambda: Stat::of(&found.iter().map(|t| t.lambda).collect::<Vec<_>>()),
     }
 }
 

@@ -26,7 +26,7 @@ impl Stat {
         if n == 0 {
             return Stat::EMPTY;
         }
-        let mean = values.iter().sum::<f64>() / n as f64;
+        let mean = crate::metrics::mean(values);
         let std = if n < 2 {
             f64::NAN
         } else {

@@ -56,6 +56,7 @@ pub(super) fn point(index: usize, a: f64, tau: f64, nmse: Nmse, cap: Cap, mf0: f
                     readout: score(p, v),
                     mean_only: score(1e-2, 1.0),
                     input_only: score(5e-3, 0.6),
+                    lambda: stat(1e-6),
                 }
             })
             .collect(),
