@@ -5,6 +5,7 @@
 
 use crate::experiment::TrialRecord;
 use crate::run::output::{Meta, META, SERIES, TRIALS};
+use crate::run::series::Series;
 use crate::scenario::Scenario;
 use anyhow::{anyhow, bail, Context};
 use std::collections::{BTreeMap, BTreeSet};
@@ -33,7 +34,7 @@ pub struct Shard {
     pub meta: Meta,
     pub scenario_text: Option<String>,
     pub records: Vec<Entry>,
-    pub series: Vec<serde_json::Value>,
+    pub series: Vec<Series>,
 }
 
 /// Read the output folder `dir`.
@@ -87,7 +88,7 @@ fn read_entries(path: &Path) -> anyhow::Result<Vec<Entry>> {
     Ok(out)
 }
 
-fn read_series(path: &Path) -> anyhow::Result<Vec<serde_json::Value>> {
+fn read_series(path: &Path) -> anyhow::Result<Vec<Series>> {
     let text = match crate::files::read_own_text(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
@@ -106,7 +107,7 @@ pub struct Merged {
     pub scenario_text: String,
     /// Sorted by (point index, trial).
     pub records: Vec<Entry>,
-    pub series: Vec<serde_json::Value>,
+    pub series: Vec<Series>,
     /// Identical repeats dropped.
     pub duplicates: usize,
     /// (point label, trial) the grid expects but no folder has.
@@ -236,26 +237,15 @@ pub fn merge(shards: &[Shard]) -> anyhow::Result<Merged> {
     }
 
     let mut series_seen = BTreeSet::new();
-    let mut series: Vec<serde_json::Value> = Vec::new();
+    let mut series: Vec<Series> = Vec::new();
     for s in shards {
         for v in &s.series {
-            let key = (
-                v.get("point_label")
-                    .and_then(|x| x.as_str())
-                    .unwrap_or_default()
-                    .to_string(),
-                v.get("trial").and_then(|x| x.as_u64()).unwrap_or_default(),
-            );
-            if series_seen.insert(key) {
+            if series_seen.insert((v.point_label.clone(), v.trial)) {
                 series.push(v.clone());
             }
         }
     }
-    series.sort_by_key(|v| {
-        v.get("point_index")
-            .and_then(|x| x.as_u64())
-            .unwrap_or(u64::MAX)
-    });
+    series.sort_by_key(|v| v.point_index);
 
     Ok(Merged {
         meta: Meta {

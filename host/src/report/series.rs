@@ -2,33 +2,9 @@
 //! `crate::run::series`) and choosing the one the time-series figure shows.
 
 use anyhow::Context;
-use serde::Deserialize;
-use std::collections::BTreeMap;
 use std::path::Path;
 
-#[derive(Debug, Clone, Deserialize)]
-pub struct TargetSeries {
-    pub target: Vec<f64>,
-    pub output: Vec<f64>,
-}
-
-/// One line of `series.jsonl`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct Series {
-    pub point_label: String,
-    pub point_index: usize,
-    pub trial: u32,
-    pub amplitude: f64,
-    pub tau: f64,
-    pub samples_per_step: usize,
-    pub first_step: usize,
-    pub u: Vec<f64>,
-    #[serde(default)]
-    pub node_names: Vec<String>,
-    /// `[node][sample]`, `samples_per_step` samples per step.
-    pub nodes: Vec<Vec<f64>>,
-    pub targets: BTreeMap<String, TargetSeries>,
-}
+pub use crate::run::series::{Series, TargetSeries};
 
 impl Series {
     /// Target names, NARMA targets by order first, then the rest by name.

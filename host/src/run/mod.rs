@@ -100,7 +100,7 @@ impl Job {
 /// What one job produced.
 pub(crate) enum JobResult {
     /// A record (ok or failed) and, for the first trial of a point, its series.
-    Done(Box<TrialRecord>, Option<serde_json::Value>),
+    Done(Box<TrialRecord>, Option<series::Series>),
     /// Stopped from outside before it finished (a worker killed by SIGINT or
     /// SIGTERM): nothing to record, the trial runs again on resume.
     Interrupted,
@@ -415,7 +415,7 @@ pub fn run_in_process(
     plan: &Plan,
     trial: u32,
     out_path: &Path,
-) -> (TrialRecord, Option<serde_json::Value>) {
+) -> (TrialRecord, Option<series::Series>) {
     let mut done = run_shared_in_process(scenario, &[(point, plan)], trial, out_path);
     done.pop().expect("one result per point")
 }
@@ -427,7 +427,7 @@ pub fn run_shared_in_process(
     members: &[(&Point, &Plan)],
     trial: u32,
     out_path: &Path,
-) -> Vec<(TrialRecord, Option<serde_json::Value>)> {
+) -> Vec<(TrialRecord, Option<series::Series>)> {
     let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let outcomes = run_shared_trial(scenario, members, trial);
         members
@@ -462,7 +462,7 @@ fn finish(
     trial: u32,
     out_path: &Path,
     outcome: crate::experiment::TrialOutcome,
-) -> (TrialRecord, Option<serde_json::Value>) {
+) -> (TrialRecord, Option<series::Series>) {
     if wants_dump(point, trial) {
         if let Some(data) = &outcome.data {
             if let Err(e) = dump::write(out_path, &point.label(), trial, plan, data) {

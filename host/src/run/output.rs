@@ -115,7 +115,7 @@ impl OutputDir {
             .with_context(|| format!("cannot append to {}", self.path.join(TRIALS).display()))
     }
 
-    pub fn append_series(&mut self, value: &serde_json::Value) -> anyhow::Result<()> {
+    pub fn append_series(&mut self, value: &super::series::Series) -> anyhow::Result<()> {
         let mut line = serde_json::to_string(value)?;
         line.push('\n');
         crate::files::append_line(&mut self.series, line.as_bytes())

@@ -52,11 +52,26 @@ fn shard(dir: &str, s: &Scenario, keys: &[(usize, u32)]) -> Shard {
             physrc_version: "test".into(),
         },
         scenario_text: Some(s.text.clone()),
-        records: keys.iter().map(|&(p, t)| Entry::new(record(s, p, t))).collect(),
+        records: keys
+            .iter()
+            .map(|&(p, t)| Entry::new(record(s, p, t)))
+            .collect(),
         series: keys
             .iter()
             .filter(|(_, t)| *t == 0)
-            .map(|&(p, t)| serde_json::json!({"point_label": record(s, p, t).point_label, "point_index": p, "trial": t}))
+            .map(|&(p, t)| Series {
+                amplitude: 1.0,
+                first_step: 0,
+                node_names: Vec::new(),
+                nodes: Vec::new(),
+                point_index: p,
+                point_label: record(s, p, t).point_label,
+                samples_per_step: 1,
+                targets: Default::default(),
+                tau: 1.0,
+                trial: t,
+                u: Vec::new(),
+            })
             .collect(),
     }
 }
