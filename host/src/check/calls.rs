@@ -5,43 +5,62 @@ use super::child::mark;
 use crate::plugin::{CallError, CallResult, Instance, Start, VarDesc};
 use physrc_abi::{Status, VarType};
 
-/// Make a call that the header says must fail with ERROR (and a reason);
-/// `Err` says how it did not.
-/// The text of [`rejected`]'s complaint about a call that returned OK.
-pub const ACCEPTED: &str = "returned OK, expected ERROR";
+/// How a call that must fail with ERROR (and a reason) did not. Typed,
+/// because [`took_effect`] words its complaint by the kind.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    #[error("{what} returned OK, expected ERROR")]
+    Accepted { what: String },
+    #[error("{what} returned ERROR without a reason (last_error is empty and nothing was logged)")]
+    NoReason { what: String },
+    #[error("{what} returned {status}, expected ERROR: {message}")]
+    Other {
+        what: String,
+        status: Status,
+        message: String,
+    },
+}
+
+/// A check's problems are lines of text; `?` turns a refusal into one.
+impl From<Refusal> for String {
+    fn from(r: Refusal) -> String {
+        r.to_string()
+    }
+}
 
 /// What to say when a call expected to be rejected changed a value anyway:
 /// `verdict` is [`rejected`]'s result for that call.
-pub fn took_effect(what: &str, verdict: &Result<(), String>, difference: &str) -> String {
-    let accepted = matches!(verdict, Err(m) if m.ends_with(ACCEPTED));
-    if accepted {
+pub fn took_effect(what: &str, verdict: &Result<(), Refusal>, difference: &str) -> String {
+    if matches!(verdict, Err(Refusal::Accepted { .. })) {
         format!("{what} was accepted (OK) and took effect: {difference}")
     } else {
         format!("{what} was rejected but took effect: {difference}")
     }
 }
 
+/// Make a call that the header says must fail with ERROR (and a reason);
+/// `Err` says how it did not.
 pub fn rejected<T>(
     inst: &mut Instance,
     what: &str,
     call: impl FnOnce(&mut Instance) -> CallResult<T>,
-) -> Result<(), String> {
+) -> Result<(), Refusal> {
     mark(what);
+    let what = what.to_string();
     match call(inst) {
-        Ok(_) => Err(format!("{what} {ACCEPTED}")),
+        Ok(_) => Err(Refusal::Accepted { what }),
         Err(e) if e.status == Status::Error => {
             if e.message.trim().is_empty() {
-                Err(format!(
-                    "{what} returned ERROR without a reason (last_error is empty and nothing was logged)"
-                ))
+                Err(Refusal::NoReason { what })
             } else {
                 Ok(())
             }
         }
-        Err(e) => Err(format!(
-            "{what} returned {}, expected ERROR: {}",
-            e.status, e.message
-        )),
+        Err(e) => Err(Refusal::Other {
+            what,
+            status: e.status,
+            message: e.message,
+        }),
     }
 }
 
@@ -75,10 +94,10 @@ pub struct Problems {
 }
 
 impl Problems {
-    pub fn note(&mut self, result: Result<(), String>) {
+    pub fn note(&mut self, result: Result<(), impl std::fmt::Display>) {
         match result {
             Ok(()) => self.passed += 1,
-            Err(e) => self.list.push(e),
+            Err(e) => self.list.push(e.to_string()),
         }
     }
 
@@ -172,10 +191,24 @@ mod message_tests {
 
     #[test]
     fn a_write_that_returned_ok_is_not_called_rejected() {
-        let ok: Result<(), String> = Err(format!("setting 'gain' {ACCEPTED}"));
+        let what = "setting 'gain'".to_string();
+        let ok = Err(Refusal::Accepted { what: what.clone() });
         assert_eq!(
-            took_effect("setting 'gain'", &ok, "1 → 2"),
+            took_effect(&what, &ok, "1 → 2"),
             "setting 'gain' was accepted (OK) and took effect: 1 → 2"
+        );
+        assert_eq!(
+            ok.unwrap_err().to_string(),
+            "setting 'gain' returned OK, expected ERROR"
+        );
+        let fatal = Err(Refusal::Other {
+            what: what.clone(),
+            status: Status::Fatal,
+            message: "boom".into(),
+        });
+        assert_eq!(
+            took_effect(&what, &fatal, "1 → 2"),
+            "setting 'gain' was rejected but took effect: 1 → 2"
         );
         assert_eq!(
             took_effect("setting 'gain'", &Ok(()), "1 → 2"),
