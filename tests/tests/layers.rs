@@ -235,14 +235,8 @@ fn the_reader_counts_paths_not_comments() {
     std::fs::write(dir.join("lib.rs"), "pub mod low; pub mod high;\n").unwrap();
     let graph = read_graph(&dir);
     std::fs::remove_dir_all(&dir).unwrap();
-    assert_eq!(
-        graph,
-        graph_of(&[("low", "high")])
-            .into_iter()
-            .map(|(k, mut v)| {
-                v.values_mut().for_each(|n| *n *= 2);
-                (k, v)
-            })
-            .collect::<Graph>()
-    );
+    // Two paths to `high`; the comments and the root's `say!` are no arrows.
+    let mut want = graph_of(&[("low", "high")]);
+    *want.get_mut("low").unwrap().get_mut("high").unwrap() = 2;
+    assert_eq!(graph, want);
 }
