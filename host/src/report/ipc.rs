@@ -1,12 +1,10 @@
 //! The information processing capacity of each point, aggregated over its
-//! successful trials (records without an `ipc` field leave it absent), and
-//! the report's section about it.
+//! successful trials (records without an `ipc` field leave it absent).
+//! Aggregation only: `report.md`'s section about it is `markdown`'s, so the
+//! table and its rendering do not depend on each other both ways.
 
-use super::aggregate::{PointAgg, Table};
-use super::markdown::short_label;
 use super::stats::Stat;
 use crate::experiment::TrialRecord;
-use std::fmt::Write;
 
 /// Capacity analysis of one point.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,65 +43,4 @@ pub fn aggregate(ok: &[&TrialRecord]) -> Option<IpcAgg> {
         functions: stat(&|i| i.functions_evaluated as f64),
         legacy: ipcs.iter().filter(|i| i.rank_floor.is_nan()).count(),
     })
-}
-
-/// The points that have an analysis.
-pub fn points(t: &Table) -> Vec<(&PointAgg, &IpcAgg)> {
-    t.points
-        .iter()
-        .filter_map(|p| p.ipc.as_ref().map(|i| (p, i)))
-        .collect()
-}
-
-/// `## Information processing capacity`: a table per point (nothing when
-/// the run had no `[capacity]` section).
-pub fn section(s: &mut String, t: &Table) {
-    let rows = points(t);
-    let Some((_, first)) = rows.first() else {
-        return;
-    };
-    let degrees = first.by_degree.len();
-    let _ = writeln!(s, "\n## Information processing capacity\n");
-    let _ = writeln!(
-        s,
-        "C_tot: Σ over every product of delayed-input Legendre polynomials up to degree {degrees} whose capacity is significant (`{}` rule), bias-adjusted, in sample over train + eval; r: the numerical rank of the node matrix (directions whose eigenvalue of the nodes' correlation matrix is above the noise floor), the bound on C_tot. C_tot/r is given only where r is well defined in every trial of the point (no eigenvalue within a factor of 10 of the floor), n/a elsewhere. Means over trials; ± is the stated estimation noise of one trial.\n",
-        first.threshold
-    );
-    let legacy: usize = points(t).iter().map(|(_, i)| i.legacy).sum();
-    if legacy > 0 {
-        let _ = writeln!(
-            s,
-            "**{legacy} trial(s) here were analysed by an older physrc** (records without `rank_floor`): their significance rule and rank cut predate the noise floor, so C_tot and r below are that analysis's and not comparable with a current run's.\n"
-        );
-    }
-    let heads: Vec<String> = (1..=degrees).map(|n| format!("deg {n}")).collect();
-    let _ = writeln!(
-        s,
-        "| point | C_tot | r | C_tot/r | {} | single-delay share | functions |",
-        heads.join(" | ")
-    );
-    let _ = writeln!(s, "|---|---|---|---|{}---|---|", "---|".repeat(degrees));
-    for (p, i) in rows {
-        let split: Vec<String> = i
-            .by_degree
-            .iter()
-            .map(|c| format!("{:.2}", c.mean))
-            .collect();
-        let _ = writeln!(
-            s,
-            "| {} | {:.2} ± {:.2} | {:.1} | {} | {} | {:.0} % | {:.0} |",
-            short_label(p),
-            i.total.mean,
-            i.noise.mean,
-            i.rank.mean,
-            if i.ratio.mean.is_finite() {
-                format!("{:.3}", i.ratio.mean)
-            } else {
-                "n/a".into()
-            },
-            split.join(" | "),
-            100.0 * i.single_delay.mean / i.total.mean.max(f64::MIN_POSITIVE),
-            i.functions.mean
-        );
-    }
 }

@@ -7,6 +7,7 @@ use super::aggregate::{PointAgg, Table};
 use super::figures::Figure;
 use super::findings;
 use super::grid::num;
+use super::ipc::IpcAgg;
 use super::stats::Stat;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -118,7 +119,7 @@ pub fn render(i: &Inputs) -> String {
     trials_section(&mut s, t, i.expected);
     nmse_section(&mut s, t);
     capacity_section(&mut s, t);
-    super::ipc::section(&mut s, t);
+    ipc_section(&mut s, t);
     let _ = writeln!(s, "\n## Figures\n");
     if i.figures.is_empty() {
         let _ = writeln!(s, "(none: no successful trial to draw)");
@@ -407,5 +408,66 @@ fn capacity_section(s: &mut String, t: &Table) {
                 sum(&c.input_only)
             );
         }
+    }
+}
+
+/// The points that have an analysis.
+fn ipc_points(t: &Table) -> Vec<(&PointAgg, &IpcAgg)> {
+    t.points
+        .iter()
+        .filter_map(|p| p.ipc.as_ref().map(|i| (p, i)))
+        .collect()
+}
+
+/// `## Information processing capacity`: a table per point (nothing when
+/// the run had no `[capacity]` section).
+fn ipc_section(s: &mut String, t: &Table) {
+    let rows = ipc_points(t);
+    let Some((_, first)) = rows.first() else {
+        return;
+    };
+    let degrees = first.by_degree.len();
+    let _ = writeln!(s, "\n## Information processing capacity\n");
+    let _ = writeln!(
+        s,
+        "C_tot: Σ over every product of delayed-input Legendre polynomials up to degree {degrees} whose capacity is significant (`{}` rule), bias-adjusted, in sample over train + eval; r: the numerical rank of the node matrix (directions whose eigenvalue of the nodes' correlation matrix is above the noise floor), the bound on C_tot. C_tot/r is given only where r is well defined in every trial of the point (no eigenvalue within a factor of 10 of the floor), n/a elsewhere. Means over trials; ± is the stated estimation noise of one trial.\n",
+        first.threshold
+    );
+    let legacy: usize = ipc_points(t).iter().map(|(_, i)| i.legacy).sum();
+    if legacy > 0 {
+        let _ = writeln!(
+            s,
+            "**{legacy} trial(s) here were analysed by an older physrc** (records without `rank_floor`): their significance rule and rank cut predate the noise floor, so C_tot and r below are that analysis's and not comparable with a current run's.\n"
+        );
+    }
+    let heads: Vec<String> = (1..=degrees).map(|n| format!("deg {n}")).collect();
+    let _ = writeln!(
+        s,
+        "| point | C_tot | r | C_tot/r | {} | single-delay share | functions |",
+        heads.join(" | ")
+    );
+    let _ = writeln!(s, "|---|---|---|---|{}---|---|", "---|".repeat(degrees));
+    for (p, i) in rows {
+        let split: Vec<String> = i
+            .by_degree
+            .iter()
+            .map(|c| format!("{:.2}", c.mean))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} ± {:.2} | {:.1} | {} | {} | {:.0} % | {:.0} |",
+            short_label(p),
+            i.total.mean,
+            i.noise.mean,
+            i.rank.mean,
+            if i.ratio.mean.is_finite() {
+                format!("{:.3}", i.ratio.mean)
+            } else {
+                "n/a".into()
+            },
+            split.join(" | "),
+            100.0 * i.single_delay.mean / i.total.mean.max(f64::MIN_POSITIVE),
+            i.functions.mean
+        );
     }
 }
