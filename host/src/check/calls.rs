@@ -192,14 +192,14 @@ mod message_tests {
     #[test]
     fn a_write_that_returned_ok_is_not_called_rejected() {
         let what = "setting 'gain'".to_string();
-        let ok = Err(Refusal::Accepted { what: what.clone() });
+        let accepted = Refusal::Accepted { what: what.clone() };
         assert_eq!(
-            took_effect(&what, &ok, "1 → 2"),
-            "setting 'gain' was accepted (OK) and took effect: 1 → 2"
+            accepted.to_string(),
+            "setting 'gain' returned OK, expected ERROR"
         );
         assert_eq!(
-            ok.unwrap_err().to_string(),
-            "setting 'gain' returned OK, expected ERROR"
+            took_effect(&what, &Err(accepted), "1 → 2"),
+            "setting 'gain' was accepted (OK) and took effect: 1 → 2"
         );
         let fatal = Err(Refusal::Other {
             what: what.clone(),
