@@ -69,7 +69,7 @@ pub fn nmse_var(target: &[f64], output: &[f64]) -> f64 {
 /// If the lengths differ or are zero.
 pub fn memory_function(target: &[f64], output: &[f64]) -> f64 {
     check_lengths(target, output);
-    let (target_mean, output_mean) = (mean(target), mean(output));
+    let (target_mean, output_mean) = (exact_mean(target), exact_mean(output));
     let (mut cross, mut target_ss, mut output_ss) = (0.0, 0.0, 0.0);
     for (&t, &o) in target.iter().zip(output) {
         let (dt, d_o) = (t - target_mean, o - output_mean);
@@ -125,20 +125,73 @@ fn squared_error(target: &[f64], output: &[f64]) -> f64 {
         .sum()
 }
 
-/// Mean that is exact for a constant sequence, so its deviations are exactly
-/// zero and it is recognized as having no variance.
-fn mean(values: &[f64]) -> f64 {
+/// The arithmetic mean, NaN of nothing: the one every score, console line
+/// and report table averages with.
+pub fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// [`mean`], but exact for a constant sequence, so its deviations are
+/// exactly zero and it is recognized as having no variance.
+fn exact_mean(values: &[f64]) -> f64 {
     let first = values[0];
     if values.iter().all(|&v| v == first) {
         first
     } else {
-        values.iter().sum::<f64>() / values.len() as f64
+        mean(values)
     }
 }
 
 fn centered_sum_of_squares(values: &[f64]) -> f64 {
-    let m = mean(values);
+    let m = exact_mean(values);
     values.iter().map(|v| (v - m) * (v - m)).sum()
+}
+
+/// Deserializers that read `null` (how JSON writers spell NaN and ±inf) as NaN;
+/// the trial record and the capacity analysis's `ipc` result use them.
+pub(crate) mod lenient {
+    use super::TargetScore;
+    use serde::{Deserialize, Deserializer};
+
+    fn nan(x: Option<f64>) -> f64 {
+        x.unwrap_or(f64::NAN)
+    }
+
+    pub fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Option::<f64>::deserialize(d).map(nan)
+    }
+
+    pub fn numbers<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?
+            .into_iter()
+            .map(nan)
+            .collect())
+    }
+
+    pub fn matrix<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+        Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
+            .into_iter()
+            .map(|row| row.into_iter().map(nan).collect())
+            .collect())
+    }
+
+    pub fn score<'de, D: Deserializer<'de>>(d: D) -> Result<TargetScore, D::Error> {
+        #[derive(Deserialize)]
+        struct Score {
+            nmse_paper: Option<f64>,
+            nmse_var: Option<f64>,
+            mf: Option<f64>,
+        }
+        let s = Score::deserialize(d)?;
+        Ok(TargetScore {
+            nmse_paper: nan(s.nmse_paper),
+            nmse_var: nan(s.nmse_var),
+            mf: nan(s.mf),
+        })
+    }
 }
 
 #[cfg(test)]

@@ -146,8 +146,7 @@ fn shared_word(names: &[String]) -> &str {
 
 /// The units `plugin` declares for its outputs, by name.
 fn declared_units(plugin: &str) -> anyhow::Result<HashMap<String, String>> {
-    let component = SearchPath::standard(None)
-        .resolve(plugin)
+    let component = crate::catalog::resolve(&SearchPath::standard(None), plugin)
         .with_context(|| format!("--units {plugin}"))?;
     Ok(component
         .desc()

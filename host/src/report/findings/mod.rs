@@ -4,7 +4,7 @@
 //! without one gets the generic report only. This module is the one place
 //! that knows any paper: today the one profile `torres2018` (Torres,
 //! Nakajima & Godage 2018); a second paper's would sit beside it as its own
-//! submodules and an entry in [`PROFILES`] and [`section`].
+//! submodules, an entry in `scenario::FINDINGS_PROFILES` and one in [`section`].
 //!
 //! Pure functions of the aggregates (no I/O), so each criterion is
 //! unit-tested on synthetic tables where it holds and where it does not.
@@ -38,8 +38,9 @@ use crate::experiment::TrialRecord;
 pub use bootstrap::Confidence;
 pub use robustness::Variants;
 
-/// The profiles a scenario may name in `[report] findings`.
-pub const PROFILES: &[&str] = &["torres2018"];
+/// The profiles a scenario may name in `[report] findings` (the scenario
+/// owns the list, so that validating one needs nothing of the report).
+pub use crate::scenario::FINDINGS_PROFILES as PROFILES;
 
 /// The report section of `profile` (one of [`PROFILES`]) for table `t`,
 /// with each verdict's bootstrap share when `conf` is given and the
@@ -49,6 +50,50 @@ pub fn section(profile: &str, t: &Table, conf: Option<&Confidence>, variants: &V
         "torres2018" => section::section(t, conf, variants),
         other => format!("\n(unknown findings profile '{other}': no findings section)\n"),
     }
+}
+
+/// The report's headline for `profile`: how many of the paper's findings
+/// this run reproduces, per slice of the grid when it has axes besides A
+/// and τ. None for a profile without one.
+pub fn headline(profile: &str, t: &Table) -> Option<String> {
+    if profile != "torres2018" {
+        return None;
+    }
+    let slices = calibration::by_slice(t);
+    let of = |s: &calibration::SliceFindings| {
+        format!("{} of {}", s.count(Verdict::Reproduced), s.found.len())
+    };
+    let paper = "findings of Torres, Nakajima & Godage (2018) reproduced";
+    Some(match slices.as_slice() {
+        [] => return None,
+        [one] => format!(
+            "**{} {paper}** ({} not reproduced, {} not testable).",
+            of(one),
+            one.count(Verdict::NotReproduced),
+            one.count(Verdict::NotTestable)
+        ),
+        many if many.len() > 8 => {
+            let counts = many.iter().map(|s| s.count(Verdict::Reproduced));
+            let (lo, hi) = (counts.clone().min().unwrap(), counts.max().unwrap());
+            let n = many[0].found.len();
+            format!(
+                "**F{}**: {lo} to {hi} of {n} over the {} slices of the grid (the overview table below).",
+                &paper[1..],
+                many.len()
+            )
+        }
+        many => {
+            let each: Vec<String> = many
+                .iter()
+                .map(|s| format!("{} at {}", of(s), s.label))
+                .collect();
+            format!(
+                "**F{}**, per slice of the grid: {}.",
+                &paper[1..],
+                each.join("; ")
+            )
+        }
+    })
 }
 
 /// The bootstrap confidence of `profile`'s verdicts over `records`.
