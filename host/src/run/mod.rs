@@ -292,27 +292,50 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
         return Err(e);
     }
     let not_started = todo.iter().map(|j| j.points.len()).sum::<usize>() - new_records.len();
-    let interrupted = not_started > 0;
-    let failed = new_records
-        .iter()
-        .filter(|r| r.status == TrialStatus::Failed)
-        .count();
-    let ran = new_records.len();
-    let mut records = previous;
-    records.extend(new_records);
-    let mut records = output::settle(records);
-    records.sort_by_key(|a| (a.point_index, a.trial));
-    Ok(RunSummary {
-        output: out_path,
+    Ok(RunSummary::new(
+        out,
+        out_path,
         total,
         skipped,
-        ran,
-        failed,
+        previous,
+        new_records,
         not_started,
-        interrupted,
-        records,
-        lock: out.into_lock(),
-    })
+    ))
+}
+
+impl RunSummary {
+    /// The summary of a run that added `new_records` to the `previous`
+    /// records of the folder `out`; `not_started` > 0 means interrupted.
+    pub(crate) fn new(
+        out: OutputDir,
+        output: PathBuf,
+        total: usize,
+        skipped: usize,
+        previous: Vec<TrialRecord>,
+        new_records: Vec<TrialRecord>,
+        not_started: usize,
+    ) -> Self {
+        let failed = new_records
+            .iter()
+            .filter(|r| r.status == TrialStatus::Failed)
+            .count();
+        let ran = new_records.len();
+        let mut records = previous;
+        records.extend(new_records);
+        let mut records = output::settle(records);
+        records.sort_by_key(|a| (a.point_index, a.trial));
+        RunSummary {
+            output,
+            total,
+            skipped,
+            ran,
+            failed,
+            not_started,
+            interrupted: not_started > 0,
+            records,
+            lock: out.into_lock(),
+        }
+    }
 }
 
 /// Refuse a log whose record carries another seed than the scenario gives

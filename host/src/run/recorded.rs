@@ -10,7 +10,7 @@ use crate::recorded::{table, Recording, Selection, Table};
 
 use crate::experiment::{
     failed_record, plan_tasks, score_trial, task_targets, Layout, TaskPlan, TrialData,
-    TrialOutcome, TrialRecord, TrialStatus,
+    TrialOutcome, TrialRecord,
 };
 use crate::plugin::SearchPath;
 use crate::readout::RidgeOptions;
@@ -283,26 +283,15 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> anyhow::Result<RunSumma
     if let Some(e) = error {
         return Err(e.context(format!("writing the trial log in {}", out_path.display())));
     }
-    let ran = new_records.len();
-    let failed = new_records
-        .iter()
-        .filter(|r| r.status == TrialStatus::Failed)
-        .count();
-    let mut records = previous;
-    records.extend(new_records);
-    let mut records = output::settle(records);
-    records.sort_by_key(|a| (a.point_index, a.trial));
-    Ok(RunSummary {
-        output: out_path,
+    Ok(RunSummary::new(
+        out,
+        out_path,
         total,
         skipped,
-        ran,
-        failed,
-        not_started: 0,
-        interrupted: false,
-        records,
-        lock: out.into_lock(),
-    })
+        previous,
+        new_records,
+        0,
+    ))
 }
 
 #[cfg(test)]
