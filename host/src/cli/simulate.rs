@@ -3,6 +3,7 @@
 
 use super::input_table::InputTable;
 use super::CliResult;
+use crate::plugin::setting::{Scalar, Setting};
 use crate::plugin::{ComponentDesc, Instance, SearchPath, VarDesc};
 use anyhow::{anyhow, bail, Context};
 use physrc_abi::{Causality, VarType};
@@ -75,8 +76,8 @@ pub fn run(args: Args) -> CliResult {
     let desc = component.desc().clone();
     let mut inst = Instance::new(&component, "simulate")?;
     sets.sort_by_key(|&(_, name, _)| desc.structural().all(|v| v.name != name.trim()));
-    for (set, name, value) in sets {
-        assign(&mut inst, &desc, name, value).with_context(|| format!("--set '{set}'"))?;
+    for (set, _, _) in sets {
+        assign(&mut inst, &desc, set).with_context(|| format!("--set '{set}'"))?;
     }
     let table = match &args.input {
         Some(path) => Some(InputTable::read(path, &desc)?),
@@ -180,46 +181,30 @@ fn step_count(stop_time: f64, step: f64) -> anyhow::Result<u64> {
 }
 
 /// Set one parameter or input (or one element of it) from text.
-fn assign(
-    inst: &mut Instance,
-    desc: &ComponentDesc,
-    name: &str,
-    value: &str,
-) -> anyhow::Result<()> {
-    let (var, element) = desc.address(name).map_err(|e| anyhow!(e))?;
-    if !matches!(var.causality, Causality::Parameter | Causality::Input) {
-        bail!("'{}' is an {} and cannot be set", var.name, var.causality);
-    }
-    let value = value.trim();
-    match var.var_type {
-        VarType::F64 => {
-            let v: f64 = value
-                .parse()
-                .map_err(|_| anyhow!("'{value}' is not a number"))?;
-            let mut all = vec![0.0; var.length];
-            inst.get_f64(&[var.value_ref], &mut all)?;
-            fill(&mut all, element, v);
-            inst.set_f64(&[var.value_ref], &all)?;
+/// Set one `--set` on the instance: its current values with the set
+/// elements replaced, so `u[1]=…` keeps the other elements of `u`.
+fn assign(inst: &mut Instance, desc: &ComponentDesc, set: &str) -> anyhow::Result<()> {
+    let setting = Setting::parse(desc, set).map_err(|e| anyhow!(e))?;
+    let length = desc
+        .variables
+        .iter()
+        .find(|v| v.value_ref == setting.value_ref)
+        .map_or(1, |v| v.length);
+    match setting.value {
+        Scalar::F64(_) => {
+            let mut all = vec![0.0; length];
+            inst.get_f64(&[setting.value_ref], &mut all)?;
+            setting.fill_f64(&mut all);
+            inst.set_f64(&[setting.value_ref], &all)?;
         }
-        VarType::I64 => {
-            let v: i64 = value
-                .parse()
-                .map_err(|_| anyhow!("'{value}' is not an integer ('{}' is i64)", var.name))?;
-            let mut all = vec![0; var.length];
-            inst.get_i64(&[var.value_ref], &mut all)?;
-            fill(&mut all, element, v);
-            inst.set_i64(&[var.value_ref], &all)?;
+        Scalar::I64(_) => {
+            let mut all = vec![0; length];
+            inst.get_i64(&[setting.value_ref], &mut all)?;
+            setting.fill_i64(&mut all);
+            inst.set_i64(&[setting.value_ref], &all)?;
         }
     }
     Ok(())
-}
-
-/// Without an index, a value sets every element of an array.
-fn fill<T: Copy>(all: &mut [T], element: Option<usize>, v: T) {
-    match element {
-        Some(i) => all[i] = v,
-        None => all.iter_mut().for_each(|x| *x = v),
-    }
 }
 
 fn output_columns(desc: &ComponentDesc, selected: &[String]) -> anyhow::Result<Vec<Column>> {

@@ -4,8 +4,9 @@
 //! `resources/`. Nothing is compiled per model.
 
 use super::describe;
+use crate::plugin::setting::Setting;
 use crate::plugin::{Component, Start};
-use physrc_abi::{Causality, VarType};
+use physrc_abi::VarType;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -29,40 +30,16 @@ fn apply_sets(
 ) -> Result<Vec<u32>, String> {
     let mut changed = Vec::new();
     for set in sets {
-        let (name, value) = set
-            .split_once('=')
-            .ok_or_else(|| format!("--set '{set}': expected NAME=VALUE"))?;
-        let (var, element) = desc
-            .address(name.trim())
-            .map_err(|e| format!("--set '{set}': {e}"))?;
-        if !matches!(var.causality, Causality::Parameter | Causality::Input) {
-            return Err(format!(
-                "--set '{set}': '{}' is an {} and has no start value to set",
-                var.name, var.causality
-            ));
-        }
-        let (vr, range) = (var.value_ref, element.map_or(0..var.length, |e| e..e + 1));
+        let setting = Setting::parse(desc, set).map_err(|e| format!("--set '{set}': {e}"))?;
+        let vr = setting.value_ref;
         let var = desc
             .variables
             .iter_mut()
             .find(|v| v.value_ref == vr)
-            .expect("just found");
-        let bad = || {
-            format!(
-                "--set '{set}': '{}' is not a {}",
-                value.trim(),
-                var.var_type
-            )
-        };
+            .expect("just parsed against it");
         match &mut var.start {
-            Start::F64(v) => {
-                let x: f64 = value.trim().parse().map_err(|_| bad())?;
-                v[range].fill(x);
-            }
-            Start::I64(v) => {
-                let x: i64 = value.trim().parse().map_err(|_| bad())?;
-                v[range].fill(x);
-            }
+            Start::F64(v) => setting.fill_f64(v),
+            Start::I64(v) => setting.fill_i64(v),
         }
         if !changed.contains(&vr) {
             changed.push(vr);

@@ -6,6 +6,7 @@
 mod instance;
 mod library;
 pub mod probe;
+pub mod setting;
 
 pub use instance::{CallError, CallResult, Instance};
 pub use library::{Component, Library};
