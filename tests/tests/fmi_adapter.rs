@@ -33,20 +33,7 @@ unsafe extern "C" fn collect(
     log.lock().unwrap().push((status, text));
 }
 
-type Instantiate = unsafe extern "C" fn(
-    *const c_char,
-    *const c_char,
-    *const c_char,
-    bool,
-    bool,
-    bool,
-    bool,
-    *const u32,
-    usize,
-    *mut c_void,
-    Option<unsafe extern "C" fn(*mut c_void, i32, *const c_char, *const c_char)>,
-    *const c_void,
-) -> *mut c_void;
+use fmi_common::Instantiate3 as Instantiate;
 type Plain = unsafe extern "C" fn(*mut c_void) -> i32;
 type Enter = unsafe extern "C" fn(*mut c_void, bool, f64, f64, bool, f64) -> i32;
 type DoStep = unsafe extern "C" fn(

@@ -100,21 +100,7 @@ type SetState = unsafe extern "C" fn(Inst, *mut c_void) -> i32;
 type StateSize = unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> i32;
 type Serialize = unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> i32;
 type Deserialize = unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> i32;
-/// `fmi3InstantiateCoSimulation`.
-type Instantiate3 = unsafe extern "C" fn(
-    *const c_char,
-    *const c_char,
-    *const c_char,
-    bool,
-    bool,
-    bool,
-    bool,
-    *const u32,
-    usize,
-    *mut c_void,
-    Option<unsafe extern "C" fn(*mut c_void, i32, *const c_char, *const c_char)>,
-    *const c_void,
-) -> Inst;
+use fmi_common::Instantiate3;
 
 #[test]
 fn fmi3_refuses_the_calls_the_standard_forbids() {

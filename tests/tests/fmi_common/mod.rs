@@ -24,3 +24,27 @@ pub fn export(dir: &Path, component: &str, version: u32, sets: &[&str], name: &s
     assert!(r.success(), "export {component} failed: {}", r.stderr);
     out
 }
+
+/// `fmi3InstantiateCoSimulation`, as the tests that call an exported FMU's
+/// binary directly declare it (instance pointer returned untyped).
+pub type Instantiate3 = unsafe extern "C" fn(
+    *const std::ffi::c_char,
+    *const std::ffi::c_char,
+    *const std::ffi::c_char,
+    bool,
+    bool,
+    bool,
+    bool,
+    *const u32,
+    usize,
+    *mut std::ffi::c_void,
+    Option<
+        unsafe extern "C" fn(
+            *mut std::ffi::c_void,
+            i32,
+            *const std::ffi::c_char,
+            *const std::ffi::c_char,
+        ),
+    >,
+    *const std::ffi::c_void,
+) -> *mut std::ffi::c_void;
