@@ -438,6 +438,7 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
     .unwrap();
     let other = dir.join("other");
     run_scenario(&leaky, &other, &["--shard", "2/2", "--jobs", "2"]);
+    let figure = dir.join("z.svg");
     let out = physrc(&[
         OsStr::new("compare"),
         whole.as_os_str(),
@@ -447,6 +448,8 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
         OsStr::new("nmse_paper"),
         OsStr::new("--top"),
         OsStr::new("1000"),
+        OsStr::new("--figure"),
+        figure.as_os_str(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -467,10 +470,13 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
     let (reference, run) = (records(&whole), records(&other));
     let mut rows = 0;
     let mut subset_would_differ = false;
+    // The largest |z| of each amplitude (the figure's cells: A × the one τ).
+    let mut worst_at: std::collections::BTreeMap<String, f64> = Default::default();
     for line in stdout
         .lines()
         .skip_while(|l| !l.trim_start().starts_with('z'))
         .skip(1)
+        .take_while(|l| !l.is_empty() && !l.starts_with("figure: "))
     {
         let cells: Vec<&str> = line.split_whitespace().collect();
         let (z, target, point) = (
@@ -484,6 +490,9 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
                 .map(|r| (r["trial"].as_u64().unwrap(), nmse(r, target)))
                 .collect()
         };
+        let amplitude = point.split(',').next().unwrap_or_default().to_string();
+        let slot = worst_at.entry(amplitude).or_insert(0.0);
+        *slot = slot.max(z.abs());
         let (all, mine) = (at(&reference), at(&run));
         let kept: Vec<f64> = all
             .iter()
@@ -517,6 +526,16 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
         subset_would_differ,
         "the check must tell the two standard errors apart: {stdout}"
     );
+    // The figure shows each cell's largest |z| over its two spectral radii.
+    let svg = std::fs::read_to_string(&figure).unwrap();
+    assert_eq!(worst_at.len(), 2, "{worst_at:?}");
+    for (amplitude, z) in &worst_at {
+        assert!(
+            svg.lines().any(|l| l.trim() == format!("{z:.2}")),
+            "{amplitude}: |z| {z:.2} not drawn in {}",
+            figure.display()
+        );
+    }
 
     // One record of the half run with another seed: not a paired run.
     let log = half.join("trials.jsonl");

@@ -5,6 +5,7 @@
 
 use super::CliResult;
 use crate::report::compare::{self, Comparison};
+use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -34,6 +35,9 @@ pub struct Args {
     /// all its trials.
     #[arg(long)]
     paired: bool,
+    /// Draw the largest deviation of each (A, τ) cell as a heat map (SVG).
+    #[arg(long, value_name = "FILE.svg")]
+    figure: Option<PathBuf>,
 }
 
 fn short(v: f64) -> String {
@@ -90,9 +94,15 @@ pub fn run(args: Args) -> CliResult {
         ),
         _ => println!("no value has a spread in the reference (one trial per point?): no deviation in standard errors"),
     }
+    let by_run = c.by_run();
+    if by_run > 0 {
+        println!(
+            "{by_run} of them moved where every reference trial gave the same value: their z is in the run's standard error (∞ without a spread on either side)"
+        );
+    }
     let bare = c.differ_without_spread();
     if bare > 0 {
-        println!("{bare} value(s) differ where the reference has no spread (std 0 or one trial)");
+        println!("{bare} value(s) differ where the reference cannot judge them (one trial): no z");
     }
     let worst = c.worst(args.top);
     if !worst.is_empty() {
@@ -110,16 +120,34 @@ pub fn run(args: Args) -> CliResult {
                 "—".into()
             };
             println!(
-                "{:>+8.2}  {:<12} {:<16} {:>13} {:>13} {:>10}  {}",
+                "{:>+8.2}  {:<12} {:<16} {:>13} {:>13} {:>10}  {}{}",
                 d.z.unwrap_or(f64::NAN),
                 d.key.2,
                 d.key.3,
                 short(d.reference.mean),
                 short(d.run.mean),
                 change,
-                d.key.0
+                d.key.0,
+                if d.by_run { "  (run's SE)" } else { "" }
             );
         }
+    }
+    if let Some(file) = &args.figure {
+        let title = format!(
+            "{} against {}{}",
+            args.run.display(),
+            args.reference.display(),
+            if args.paired { " (paired trials)" } else { "" }
+        );
+        let Some(svg) = crate::report::figures::comparison::svg(&c, &title, args.max_z)? else {
+            anyhow::bail!(
+                "--figure {}: no compared value has an amplitude and a hold time with a deviation, so there is no (A, τ) map to draw",
+                file.display()
+            );
+        };
+        std::fs::write(file, svg)
+            .with_context(|| format!("--figure: cannot write {}", file.display()))?;
+        println!("figure: {}", file.display());
     }
     if let (Some(limit), Some(max)) = (args.max_z, c.max_abs()) {
         if max > limit {

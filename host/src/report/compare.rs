@@ -15,12 +15,15 @@ use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One row of `summary.csv` as compared: its mean, sample std and count.
+/// One row of `summary.csv` as compared: its mean, sample std and count,
+/// and where the point sits in (A, τ) (NaN when the run has no such axis).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Value {
     pub mean: f64,
     pub std: f64,
     pub n: usize,
+    pub amplitude: f64,
+    pub tau: f64,
 }
 
 /// (point label, task, target, metric).
@@ -54,8 +57,11 @@ pub fn parse(file: &Path, text: &str) -> anyhow::Result<Summary> {
         })
     };
     let label = column(summary::LABEL)?;
-    let [_, _, task, target, metric, mean, std, n, _] = summary::SCORE_COLUMNS.map(column);
+    let [amplitude, tau, task, target, metric, mean, std, n, _] =
+        summary::SCORE_COLUMNS.map(column);
     let (task, target, metric) = (task?, target?, metric?);
+    // Only the figure uses where a point sits; a summary without it compares.
+    let (amplitude, tau) = (amplitude.ok(), tau.ok());
     let (mean, std, n) = (mean?, std?, n?);
     let mut out = Summary::new();
     for (i, row) in reader.records().enumerate() {
@@ -94,6 +100,8 @@ pub fn parse(file: &Path, text: &str) -> anyhow::Result<Summary> {
             mean: number(mean, "mean")?,
             std: number(std, "std")?,
             n: count,
+            amplitude: amplitude.map_or(Ok(f64::NAN), |c| number(c, "amplitude"))?,
+            tau: tau.map_or(Ok(f64::NAN), |c| number(c, "tau"))?,
         };
         if out.insert(key.clone(), value).is_some() {
             bail!(
@@ -221,9 +229,15 @@ pub struct Deviation {
     pub key: Key,
     pub reference: Value,
     pub run: Value,
-    /// (run − reference) / (reference std / √n); None where the reference
-    /// has no spread (std 0 or a single trial) or a mean is not finite.
+    /// (run − reference) / (reference std / √n). Where the reference has
+    /// trials but no spread (every trial gave the same value) and the run
+    /// differs, the run's standard error stands in (`by_run`), and a
+    /// difference with no spread on either side is infinite: a value that
+    /// moved must not pass a bound for want of a spread. None for a value
+    /// equal in both without a spread, a single-trial reference or a mean
+    /// that is not finite.
     pub z: Option<f64>,
+    pub by_run: bool,
 }
 
 /// The comparison of a run with a reference.
@@ -248,13 +262,27 @@ impl Comparison {
                 continue;
             };
             let se = r.std / (r.n as f64).sqrt();
-            let z = (r.n >= 2 && se > 0.0 && r.mean.is_finite() && x.mean.is_finite())
-                .then(|| (x.mean - r.mean) / se);
+            let finite = r.n >= 2 && r.mean.is_finite() && x.mean.is_finite();
+            let differ = x.mean.to_bits() != r.mean.to_bits();
+            let (z, by_run) = if finite && se > 0.0 {
+                (Some((x.mean - r.mean) / se), false)
+            } else if finite && differ {
+                let se_run = x.std / (x.n as f64).sqrt();
+                let z = if se_run > 0.0 {
+                    (x.mean - r.mean) / se_run
+                } else {
+                    (x.mean - r.mean).signum() * f64::INFINITY
+                };
+                (Some(z), true)
+            } else {
+                (None, false)
+            };
             out.values.push(Deviation {
                 key: key.clone(),
                 reference: *r,
                 run: *x,
                 z,
+                by_run,
             });
         }
         out.run_only = run
@@ -302,12 +330,57 @@ impl Comparison {
         v
     }
 
-    /// Values that differ where the reference has no standard error.
+    /// Values that differ where the reference cannot judge them (a single
+    /// trial, or a mean that is not finite).
     pub fn differ_without_spread(&self) -> usize {
         self.values
             .iter()
             .filter(|d| d.z.is_none() && d.run.mean.to_bits() != d.reference.mean.to_bits())
             .count()
+    }
+
+    /// Values whose deviation is in the run's standard error because the
+    /// reference has no spread.
+    pub fn by_run(&self) -> usize {
+        self.values.iter().filter(|d| d.by_run).count()
+    }
+
+    /// Per (A, τ) cell, the largest |deviation| over the points there and
+    /// the value it belongs to (cells without an (A, τ) are left out).
+    pub fn worst_per_cell(&self) -> BTreeMap<(Cell, Cell), &Deviation> {
+        let mut out: BTreeMap<(Cell, Cell), &Deviation> = BTreeMap::new();
+        for d in &self.values {
+            let (Some(z), Some(a), Some(t)) = (
+                d.z,
+                Cell::new(d.reference.amplitude),
+                Cell::new(d.reference.tau),
+            ) else {
+                continue;
+            };
+            let slot = out.entry((a, t)).or_insert(d);
+            if z.abs() > slot.z.map_or(-1.0, f64::abs) {
+                *slot = d;
+            }
+        }
+        out
+    }
+}
+
+/// A finite grid coordinate, ordered (A or τ of a cell).
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+pub struct Cell(pub f64);
+
+impl Cell {
+    fn new(v: f64) -> Option<Cell> {
+        v.is_finite().then_some(Cell(v))
+    }
+}
+
+impl Eq for Cell {}
+
+impl Ord for Cell {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
     }
 }
 
@@ -378,6 +451,52 @@ mod tests {
         // No spread in the reference: no z, and an equal mean is not a difference.
         assert_eq!(named.values[0].z, None);
         assert_eq!(named.differ_without_spread(), 0);
+    }
+
+    #[test]
+    fn a_value_without_spread_in_the_reference_is_judged_by_the_run() {
+        // C_9 is 0 in every reference trial; the run moved it, with a spread
+        // (z in the run's SE, 0.01 / (0.02 / 4) = 2) or without (infinite).
+        // A single-trial reference cannot judge: no z, counted apart.
+        let r = parsed(&[("C_9", "C_n", 0.0, 0.0, 16), ("C_8", "C_n", 0.0, 0.0, 16)]);
+        let x = parsed(&[("C_9", "C_n", 0.01, 0.02, 16), ("C_8", "C_n", 0.5, 0.0, 16)]);
+        let c = Comparison::new(&r, &x, &[]);
+        let by_target = |t: &str| c.values.iter().find(|d| d.key.2 == t).unwrap();
+        assert!((by_target("C_9").z.unwrap() - 2.0).abs() < 1e-12);
+        assert!(by_target("C_9").by_run);
+        assert_eq!(by_target("C_8").z, Some(f64::INFINITY));
+        assert_eq!(c.by_run(), 2);
+        assert_eq!(c.max_abs(), Some(f64::INFINITY));
+        let one = parsed(&[("C_9", "C_n", 0.0, 0.0, 1)]);
+        let c = Comparison::new(&one, &x, &[]);
+        assert_eq!((c.values[0].z, c.differ_without_spread()), (None, 1));
+    }
+
+    #[test]
+    fn the_worst_value_of_each_cell_is_found_over_its_points() {
+        // Two points at the same (A, τ) (another axis apart) and one elsewhere.
+        let text = format!(
+            "{HEADER}\"a=1,l=1\",1.0,1,0.5,legendre,C_1,C_n,1.0,0.4,16,0\n\
+             \"a=1,l=2\",1.0,1,0.5,legendre,C_1,C_n,1.0,0.4,16,0\n\
+             \"a=2,l=1\",2.0,2,0.5,legendre,C_1,C_n,1.0,0.4,16,0\n"
+        );
+        let r = parse(Path::new("r.csv"), &text).unwrap();
+        let x = parse(
+            Path::new("x.csv"),
+            &text.replacen("C_n,1.0,", "C_n,1.1,", 1).replacen(
+                ",2,0.5,legendre,C_1,C_n,1.0",
+                ",2,0.5,legendre,C_1,C_n,0.7",
+                1,
+            ),
+        )
+        .unwrap();
+        let c = Comparison::new(&r, &x, &[]);
+        let cells = c.worst_per_cell();
+        assert_eq!(cells.len(), 2);
+        let z = |a: f64| cells[&(Cell(a), Cell(0.5))].z.unwrap();
+        assert!((z(1.0) - 1.0).abs() < 1e-9, "{}", z(1.0));
+        assert!((z(2.0) + 3.0).abs() < 1e-9, "{}", z(2.0));
+        assert_eq!(cells[&(Cell(1.0), Cell(0.5))].key.0, "a=1,l=1");
     }
 
     #[test]

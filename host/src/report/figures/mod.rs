@@ -6,6 +6,7 @@
 mod axis;
 mod capacity;
 pub(crate) mod colour;
+pub mod comparison;
 pub(crate) mod heatmap;
 mod ipc;
 mod layout;
