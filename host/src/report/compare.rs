@@ -367,7 +367,7 @@ impl Comparison {
 }
 
 /// A finite grid coordinate, ordered (A or τ of a cell).
-#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cell(pub f64);
 
 impl Cell {
@@ -377,6 +377,12 @@ impl Cell {
 }
 
 impl Eq for Cell {}
+
+impl PartialOrd for Cell {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 
 impl Ord for Cell {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
