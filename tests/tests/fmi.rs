@@ -910,7 +910,7 @@ fn fmu_export_refuses_bad_targets_bad_start_values_and_fmu_sources() {
                 "--set".into(),
                 "spectral_radius=NaN".into(),
             ],
-            "'spectral_radius' is not a finite number",
+            "'spectral_radius' takes finite numbers (f64), got 'NaN'",
         ),
         (
             good_text.clone(),

@@ -20,16 +20,16 @@ pub struct Args {
 
 pub fn run(args: Args) -> CliResult {
     let mut components = crate::catalog::resolve_all(&SearchPath::standard(None), &args.plugin)?;
-    let mut pairs = Vec::new();
+    let mut names = Vec::new();
     for set in &args.sets {
-        let (name, value) = set
+        let (name, _) = set
             .split_once('=')
             .ok_or_else(|| anyhow!("--set '{set}': expected NAME=VALUE"))?;
-        pairs.push((name.trim(), value.trim()));
+        names.push(name.trim());
     }
     for c in &mut components {
         let known: Vec<&str> = c.desc().variables.iter().map(|v| v.name.as_str()).collect();
-        for (name, _) in &pairs {
+        for name in &names {
             if !known.contains(name) {
                 bail!(
                     "--set '{name}': component '{}' has no variable '{name}'",
@@ -43,10 +43,8 @@ pub fn run(args: Args) -> CliResult {
                 );
             }
         }
-        let structure = c
-            .desc()
-            .structure_from(pairs.iter().copied())
-            .map_err(|e| anyhow!("--set: {e}"))?;
+        let (structure, _) = crate::plugin::setting::split_structural(c.desc(), &args.sets)
+            .map_err(|(set, e)| anyhow!("--set '{set}': {e}"))?;
         *c = c
             .with_structure(&structure)
             .map_err(|e| anyhow!("--set: {e}"))?;

@@ -3,7 +3,7 @@
 
 use super::input_table::InputTable;
 use super::CliResult;
-use crate::plugin::setting::{Scalar, Setting};
+use crate::plugin::setting::{split_structural, Scalar, Setting};
 use crate::plugin::{ComponentDesc, Instance, SearchPath, VarDesc};
 use anyhow::{anyhow, bail, Context};
 use physrc_abi::{Causality, VarType};
@@ -57,26 +57,22 @@ pub fn run(args: Args) -> CliResult {
     }
     let steps = step_count(args.stop_time, args.step)?;
     let component = crate::catalog::resolve(&SearchPath::standard(None), &args.plugin)?;
-    let mut sets = Vec::new();
-    for set in &args.sets {
-        let (name, value) = set
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--set '{set}': expected NAME=VALUE"))?;
-        sets.push((set, name, value));
-    }
     // Structural parameters first: they fix the lengths every other
     // setting is checked against (and setting one resets the arrays it sizes).
-    let structure = component
-        .desc()
-        .structure_from(sets.iter().map(|&(_, n, v)| (n, v)))
-        .map_err(|e| anyhow!("--set: {e}"))?;
+    let (structure, others) = split_structural(component.desc(), &args.sets)
+        .map_err(|(set, e)| anyhow!("--set '{set}': {e}"))?;
     let component = component
         .with_structure(&structure)
         .map_err(|e| anyhow!("--set: {e}"))?;
     let desc = component.desc().clone();
     let mut inst = Instance::new(&component, "simulate")?;
-    sets.sort_by_key(|&(_, name, _)| desc.structural().all(|v| v.name != name.trim()));
-    for (set, _, _) in sets {
+    // The instance starts at the plugin's default structure: the
+    // structural settings, set first, resize its arrays to `desc`'s.
+    let structural = args
+        .sets
+        .iter()
+        .filter(|s| !others.iter().any(|o| std::ptr::eq(*o, *s)));
+    for set in structural.chain(others.iter().copied()) {
         assign(&mut inst, &desc, set).with_context(|| format!("--set '{set}'"))?;
     }
     let table = match &args.input {
@@ -180,7 +176,6 @@ fn step_count(stop_time: f64, step: f64) -> anyhow::Result<u64> {
     Ok(whole as u64)
 }
 
-/// Set one parameter or input (or one element of it) from text.
 /// Set one `--set` on the instance: its current values with the set
 /// elements replaced, so `u[1]=…` keeps the other elements of `u`.
 fn assign(inst: &mut Instance, desc: &ComponentDesc, set: &str) -> anyhow::Result<()> {

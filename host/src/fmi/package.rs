@@ -4,7 +4,7 @@
 //! `resources/`. Nothing is compiled per model.
 
 use super::describe;
-use crate::plugin::setting::Setting;
+use crate::plugin::setting::{split_structural, Setting};
 use crate::plugin::{Component, Start};
 use physrc_abi::VarType;
 use std::io::Write;
@@ -26,7 +26,7 @@ pub const CONFIG_FILE: &str = "physrc-fmu.txt";
 /// parameters and inputs; returns the value references changed.
 fn apply_sets(
     desc: &mut crate::plugin::ComponentDesc,
-    sets: &[String],
+    sets: &[&String],
 ) -> Result<Vec<u32>, String> {
     let mut changed = Vec::new();
     for set in sets {
@@ -46,35 +46,6 @@ fn apply_sets(
         }
     }
     Ok(changed)
-}
-
-/// Structural parameter values (value reference, value) and the other `--set`s.
-type SplitSets = (Vec<(u32, i64)>, Vec<String>);
-
-/// Split `--set`s into structural parameter values and the rest.
-fn structural_sets(component: &Component, sets: &[String]) -> Result<SplitSets, String> {
-    let mut structural = Vec::new();
-    let mut others = Vec::new();
-    for set in sets {
-        let (name, value) = set.split_once('=').unwrap_or((set, ""));
-        match component
-            .desc()
-            .structural()
-            .find(|v| v.name == name.trim())
-        {
-            Some(v) => {
-                let n = value.trim().parse().map_err(|_| {
-                    format!(
-                        "--set '{set}': structural parameter '{}' takes an integer",
-                        v.name
-                    )
-                })?;
-                structural.push((v.value_ref, n));
-            }
-            None => others.push(set.clone()),
-        }
-    }
-    Ok((structural, others))
 }
 
 /// A GUID-shaped token from the model description's content and the plugin's bytes.
@@ -379,7 +350,8 @@ pub fn export(
     crate::files::check_replaceable(out).map_err(|e| e.to_string())?;
     remove_stale_temporaries(out);
     // Structural parameters first: they give the arrays their lengths.
-    let (structural, others) = structural_sets(component, sets)?;
+    let (structural, others) = split_structural(component.desc(), sets)
+        .map_err(|(set, e)| format!("--set '{set}': {e}"))?;
     let component = component.with_structure(&structural)?;
     let mut desc = component.desc().clone();
     let mut changed: Vec<u32> = structural.iter().map(|(vr, _)| *vr).collect();

@@ -96,26 +96,6 @@ impl ComponentDesc {
         self.variables.iter().filter(|v| v.range.is_some())
     }
 
-    /// The structural parameter values among `NAME=VALUE` settings (other
-    /// names are ignored): what [`Self::with_structure`] takes.
-    pub fn structure_from<'a>(
-        &self,
-        settings: impl IntoIterator<Item = (&'a str, &'a str)>,
-    ) -> Result<Vec<(u32, i64)>, String> {
-        let mut out = Vec::new();
-        for (name, value) in settings {
-            let Some(var) = self.structural().find(|v| v.name == name.trim()) else {
-                continue;
-            };
-            let v: i64 = value
-                .trim()
-                .parse()
-                .map_err(|_| format!("'{value}' is not an integer ('{}' is i64)", var.name))?;
-            out.push((var.value_ref, v));
-        }
-        Ok(out)
-    }
-
     /// This descriptor with the structural parameters at `values` (value
     /// reference, value): every sized array takes its resolved length and
     /// its start values repeat with period `factor`, as the header says.
