@@ -7,7 +7,39 @@ use super::model::Kind;
 use std::ffi::{c_char, c_int, c_void};
 use std::path::Path;
 
+/// An FMI status code as the FMU returns it; [`status`] reads it.
 pub type Status = c_int;
+
+/// What an FMI status code means, in physrc's terms: FMI 3.0's and 2.0's
+/// codes 0–4 are OK, Warning, Discard, Error and Fatal, like physrc's;
+/// FMI 2.0's fmi2Pending (5) comes only from asynchronous steps, which
+/// physrc never asks for, so it is an error. Any other code is None: an
+/// FMU that returns one can be trusted with nothing.
+pub fn status(code: Status) -> Option<physrc_abi::Status> {
+    use physrc_abi::Status as S;
+    match code {
+        0..=4 => Some(S::from_code(code)),
+        5 => Some(S::Error),
+        _ => None,
+    }
+}
+
+/// Whether a call returned OK or Warning.
+pub fn succeeded(code: Status) -> bool {
+    status(code).is_some_and(|s| !s.failed())
+}
+
+/// The standard's name of a status (FMI spells them `fmi3OK`, `fmi3Warning`, …).
+pub fn status_name(status: physrc_abi::Status) -> &'static str {
+    use physrc_abi::Status as S;
+    match status {
+        S::Ok => "OK",
+        S::Warning => "Warning",
+        S::Discard => "Discard",
+        S::Error => "Error",
+        S::Fatal => "Fatal",
+    }
+}
 pub type Instance = *mut c_void;
 pub type FmuState = *mut c_void;
 
@@ -270,5 +302,32 @@ fn state_word(prefix: &str) -> &'static str {
         "State"
     } else {
         "state"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use physrc_abi::Status as S;
+
+    #[test]
+    fn fmi_codes_read_as_physrc_statuses() {
+        let read: Vec<_> = (-1..=6).map(status).collect();
+        assert_eq!(
+            read,
+            [
+                None,
+                Some(S::Ok),
+                Some(S::Warning),
+                Some(S::Discard),
+                Some(S::Error),
+                Some(S::Fatal),
+                Some(S::Error), // fmi2Pending
+                None,
+            ]
+        );
+        let ok: Vec<bool> = (-1..=6).map(succeeded).collect();
+        assert_eq!(ok, [false, true, true, false, false, false, false, false]);
+        assert_eq!(status_name(S::Warning), "Warning");
     }
 }

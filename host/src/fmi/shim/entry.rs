@@ -291,7 +291,7 @@ pub(super) unsafe extern "C" fn get_state(
         let bytes = inst.with_state(|s, fmu, state| {
             let mut n = 0usize;
             let code = unsafe { (s.size)(fmu, state, &mut n) };
-            if code > ffi::PHYSRC_WARNING {
+            if !super::super::binary::succeeded(code) {
                 return (code, Vec::new());
             }
             let mut bytes = vec![0u8; n];

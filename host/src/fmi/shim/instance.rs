@@ -1,7 +1,7 @@
 //! One imported FMU instance: the physrc state machine over the FMU's
 //! lifecycle, step and state functions.
 
-use super::super::binary::{Api, Callbacks2, FmuState, Instance as FmuInstance, Status};
+use super::super::binary::{self, Api, Callbacks2, FmuState, Instance as FmuInstance, Status};
 use super::sink::Sink;
 use super::Shared;
 use crate::plugin::Start;
@@ -44,25 +44,22 @@ pub(super) fn starts(shared: &Shared) -> Vec<Start> {
 impl ShimInstance {
     /// Map an FMI status onto physrc's, taking the reason from the FMU's log.
     pub(super) fn fmi(&mut self, function: &str, code: Status) -> Outcome {
-        let code = if code == 5 { ffi::PHYSRC_ERROR } else { code };
-        match code {
-            ffi::PHYSRC_OK | ffi::PHYSRC_WARNING => Ok(()),
-            _ => {
-                if code >= ffi::PHYSRC_FATAL || !(0..=4).contains(&code) {
-                    self.fatal = true;
-                }
-                let logged = std::mem::take(&mut *self.sink.fmu_error.borrow_mut());
-                let status = ["OK", "Warning", "Discard", "Error", "Fatal"]
-                    .get(code as usize)
-                    .copied()
-                    .unwrap_or("an unknown status");
-                let mut message = format!("{}: {function} returned {status}", self.shared.file);
-                if !logged.is_empty() {
-                    message = format!("{message}: {logged}");
-                }
-                Err((code.clamp(ffi::PHYSRC_DISCARD, ffi::PHYSRC_FATAL), message))
-            }
+        let known = binary::status(code);
+        // An unknown code is the worst case: nothing the FMU says is trusted.
+        let status = known.unwrap_or(physrc_abi::Status::Fatal);
+        if !status.failed() {
+            return Ok(());
         }
+        if status == physrc_abi::Status::Fatal {
+            self.fatal = true;
+        }
+        let logged = std::mem::take(&mut *self.sink.fmu_error.borrow_mut());
+        let name = known.map_or("an unknown status", binary::status_name);
+        let mut message = format!("{}: {function} returned {name}", self.shared.file);
+        if !logged.is_empty() {
+            message = format!("{message}: {logged}");
+        }
+        Err((status.code(), message))
     }
 
     /// Refuse any call but freeing after a fatal FMU status.
@@ -168,7 +165,7 @@ impl ShimInstance {
                 let code = unsafe { (a.do_step)(fmu, t, h, 1) };
                 // fmi2Discard is a failed step unless the FMU's status says
                 // it wants the simulation to end.
-                if code == ffi::PHYSRC_DISCARD {
+                if binary::status(code) == Some(physrc_abi::Status::Discard) {
                     if let Some(reached) = self.terminated2(a, t + h) {
                         return self.terminate_request(reached);
                     }
@@ -187,14 +184,14 @@ impl ShimInstance {
         let mut terminated = 0;
         // SAFETY: a live instance and one out-value, as the standard declares.
         let code = unsafe { (a.boolean_status?)(self.fmu, TERMINATED, &mut terminated) };
-        if code > ffi::PHYSRC_WARNING || terminated == 0 {
+        if !binary::succeeded(code) || terminated == 0 {
             return None;
         }
         let mut reached = f64::NAN;
         let known = a.real_status.is_some_and(|f| {
             // SAFETY: as above.
             let code = unsafe { f(self.fmu, LAST_SUCCESSFUL_TIME, &mut reached) };
-            code <= ffi::PHYSRC_WARNING
+            binary::succeeded(code)
         });
         Some(if known && reached.is_finite() {
             reached

@@ -1,6 +1,6 @@
 //! Where an imported FMU's log messages go, and the FMI 2.0 memory callbacks.
 
-use super::super::binary::Status;
+use super::super::binary::{self, Status};
 use physrc_abi::ffi;
 use std::cell::RefCell;
 use std::ffi::{c_char, c_void, CStr};
@@ -14,8 +14,10 @@ pub(super) struct Sink {
 }
 
 impl Sink {
-    fn forward(&self, status: Status, category: *const c_char, message: *const c_char) {
-        if status >= ffi::PHYSRC_ERROR && !message.is_null() {
+    fn forward(&self, code: Status, category: *const c_char, message: *const c_char) {
+        // An unknown code is logged as the worst case, as `fmi()` treats it.
+        let status = binary::status(code).unwrap_or(physrc_abi::Status::Fatal);
+        if status >= physrc_abi::Status::Error && !message.is_null() {
             // SAFETY: the FMU passes a NUL-terminated message valid during the call.
             let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
             *self.fmu_error.borrow_mut() = text.into_owned();
@@ -29,7 +31,7 @@ impl Sink {
             };
             if !message.is_null() {
                 // SAFETY: the host's callback, with strings valid for the call.
-                unsafe { log(self.host.host_data, status.min(4), category, message) };
+                unsafe { log(self.host.host_data, status.code(), category, message) };
             }
         }
     }
