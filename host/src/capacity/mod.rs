@@ -11,7 +11,6 @@
 pub mod basis;
 pub mod bench;
 pub mod chi2;
-pub mod console;
 pub mod legendre;
 pub mod nodes;
 pub mod result;

@@ -10,6 +10,7 @@ mod compare;
 mod fmu;
 mod input_table;
 mod inspect;
+mod ipc_lines;
 mod list;
 mod merge;
 mod number_table;

@@ -252,8 +252,7 @@ fn print_point_table(table: &Table, p: &PointAgg, ok: &[&TrialRecord]) {
         let total: f64 = c.capacity.iter().map(|s| s.mean).sum();
         println!("{:<6} {:>10.4}", "total", total);
     }
-    let ipcs: Vec<_> = ok.iter().filter_map(|r| r.ipc.as_ref()).collect();
-    for line in crate::capacity::console::lines(&ipcs) {
+    for line in p.ipc.iter().flat_map(super::ipc_lines::lines) {
         println!("{line}");
     }
     println!();
