@@ -17,6 +17,7 @@
 //! physrc_abi::export_components!(DelayLine);
 //! ```
 
+pub mod c_descriptor;
 mod component;
 pub mod dimension;
 #[doc(hidden)]

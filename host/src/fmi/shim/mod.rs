@@ -79,7 +79,7 @@ impl Shared {
 pub struct ShimComponent {
     table: ffi::physrc_component_t,
     shared: Arc<Shared>,
-    _descriptor: Box<super::table::RawDescriptor>,
+    _descriptor: physrc_abi::c_descriptor::CDescriptor,
 }
 
 // SAFETY: the table is immutable after construction and its functions may
@@ -90,11 +90,11 @@ unsafe impl Sync for ShimComponent {}
 
 impl ShimComponent {
     pub fn new(shared: Arc<Shared>, desc: &crate::plugin::ComponentDesc) -> Box<ShimComponent> {
-        let raw = super::table::RawDescriptor::new(desc);
+        let raw = super::table::raw_descriptor(desc);
         Box::new(ShimComponent {
             table: ffi::physrc_component_t {
                 struct_size: size_of::<ffi::physrc_component_t>() as u32,
-                descriptor: &raw.descriptor,
+                descriptor: raw.descriptor(),
                 instantiate: Some(instantiate),
                 free_instance: Some(free_instance),
                 set_f64: Some(set_f64),

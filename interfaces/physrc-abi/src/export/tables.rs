@@ -1,25 +1,24 @@
 //! The static C tables of one exported component (descriptor, variable and
-//! dimension tables, function table), built once from [`ComponentInfo`].
+//! dimension tables, function table), built once from [`ComponentInfo`];
+//! the descriptor's layout is `c_descriptor`'s, shared with the host's
+//! FMU import shim.
 
 use super::{access, calls, snapshot, Exported};
+pub(super) use crate::c_descriptor::c_string;
+use crate::c_descriptor::{CDescriptor, Entry, Header, Starts};
 use crate::component::{ComponentInfo, Variable};
 use crate::ffi;
 use crate::types::VarType;
 use crate::values::Layout;
-use std::ffi::{c_char, CString};
-use std::ptr;
+use std::ffi::CString;
 use std::sync::Arc;
 
 /// The static tables of one exported component. Lives in a `OnceLock` in the
 /// plugin crate (one per component type) for as long as the library is loaded.
 pub struct Built {
     component: ffi::physrc_component_t,
-    _descriptor: Box<ffi::physrc_descriptor_t>,
-    _variables: Vec<ffi::physrc_variable_t>,
-    _dimensions: Vec<ffi::physrc_dimension_t>,
-    _strings: Vec<CString>,
-    _starts_f64: Vec<Vec<f64>>,
-    _starts_i64: Vec<Vec<i64>>,
+    /// What `component.descriptor` points to.
+    _tables: CDescriptor,
     /// The variable list as declared, to lay out other structural values.
     pub(super) variables: Vec<Variable>,
     /// The layout at the structural parameters' start values.
@@ -28,54 +27,14 @@ pub struct Built {
 }
 
 // SAFETY: every pointer in `Built` points into heap data owned by `Built`
-// itself, which is never mutated after construction.
+// itself (`_tables`, `id`), which is never mutated after construction.
 unsafe impl Send for Built {}
 unsafe impl Sync for Built {}
-
-/// A C string with any NUL replaced, so a plugin's text can never fail to convert.
-pub(super) fn c_string(s: &str) -> CString {
-    CString::new(s.replace('\0', " ")).expect("NULs were replaced")
-}
 
 impl Built {
     pub fn new<C: Exported>() -> Built {
         let info: ComponentInfo = C::info();
         let layout = Arc::new(Layout::new(&info.variables));
-        let mut strings = Vec::new();
-        let mut cstr = |s: &str| -> *const c_char {
-            let c = c_string(s);
-            let p = c.as_ptr();
-            strings.push(c);
-            p
-        };
-        let mut starts_f64 = Vec::new();
-        let mut starts_i64 = Vec::new();
-        let mut variables = Vec::with_capacity(info.variables.len());
-        for (v, slot) in info.variables.iter().zip(layout.slots()) {
-            let (start_f64, start_i64) = match v.var_type {
-                VarType::F64 => {
-                    starts_f64.push(layout.start_f64(slot).to_vec());
-                    (starts_f64.last().unwrap().as_ptr(), ptr::null())
-                }
-                VarType::I64 => {
-                    starts_i64.push(layout.start_i64(slot).to_vec());
-                    (ptr::null(), starts_i64.last().unwrap().as_ptr())
-                }
-            };
-            variables.push(ffi::physrc_variable_t {
-                struct_size: size_of::<ffi::physrc_variable_t>() as u32,
-                name: cstr(&v.name),
-                value_ref: v.value_ref,
-                type_: v.var_type.code(),
-                causality: v.causality.code(),
-                length: slot.len as u32,
-                start_f64,
-                start_i64,
-                unit: cstr(&v.unit),
-                description: cstr(&v.description),
-            });
-        }
-        let dimensions = dimension_table(&info.variables);
         let mut capabilities = 0;
         if C::supports_state() {
             capabilities |= ffi::PHYSRC_CAP_STATE;
@@ -83,27 +42,35 @@ impl Built {
         if info.deterministic {
             capabilities |= ffi::PHYSRC_CAP_DETERMINISTIC;
         }
-        let descriptor = Box::new(ffi::physrc_descriptor_t {
-            struct_size: size_of::<ffi::physrc_descriptor_t>() as u32,
-            id: cstr(&info.id),
-            name: cstr(&info.name),
-            version: cstr(&info.version),
-            description: cstr(&info.description),
-            role: info.role.code(),
+        let entries = info
+            .variables
+            .iter()
+            .zip(layout.slots())
+            .map(|(v, slot)| Entry {
+                name: &v.name,
+                value_ref: v.value_ref,
+                causality: v.causality,
+                length: slot.len,
+                start: match v.var_type {
+                    VarType::F64 => Starts::F64(layout.start_f64(slot)),
+                    VarType::I64 => Starts::I64(layout.start_i64(slot)),
+                },
+                unit: &v.unit,
+                description: &v.description,
+            });
+        let header = Header {
+            id: &info.id,
+            name: &info.name,
+            version: &info.version,
+            description: &info.description,
+            role: info.role,
             capabilities,
-            variable_count: variables.len() as u32,
-            variables: variables.as_ptr(),
-            dimension_count: dimensions.len() as u32,
-            dimensions: if dimensions.is_empty() {
-                ptr::null()
-            } else {
-                dimensions.as_ptr()
-            },
-        });
+        };
+        let tables = CDescriptor::new(header, entries, dimension_table(&info.variables));
         let state = C::supports_state();
         let component = ffi::physrc_component_t {
             struct_size: size_of::<ffi::physrc_component_t>() as u32,
-            descriptor: &*descriptor,
+            descriptor: tables.descriptor(),
             instantiate: Some(calls::instantiate::<C>),
             free_instance: Some(calls::free_instance::<C>),
             set_f64: Some(access::set::<C, f64>),
@@ -123,12 +90,7 @@ impl Built {
         };
         Built {
             component,
-            _descriptor: descriptor,
-            _variables: variables,
-            _dimensions: dimensions,
-            _strings: strings,
-            _starts_f64: starts_f64,
-            _starts_i64: starts_i64,
+            _tables: tables,
             id: c_string(&info.id),
             variables: info.variables,
             layout,
