@@ -43,8 +43,9 @@ pub fn run(args: Args) -> CliResult {
                 );
             }
         }
-        let (structure, _) = crate::plugin::setting::split_structural(c.desc(), &args.sets)
-            .map_err(|(set, e)| anyhow!("--set '{set}': {e}"))?;
+        let structure = crate::plugin::setting::split_structural(c.desc(), &args.sets)
+            .map_err(|(set, e)| anyhow!("--set '{set}': {e}"))?
+            .structural;
         *c = c
             .with_structure(&structure)
             .map_err(|e| anyhow!("--set: {e}"))?;

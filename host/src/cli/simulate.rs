@@ -3,7 +3,7 @@
 
 use super::input_table::InputTable;
 use super::CliResult;
-use crate::plugin::setting::{split_structural, Scalar, Setting};
+use crate::plugin::setting::{split_structural, Scalar, Setting, Split};
 use crate::plugin::{ComponentDesc, Instance, SearchPath, VarDesc};
 use anyhow::{anyhow, bail, Context};
 use physrc_abi::{Causality, VarType};
@@ -59,7 +59,10 @@ pub fn run(args: Args) -> CliResult {
     let component = crate::catalog::resolve(&SearchPath::standard(None), &args.plugin)?;
     // Structural parameters first: they fix the lengths every other
     // setting is checked against (and setting one resets the arrays it sizes).
-    let (structure, others) = split_structural(component.desc(), &args.sets)
+    let Split {
+        structural: structure,
+        others,
+    } = split_structural(component.desc(), &args.sets)
         .map_err(|(set, e)| anyhow!("--set '{set}': {e}"))?;
     let component = component
         .with_structure(&structure)

@@ -4,7 +4,7 @@
 //! `resources/`. Nothing is compiled per model.
 
 use super::describe;
-use crate::plugin::setting::{split_structural, Setting};
+use crate::plugin::setting::{split_structural, Setting, Split};
 use crate::plugin::{Component, Start};
 use physrc_abi::VarType;
 use std::io::Write;
@@ -350,7 +350,7 @@ pub fn export(
     crate::files::check_replaceable(out).map_err(|e| e.to_string())?;
     remove_stale_temporaries(out);
     // Structural parameters first: they give the arrays their lengths.
-    let (structural, others) = split_structural(component.desc(), sets)
+    let Split { structural, others } = split_structural(component.desc(), sets)
         .map_err(|(set, e)| format!("--set '{set}': {e}"))?;
     let component = component.with_structure(&structural)?;
     let mut desc = component.desc().clone();

@@ -203,6 +203,15 @@ impl Setting {
     }
 }
 
+/// Command-line settings split by [`split_structural`].
+#[derive(Debug)]
+pub struct Split<'s> {
+    /// (value reference, value) of each structural parameter set.
+    pub structural: Vec<(u32, i64)>,
+    /// The other settings, as given.
+    pub others: Vec<&'s String>,
+}
+
 /// The settings among `sets` that set a structural parameter, as (value
 /// reference, value), and the others as given. Structural settings are
 /// read first, against the unresolved table, because their values fix the
@@ -211,7 +220,7 @@ impl Setting {
 pub fn split_structural<'s>(
     desc: &ComponentDesc,
     sets: &'s [String],
-) -> Result<(Vec<(u32, i64)>, Vec<&'s String>), (&'s str, String)> {
+) -> Result<Split<'s>, (&'s str, String)> {
     let mut structural = Vec::new();
     let mut others = Vec::new();
     for set in sets {
@@ -226,7 +235,7 @@ pub fn split_structural<'s>(
             others.push(set);
         }
     }
-    Ok((structural, others))
+    Ok(Split { structural, others })
 }
 
 /// A small table for the tests of both sources: f64 and i64 parameters,
@@ -328,9 +337,9 @@ mod tests {
         let sets: Vec<String> = ["u[1]=2", "sections=3", "gain=1"]
             .map(String::from)
             .to_vec();
-        let (structural, others) = split_structural(&d, &sets).unwrap();
-        assert_eq!(structural, [(4, 3)]);
-        assert_eq!(others, [&sets[0], &sets[2]]);
+        let split = split_structural(&d, &sets).unwrap();
+        assert_eq!(split.structural, [(4, 3)]);
+        assert_eq!(split.others, [&sets[0], &sets[2]]);
         let bad = ["sections=2.5".to_string()];
         let (text, why) = split_structural(&d, &bad).unwrap_err();
         assert_eq!(
