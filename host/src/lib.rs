@@ -13,13 +13,13 @@ macro_rules! say {
 }
 pub(crate) use say;
 
-pub mod capacity;
 pub mod catalog;
 pub mod check;
 pub mod cli;
 pub mod experiment;
 pub mod files;
 pub mod fmi;
+pub mod ipc;
 pub mod metrics;
 pub mod plugin;
 pub mod readout;

@@ -16,7 +16,7 @@ const LAYERS: &[&[&str]] = &[
     &["plugin"],
     &["fmi"],
     &["catalog"],
-    &["readout", "metrics", "capacity", "recorded"],
+    &["readout", "metrics", "ipc", "recorded"],
     &["scenario"],
     &["experiment"],
     &["run"],

@@ -39,8 +39,8 @@ pub struct Args {
     cores: Option<usize>,
     /// Benchmark the information processing capacity analysis instead
     /// (basis functions per second on a paper-sized trial).
-    #[arg(long)]
-    capacity: bool,
+    #[arg(long = "capacity")]
+    ipc: bool,
     /// Skip the reference runs (no accuracy column; ~20× less time).
     #[arg(long)]
     no_accuracy: bool,
@@ -163,8 +163,8 @@ fn max_seconds() -> f64 {
 }
 
 pub fn run(args: Args) -> CliResult {
-    if args.capacity {
-        crate::capacity::bench::report(3)
+    if args.ipc {
+        crate::ipc::bench::report(3)
             .iter()
             .for_each(|l| println!("{l}"));
         return Ok(ExitCode::SUCCESS);

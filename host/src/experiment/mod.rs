@@ -99,8 +99,8 @@ fn same_tasks(a: &crate::scenario::ScenarioSpec, b: &crate::scenario::ScenarioSp
     serde_json::to_value(&a.tasks).ok() == serde_json::to_value(&b.tasks).ok()
 }
 
-/// Fit and score a trial's data (and analyse its capacity with
-/// `[capacity]`) into `record`: the part of a trial a recording shares
+/// Fit and score a trial's data (and analyse its information processing
+/// capacity with `[capacity]`) into `record`: the part of a trial a recording shares
 /// with a simulation.
 pub fn score_trial(
     spec: &crate::scenario::ScenarioSpec,
@@ -116,19 +116,19 @@ pub fn score_trial(
             record.status = TrialStatus::Ok;
             record.targets = scores.targets.clone();
             record.capacities = scores.capacities.clone();
-            if let Some(capacity) = &spec.capacity {
+            if let Some(ipc) = &spec.ipc {
                 let started = Instant::now();
                 let first = spec.phases.washout;
                 // The same noise floor as the readout's: one notion of
                 // which node directions are resolvable.
-                record.ipc = Some(crate::capacity::analyse_with_floor(
-                    capacity,
+                record.ipc = Some(crate::ipc::analyse_with_floor(
+                    ipc,
                     &data.u,
                     &data.nodes,
                     first,
                     readout.noise_floor,
                 ));
-                record.timings.capacity_s = Some(started.elapsed().as_secs_f64());
+                record.timings.ipc_s = Some(started.elapsed().as_secs_f64());
             }
             TrialOutcome {
                 record,

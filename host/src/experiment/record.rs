@@ -69,9 +69,14 @@ pub struct Timings {
     pub simulate_s: f64,
     #[serde(deserialize_with = "lenient::number")]
     pub fit_s: f64,
-    /// The capacity analysis (absent when it is off).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub capacity_s: Option<f64>,
+    /// The information processing capacity analysis (absent when it is
+    /// off); the record keeps the key `capacity_s` it always had.
+    #[serde(
+        default,
+        rename = "capacity_s",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub ipc_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -110,7 +115,7 @@ pub struct TrialRecord {
     pub capacities: Vec<CapacityResult>,
     /// Information processing capacity (`[capacity]`); absent when off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ipc: Option<crate::capacity::Ipc>,
+    pub ipc: Option<crate::ipc::Ipc>,
     #[serde(default)]
     pub timings: Timings,
     /// The label of the point whose simulation this trial read, when that

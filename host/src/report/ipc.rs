@@ -34,9 +34,9 @@ pub struct IpcAgg {
 
 /// None when no successful trial has an analysis.
 pub fn aggregate(ok: &[&TrialRecord]) -> Option<IpcAgg> {
-    let ipcs: Vec<&crate::capacity::Ipc> = ok.iter().filter_map(|r| r.ipc.as_ref()).collect();
+    let ipcs: Vec<&crate::ipc::Ipc> = ok.iter().filter_map(|r| r.ipc.as_ref()).collect();
     let first = ipcs.first()?;
-    let stat = |f: &dyn Fn(&crate::capacity::Ipc) -> f64| {
+    let stat = |f: &dyn Fn(&crate::ipc::Ipc) -> f64| {
         Stat::of(&ipcs.iter().map(|i| f(i)).collect::<Vec<_>>())
     };
     Some(IpcAgg {

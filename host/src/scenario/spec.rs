@@ -45,9 +45,10 @@ pub struct ScenarioSpec {
     /// Tasks whose outputs are the readout's targets.
     #[serde(rename = "task", default)]
     pub tasks: Vec<TaskSpec>,
-    /// Information processing capacity of every trial, from the input stream.
-    #[serde(default)]
-    pub capacity: Option<crate::capacity::CapacitySpec>,
+    /// Information processing capacity of every trial, from the input stream
+    /// (the file's `[capacity]`: "Glossary" in docs/architecture.md).
+    #[serde(default, rename = "capacity")]
+    pub ipc: Option<crate::ipc::IpcSpec>,
     #[serde(default)]
     pub sweep: Sweep,
     #[serde(default)]

@@ -242,8 +242,8 @@ impl Scenario {
                 }
             }
         }
-        if let Some(capacity) = &spec.capacity {
-            if let Err((key, reason)) = capacity.validate(p.washout) {
+        if let Some(ipc) = &spec.ipc {
+            if let Err((key, reason)) = ipc.validate(p.washout) {
                 return err(&format!("capacity.{key}"), reason);
             }
         }

@@ -9,7 +9,7 @@ use super::legendre::Table;
 use super::nodes::Basis;
 use super::result::{Ipc, StrongTerm};
 use super::significance::{Estimate, Tester};
-use super::spec::{CapacitySpec, Threshold};
+use super::spec::{IpcSpec, Threshold};
 use nalgebra::DMatrix;
 use physrc_prng::Xoshiro256StarStar;
 
@@ -75,7 +75,7 @@ fn ratio(explained: f64, total: f64) -> f64 {
 /// The surrogate threshold of each degree: `factor` × the largest Ĉ of
 /// `count` targets of that degree built on a shuffled copy of the input
 /// (so independent of the nodes), terms taken in search order.
-fn surrogate_thresholds(spec: &CapacitySpec, basis: &Basis, u: &[f64], first: usize) -> Vec<f64> {
+fn surrogate_thresholds(spec: &IpcSpec, basis: &Basis, u: &[f64], first: usize) -> Vec<f64> {
     let mut rng = Xoshiro256StarStar::seed_from_u64(0x1bc_5eed);
     let mut shuffled = u.to_vec();
     for i in (1..shuffled.len()).rev() {
@@ -98,14 +98,14 @@ fn surrogate_thresholds(spec: &CapacitySpec, basis: &Basis, u: &[f64], first: us
 /// The capacity analysis of one trial: nodes row k was read after the
 /// input u_k; rows `first..` are analysed (delays reach back before them).
 /// The rank is cut at [`super::nodes::NOISE_FLOOR`].
-pub fn analyse(spec: &CapacitySpec, u: &[f64], nodes: &DMatrix<f64>, first: usize) -> Ipc {
+pub fn analyse(spec: &IpcSpec, u: &[f64], nodes: &DMatrix<f64>, first: usize) -> Ipc {
     analyse_with_floor(spec, u, nodes, first, super::nodes::NOISE_FLOOR)
 }
 
 /// [`analyse`] with the rank cut at `floor` (an eigenvalue of the nodes'
 /// correlation matrix), e.g. (s/σ_node)² for a declared sensor noise s.
 pub fn analyse_with_floor(
-    spec: &CapacitySpec,
+    spec: &IpcSpec,
     u: &[f64],
     nodes: &DMatrix<f64>,
     first: usize,
@@ -192,7 +192,7 @@ pub fn analyse_with_floor(
 
 #[allow(clippy::too_many_arguments)]
 fn summarize(
-    spec: &CapacitySpec,
+    spec: &IpcSpec,
     tester: &Tester,
     basis: &Basis,
     nodes: usize,

@@ -27,14 +27,14 @@ fn nodes(n: usize, f: impl Fn(usize, usize) -> f64) -> DMatrix<f64> {
     DMatrix::from_fn(STEPS, n, f)
 }
 
-fn spec(threshold: Threshold) -> CapacitySpec {
-    CapacitySpec {
+fn spec(threshold: Threshold) -> IpcSpec {
+    IpcSpec {
         threshold,
-        ..CapacitySpec::default()
+        ..IpcSpec::default()
     }
 }
 
-fn run(spec: &CapacitySpec, u: &[f64], x: &DMatrix<f64>) -> Ipc {
+fn run(spec: &IpcSpec, u: &[f64], x: &DMatrix<f64>) -> Ipc {
     analyse(spec, u, x, WASHOUT)
 }
 
@@ -49,8 +49,8 @@ fn sum_where(ipc: &Ipc, keep: impl Fn(&StrongTerm) -> bool) -> f64 {
         .sum()
 }
 
-fn all_terms(threshold: Threshold) -> CapacitySpec {
-    CapacitySpec {
+fn all_terms(threshold: Threshold) -> IpcSpec {
+    IpcSpec {
         strongest: 10_000,
         ..spec(threshold)
     }

@@ -151,7 +151,7 @@ fn plain_chi2_rule_breaks_the_rank_bound_where_the_robust_rule_holds() {
     // residuals (issue 24) the spurious terms are worth less, and on the
     // trial above (seed 11) the plain rule stays just inside the bound
     // (99.7): the bound catches it on some trials only; the false-positive
-    // rate itself is tested in capacity_null.rs.
+    // rate itself is tested in ipc_null.rs.
     let file = common::workspace_root().join("scenarios/esn.toml");
     let text = std::fs::read_to_string(file)
         .unwrap()

@@ -8,10 +8,10 @@
 mod common;
 
 use nalgebra::DMatrix;
-use physrc::capacity::legendre::Table;
-use physrc::capacity::nodes::Basis;
-use physrc::capacity::significance::{Estimate, Residuals, Tester};
-use physrc::capacity::{analyse, CapacitySpec, Threshold};
+use physrc::ipc::legendre::Table;
+use physrc::ipc::nodes::Basis;
+use physrc::ipc::significance::{Estimate, Residuals, Tester};
+use physrc::ipc::{analyse, IpcSpec, Threshold};
 use physrc::plugin::SearchPath;
 use physrc::scenario::Scenario;
 use physrc_prng::Xoshiro256StarStar;
@@ -165,9 +165,9 @@ fn an_esn_trial_that_broke_the_rank_bound_keeps_it() {
     let (u, x, first) = simulate(&text, 4);
     let mut nodes = DMatrix::zeros(first + x.nrows(), x.ncols());
     nodes.rows_mut(first, x.nrows()).copy_from(&x);
-    let spec = CapacitySpec {
+    let spec = IpcSpec {
         strongest: 10_000,
-        ..CapacitySpec::default()
+        ..IpcSpec::default()
     };
     let ipc = analyse(&spec, &u, &nodes, first);
     let (t, r) = (ipc.rows as f64, ipc.rank as f64);

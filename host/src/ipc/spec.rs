@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 /// `[capacity]`: present means the analysis runs for every trial.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct CapacitySpec {
+pub struct IpcSpec {
     /// Largest total degree n = Σ n_d searched.
     #[serde(default = "default_degree")]
     pub max_degree: usize,
@@ -93,7 +93,7 @@ pub const MAX_DEGREE: usize = 12;
 /// Largest number of basis functions one trial may search (cost guard).
 pub const MAX_FUNCTIONS: f64 = 2.0e6;
 
-impl CapacitySpec {
+impl IpcSpec {
     /// The delay window of degree `n` (1-based).
     pub fn window(&self, n: usize) -> usize {
         let windows = self.windows.as_deref().unwrap_or(&DEFAULT_WINDOWS);
@@ -165,9 +165,9 @@ impl CapacitySpec {
     }
 }
 
-impl Default for CapacitySpec {
-    fn default() -> CapacitySpec {
-        CapacitySpec {
+impl Default for IpcSpec {
+    fn default() -> IpcSpec {
+        IpcSpec {
             max_degree: default_degree(),
             windows: None,
             patience: default_patience(),

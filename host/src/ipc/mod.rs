@@ -22,4 +22,4 @@ mod tests;
 
 pub use result::{Ipc, StrongTerm};
 pub use search::{analyse, analyse_with_floor};
-pub use spec::{CapacitySpec, Threshold};
+pub use spec::{IpcSpec, Threshold};

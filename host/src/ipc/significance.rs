@@ -26,7 +26,7 @@
 //! leverage up to 0.93 at the present rank cut, 1.00 at the old one), and
 //! null terms passed at 1.6–2.8× the stated p at p = 10⁻² on an ESN and the
 //! arm at A = 1 (9–24× on the arm at A = 6, τ = 0.125 s) and 1.5–7× at
-//! 10⁻⁴ (tests/tests/capacity_null.rs). HC3, ê_t²/(1 − h_t)², also held p there,
+//! 10⁻⁴ (tests/tests/ipc_null.rs). HC3, ê_t²/(1 − h_t)², also held p there,
 //! more conservatively; z̃² is exact under the null and needs no residual.
 //! Under the alternative z̃² also holds the signal and inflates V by about
 //! 1/(1 − C): a little power lost on weak terms, none on strong ones.

@@ -2,7 +2,7 @@
 //! nodes and a constant; T = 4500 rows; degree ≤ 5), reporting basis
 //! functions evaluated per second. `physrc bench --capacity` runs it.
 
-use super::{analyse, CapacitySpec};
+use super::{analyse, IpcSpec};
 use nalgebra::DMatrix;
 use physrc_prng::Xoshiro256StarStar;
 use std::time::Instant;
@@ -38,7 +38,7 @@ pub fn paper_sized_trial(seed: u64) -> (Vec<f64>, DMatrix<f64>) {
 }
 
 /// Run the analysis `repeats` times on the paper-sized trial.
-pub fn measure(spec: &CapacitySpec, repeats: usize) -> Vec<Measurement> {
+pub fn measure(spec: &IpcSpec, repeats: usize) -> Vec<Measurement> {
     let (u, x) = paper_sized_trial(1);
     (0..repeats)
         .map(|_| {
@@ -65,9 +65,9 @@ pub fn report(repeats: usize) -> Vec<String> {
         super::Threshold::Chi2,
         super::Threshold::Surrogate,
     ] {
-        let spec = CapacitySpec {
+        let spec = IpcSpec {
             threshold: rule,
-            ..CapacitySpec::default()
+            ..IpcSpec::default()
         };
         let runs = measure(&spec, repeats.max(1));
         let best = runs
