@@ -8,6 +8,7 @@ use crate::integrator::{HoldStage, Integrator, Stats};
 use crate::lift::Lift;
 use crate::linalg::{Mat, Vect};
 use crate::params::{ArmParams, Model, MAX_DOF};
+use crate::snapshot::{LiftOrigin, Snapshot};
 use crate::stepper::StepFailure;
 use crate::system::SecondOrderSystem;
 
@@ -160,18 +161,10 @@ impl Arm {
         self.params.dof()
     }
 
-    /// Length of the flat state vector (21N + 6): q (3N), q̇ (3N), t, the
-    /// integrator's next step size, the PMA forces held over the last step
-    /// (3N; the next step restarts small only if its forces differ), the
-    /// time since the forces last changed (it selects the integrator's
-    /// method), the linear response the steps follow after a jump: 1 if
-    /// there is one (else 0), the q at its jump (3N) and its force change
-    /// (3N; zeros without one), and the hold lift: its stage (0 pending,
-    /// 1 active, 2 done for this hold), the time since the jump it was built
-    /// at and the q and q̇ it was built from (3N each; zeros unless active).
-    /// Restoring it continues a run bit-identically.
+    /// Length of the flat state vector, 7·3N + 6 values (the layout is
+    /// [`Snapshot`]'s). Restoring it continues a run bit-identically.
     pub fn state_len(&self) -> usize {
-        7 * self.dof() + 6
+        Snapshot::len(self.dof())
     }
 
     /// Accepted and rejected internal steps since construction or reset.
@@ -229,147 +222,85 @@ impl Arm {
         self.q().iter().map(|&l| self.springs.wall_energy(l)).sum()
     }
 
-    /// Writes the state [q (3N), q̇ (3N), t, h_next, F (3N), time since F
-    /// changed, lift flag, lift q₀ (3N), lift ΔF (3N), hold stage, hold s₀,
-    /// hold q₀ (3N), hold q̇₀ (3N)] into `out` (length [`Self::state_len`]).
-    pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
+    /// Everything that continues this run bit-identically.
+    pub fn snapshot(&self) -> Snapshot {
         let n = self.dof();
-        if out.len() != self.state_len() {
-            return Err(ArmError::InvalidInput(format!(
-                "state buffer needs {} values, got {}",
-                self.state_len(),
-                out.len()
-            )));
-        }
-        out[..n].copy_from_slice(self.q());
-        out[n..2 * n].copy_from_slice(self.qdot());
-        out[2 * n] = self.t;
-        out[2 * n + 1] = self.integrator.next_step();
-        out[2 * n + 2..3 * n + 2].copy_from_slice(&self.force[..n]);
-        out[3 * n + 2] = self.integrator.since_jump();
-        match self.integrator.lift() {
-            Some(lift) => {
+        let part = |v: &Vect| {
+            let mut a = [0.0; MAX_DOF];
+            a[..n].copy_from_slice(&v[..n]);
+            a
+        };
+        Snapshot {
+            dof: n,
+            q: part(&self.q),
+            qdot: part(&self.qd),
+            time: self.t,
+            next_step: self.integrator.next_step(),
+            force: part(&self.force),
+            since_jump: self.integrator.since_jump(),
+            lift: self.integrator.lift().map(|lift| {
                 let (q0, df) = lift.origin();
-                out[3 * n + 3] = 1.0;
-                out[3 * n + 4..4 * n + 4].copy_from_slice(&q0[..n]);
-                out[4 * n + 4..5 * n + 4].copy_from_slice(&df[..n]);
-            }
-            None => out[3 * n + 3..5 * n + 4].fill(0.0),
+                LiftOrigin {
+                    q0: part(q0),
+                    df: part(df),
+                }
+            }),
+            hold: match self.integrator.hold_stage() {
+                HoldStage::Active { s0, q0, v0 } => HoldStage::Active {
+                    s0,
+                    q0: part(&q0),
+                    v0: part(&v0),
+                },
+                other => other,
+            },
         }
-        let hold = &mut out[5 * n + 4..];
-        hold.fill(0.0);
-        match self.integrator.hold_stage() {
-            HoldStage::Pending => {}
-            HoldStage::Active { s0, q0, v0 } => {
-                hold[0] = 1.0;
-                hold[1] = s0;
-                hold[2..n + 2].copy_from_slice(&q0[..n]);
-                hold[n + 2..2 * n + 2].copy_from_slice(&v0[..n]);
-            }
-            HoldStage::Done => hold[0] = 2.0,
-        }
-        Ok(())
+    }
+
+    /// Writes the state ([`Snapshot::encode`]) into `out` (length
+    /// [`Self::state_len`]).
+    pub fn state(&self, out: &mut [f64]) -> Result<(), ArmError> {
+        self.snapshot().encode(out)
     }
 
     /// The state as a new vector (convenience).
     pub fn state_vec(&self) -> Vec<f64> {
-        let mut v = vec![0.0; self.state_len()];
-        self.state(&mut v).expect("length matches");
-        v
+        self.snapshot().to_values()
     }
 
     /// Restores a state written by [`Self::state`].
     pub fn set_state(&mut self, s: &[f64]) -> Result<(), ArmError> {
+        let snapshot = Snapshot::decode(self.dof(), s)?;
+        self.restore(&snapshot)
+    }
+
+    /// Restores a decoded snapshot after checking what depends on this
+    /// arm's parameters: the PMA ranges of q and of the lifts' origins.
+    fn restore(&mut self, s: &Snapshot) -> Result<(), ArmError> {
         let n = self.dof();
-        if s.len() != self.state_len() {
-            return Err(ArmError::InvalidInput(format!(
-                "state needs {} values, got {}",
-                self.state_len(),
-                s.len()
-            )));
-        }
-        if let Some(i) = s.iter().position(|x| !x.is_finite()) {
-            return Err(ArmError::InvalidInput(format!(
-                "state value {i} is not finite ({})",
-                s[i]
-            )));
-        }
-        self.check_range(&s[..n]).map_err(ArmError::InvalidInput)?;
-        if s[2 * n + 1] <= 0.0 {
-            return Err(ArmError::InvalidInput(format!(
-                "next step size must be > 0, got {}",
-                s[2 * n + 1]
-            )));
-        }
-        if let Some(i) = s[2 * n + 2..3 * n + 2].iter().position(|&f| f < 0.0) {
-            return Err(ArmError::InvalidInput(format!(
-                "held PMA force {i} must be >= 0, got {}",
-                s[2 * n + 2 + i]
-            )));
-        }
-        if s[3 * n + 2] < 0.0 {
-            return Err(ArmError::InvalidInput(format!(
-                "time since the last input change must be >= 0, got {}",
-                s[3 * n + 2]
-            )));
-        }
-        let lift = match s[3 * n + 3] {
-            0.0 => None,
-            1.0 => {
-                let q0 = &s[3 * n + 4..4 * n + 4];
-                self.check_range(q0)
+        self.check_range(&s.q[..n])
+            .map_err(ArmError::InvalidInput)?;
+        let lift = match &s.lift {
+            None => None,
+            Some(origin) => {
+                self.check_range(&origin.q0[..n])
                     .map_err(|e| ArmError::InvalidInput(format!("lift origin: {e}")))?;
-                Some(self.lift_at(q0, &s[4 * n + 4..5 * n + 4]))
-            }
-            other => {
-                return Err(ArmError::InvalidInput(format!(
-                    "lift flag (state value {}) must be 0 or 1, got {other}",
-                    3 * n + 3
-                )))
+                Some(self.lift_at(&origin.q0[..n], &origin.df[..n]))
             }
         };
-        let hold = &s[5 * n + 4..];
-        let hold_stage = match hold[0] {
-            0.0 => HoldStage::Pending,
-            2.0 => HoldStage::Done,
-            1.0 => {
-                self.check_range(&hold[2..n + 2])
-                    .map_err(|e| ArmError::InvalidInput(format!("hold lift origin: {e}")))?;
-                if hold[1] < 0.0 || hold[1] > s[3 * n + 2] {
-                    return Err(ArmError::InvalidInput(format!(
-                        "hold lift start (state value {}) must lie in [0, {}] (the time \
-                         since the last input change), got {}",
-                        5 * n + 5,
-                        s[3 * n + 2],
-                        hold[1]
-                    )));
-                }
-                let (mut q0, mut v0) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-                q0[..n].copy_from_slice(&hold[2..n + 2]);
-                v0[..n].copy_from_slice(&hold[n + 2..2 * n + 2]);
-                HoldStage::Active {
-                    s0: hold[1],
-                    q0,
-                    v0,
-                }
-            }
-            other => {
-                return Err(ArmError::InvalidInput(format!(
-                    "hold lift stage (state value {}) must be 0, 1 or 2, got {other}",
-                    5 * n + 4
-                )))
-            }
-        };
+        if let HoldStage::Active { q0, .. } = &s.hold {
+            self.check_range(&q0[..n])
+                .map_err(|e| ArmError::InvalidInput(format!("hold lift origin: {e}")))?;
+        }
         // Everything is valid: only now commit, so a refused snapshot leaves
         // the arm as it was (the header's promise for an ERROR).
-        self.q[..n].copy_from_slice(&s[..n]);
-        self.qd[..n].copy_from_slice(&s[n..2 * n]);
-        self.t = s[2 * n];
-        self.integrator.set_next_step(s[2 * n + 1]);
-        self.force[..n].copy_from_slice(&s[2 * n + 2..3 * n + 2]);
-        self.integrator.set_since_jump(s[3 * n + 2]);
+        self.q[..n].copy_from_slice(&s.q[..n]);
+        self.qd[..n].copy_from_slice(&s.qdot[..n]);
+        self.t = s.time;
+        self.integrator.set_next_step(s.next_step);
+        self.force[..n].copy_from_slice(&s.force[..n]);
+        self.integrator.set_since_jump(s.since_jump);
         self.integrator.set_lift(lift);
-        self.integrator.set_hold_stage(hold_stage);
+        self.integrator.set_hold_stage(s.hold);
         self.after_state_change();
         Ok(())
     }
@@ -401,11 +332,17 @@ impl Arm {
                 "q and q̇ need {n} values each"
             )));
         }
-        // The current snapshot with q and q̇ replaced: one place knows the layout.
-        let mut s = self.state_vec();
-        s[..n].copy_from_slice(q);
-        s[n..2 * n].copy_from_slice(qd);
-        self.set_state(&s)
+        if let Some(i) = q.iter().chain(qd).position(|x| !x.is_finite()) {
+            return Err(ArmError::InvalidInput(format!(
+                "{} {} is not finite",
+                if i < n { "q" } else { "q̇" },
+                i % n
+            )));
+        }
+        let mut s = self.snapshot();
+        s.q[..n].copy_from_slice(q);
+        s.qdot[..n].copy_from_slice(qd);
+        self.restore(&s)
     }
 
     /// PMA forces F (N) for the given gauge pressures (Pa), 3N each.

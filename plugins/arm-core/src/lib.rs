@@ -31,6 +31,7 @@ pub mod params;
 pub mod plugin;
 pub mod quadrature;
 pub mod series;
+pub mod snapshot;
 pub mod statics;
 pub mod stepper;
 pub mod system;

@@ -4,6 +4,7 @@
 //! the `arm` plugin crate invokes once to export both components.
 
 use crate::params::{ArmParams, Model, MAX_SECTIONS};
+use crate::snapshot::Counters;
 use crate::Arm;
 pub use physrc_abi;
 use physrc_abi::{Causality, ComponentInfo, Role, Values, Variable};
@@ -230,33 +231,21 @@ impl ArmInstance {
     /// The arm's state, then the `steps` and `rhs_evals` counters.
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend(self.arm.state_vec());
-        let stats = self.arm.stats();
-        out.extend([stats.accepted as f64, stats.evals as f64]);
+        out.extend(Counters::of(self.arm.stats()).encode());
     }
 
     pub fn load_state(&mut self, state: &[f64]) -> Result<(), String> {
         let n = self.arm.state_len();
-        if state.len() != n + 2 {
-            return Err(format!("state needs {} values, got {}", n + 2, state.len()));
+        if state.len() != n + Counters::LEN {
+            return Err(format!(
+                "state needs {} values, got {}",
+                n + Counters::LEN,
+                state.len()
+            ));
         }
-        let count = |i: usize, name: &str| {
-            let v = state[n + i];
-            if v.is_finite() && v >= 0.0 && v.fract() == 0.0 {
-                Ok(v as u64)
-            } else {
-                Err(format!(
-                    "state value {}: counter '{name}' must be a whole number >= 0, got {v}",
-                    n + i
-                ))
-            }
-        };
-        let (accepted, evals) = (count(0, "steps")?, count(1, "rhs_evals")?);
+        let counters = Counters::decode(&state[n..], n)?;
         self.arm.set_state(&state[..n]).map_err(|e| e.to_string())?;
-        self.arm.set_stats(crate::integrator::Stats {
-            accepted,
-            evals,
-            ..Default::default()
-        });
+        self.arm.set_stats(counters.stats());
         Ok(())
     }
 }
