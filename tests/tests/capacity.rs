@@ -7,12 +7,18 @@
 
 mod common;
 
+use common::Scenario;
 use serde_json::Value;
 
 /// A one-trial scenario at the paper's phases with a `[capacity]` section.
-fn scenario(model: &str, params: &str, drive: &str, nodes: &str, capacity: &str) -> String {
-    let tail = format!("[capacity]\n{capacity}\n");
-    common::reservoir_scenario(model, params, drive, nodes, "\"auto\"", &tail)
+fn scenario(model: &str, params: &str, drive: &str, node: &str, capacity: &str) -> String {
+    Scenario::around(model)
+        .parameters(params)
+        .drive(drive)
+        .nodes(&[node])
+        .lambda("\"auto\"")
+        .section("capacity", capacity)
+        .toml()
 }
 
 /// Run and return the one record's `ipc` and the whole record.
@@ -42,7 +48,7 @@ const UNIT_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]";
 
 #[test]
 fn delay_line_capacity_is_its_taps_all_degree_one_one_per_delay() {
-    let text = scenario("delay-line", "taps = 64", UNIT_DRIVE, "\"y\"", "");
+    let text = scenario("delay-line", "taps = 64", UNIT_DRIVE, "y", "");
     let (ipc, _) = run("delay-line", &text);
     assert_eq!(ipc["rank"], 64);
     assert!((f(&ipc["total"]) - 64.0).abs() < 1e-6, "{ipc}");
@@ -59,7 +65,7 @@ fn delay_line_capacity_is_its_taps_all_degree_one_one_per_delay() {
 
 #[test]
 fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
-    let text = scenario("linear", "", UNIT_DRIVE, "\"x\"", "");
+    let text = scenario("linear", "", UNIT_DRIVE, "x", "");
     let (ipc, _) = run("linear", &text);
     let (total, r) = (f(&ipc["total"]), f(&ipc["rank"]));
     assert_eq!(r, 8.0);
@@ -73,7 +79,7 @@ fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
 
 #[test]
 fn cross_term_node_has_capacity_one_for_that_product_only() {
-    let text = scenario("cross-term", "", UNIT_DRIVE, "\"x\"", "strongest = 50");
+    let text = scenario("cross-term", "", UNIT_DRIVE, "x", "strongest = 50");
     let (ipc, _) = run("cross-term", &text);
     let strongest = ipc["strongest"].as_array().unwrap();
     assert_eq!(strongest.len(), 1, "{ipc}");
@@ -85,7 +91,7 @@ fn cross_term_node_has_capacity_one_for_that_product_only() {
 
 #[test]
 fn pure_noise_nodes_stay_below_the_false_positive_budget() {
-    let text = scenario("noise", "seed = 5", UNIT_DRIVE, "\"x\"", "");
+    let text = scenario("noise", "seed = 5", UNIT_DRIVE, "x", "");
     let (ipc, _) = run("noise", &text);
     // p × functions evaluated false positives, each near the threshold (≤ 0.05).
     let budget = (f(&ipc["p_value"]) * f(&ipc["functions_evaluated"])).max(1.0) * 0.05;
@@ -98,7 +104,7 @@ const ESN_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5";
 
 #[test]
 fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task() {
-    let text = scenario("esn", ESN, ESN_DRIVE, "\"x[0..100]\"", "max_degree = 5");
+    let text = scenario("esn", ESN, ESN_DRIVE, "x[0..100]", "max_degree = 5");
     let (ipc, record) = run("esn", &text);
     let total = f(&ipc["total"]);
     let split = list(&ipc["by_degree"]);
@@ -190,4 +196,24 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot / r = {} (about 0.5 expected)",
         total / r
     );
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    let old = |m: &str, p: &str, d: &str, n: &str, c: &str| {
+        common::old_reservoir_scenario(m, p, d, n, "\"auto\"", &format!("[capacity]\n{c}\n"))
+    };
+    for (m, p, d, n, c) in [
+        ("delay-line", "taps = 64", UNIT_DRIVE, "y", ""),
+        ("linear", "", UNIT_DRIVE, "x", ""),
+        ("cross-term", "", UNIT_DRIVE, "x", "strongest = 50"),
+        ("noise", "seed = 5", UNIT_DRIVE, "x", ""),
+        ("esn", ESN, ESN_DRIVE, "x[0..100]", "max_degree = 5"),
+    ] {
+        common::same(
+            &old(m, p, d, &format!("\"{n}\""), c),
+            &scenario(m, p, d, n, c),
+        );
+    }
 }

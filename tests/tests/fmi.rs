@@ -5,8 +5,10 @@
 //! validates the exported FMUs and reproduces `physrc simulate`; broken FMUs
 //! get one-line errors naming the file and the problem.
 
+mod common;
 mod fmi_common;
 
+use common::Scenario;
 use fmi_common::export;
 use physrc_tests::{compile_c, run_physrc, scratch, workspace_root};
 use serde_json::Value;
@@ -153,42 +155,16 @@ fn scores(record: &Value) -> Value {
 }
 
 /// A short scenario around `plugin` with NARMA and Legendre tasks.
-fn scenario(
-    plugin: &str,
-    parameters: &str,
-    drive: &str,
-    nodes: &str,
-    samples: u32,
-    degrees: u32,
-    delays: u32,
-) -> String {
-    format!(
-        r#"name = "fmi"
-seed = 5
-[model]
-plugin = "{plugin}"
-parameters = {{ {parameters} }}
-[input]
-plugin = "random-input"
-[drive]
-{drive}
-[timing]
-tau = 1.0
-samples_per_step = {samples}
-[readout]
-nodes = [{nodes}]
-lambda = "auto"
-[phases]
-washout = 100
-train = 1000
-eval = 1000
-[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = {degrees}, delays = {delays} }}
-"#
-    )
+fn scenario(plugin: &str, parameters: &str, drive: &str, node: &str, samples: u32) -> Scenario {
+    Scenario::around(plugin)
+        .name("fmi")
+        .seed(5)
+        .parameters(parameters)
+        .drive(drive)
+        .timing(1.0, samples)
+        .nodes(&[node])
+        .lambda("\"auto\"")
+        .phases(100, 1000, 1000)
 }
 
 #[test]
@@ -196,19 +172,19 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
     let dir = scratch("fmi-scenario");
     let arm_drive = "inputs = [\"pressure[0]\", \"pressure[1]\", \"pressure[2]\"]\namplitude = 6.0\noffset = 100e3\nunit = 100e3";
     let cases = [
-        ("cc-arm", "", arm_drive, "\"tip[0..9]\"", 2u32),
+        ("cc-arm", "", arm_drive, "tip[0..9]", 2u32),
         (
             "esn",
             "n = 40",
             "inputs = [\"u\"]\namplitude = 1.0",
-            "\"x[0..40]\"",
+            "x[0..40]",
             1,
         ),
         (
             "delay-line",
             "taps = 30",
             "inputs = [\"u\"]\namplitude = 1.0",
-            "\"y\"",
+            "y",
             1,
         ),
     ];
@@ -216,7 +192,7 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
         let native = run_scenario(
             &dir,
             &format!("{component}-native"),
-            &scenario(component, params, drive, nodes, samples, 10, 51),
+            &scenario(component, params, drive, nodes, samples).toml(),
             &[],
         );
         // The parameters go into the FMU as start values: structural ones
@@ -238,15 +214,7 @@ fn scenarios_on_exported_fmus_score_like_the_native_plugins() {
             let record = run_scenario(
                 &dir,
                 &format!("{component}-fmi{version}"),
-                &scenario(
-                    &fmu.display().to_string(),
-                    "",
-                    drive,
-                    nodes,
-                    samples,
-                    10,
-                    51,
-                ),
+                &scenario(&fmu.display().to_string(), "", drive, nodes, samples).toml(),
                 // The delay line's FMUs run in worker processes, with a timeout.
                 if component == "delay-line" {
                     &["--isolate", "--trial-timeout", "120"]
@@ -277,16 +245,8 @@ fn hand_written_c_fmus_run_as_bodies_with_their_known_capacity() {
     let dir = scratch("fmi-c-bodies");
     // (FMU, nodes, shift register length): C_1 equals the length, nothing nonlinear.
     let cases = [
-        (
-            c_fmu(&dir, "shift3", &[], None, "shift3.fmu"),
-            "\"x\"",
-            20.0,
-        ),
-        (
-            c_fmu(&dir, "shift2", &[], None, "shift2.fmu"),
-            "\"x\"",
-            12.0,
-        ),
+        (c_fmu(&dir, "shift3", &[], None, "shift3.fmu"), "x", 20.0),
+        (c_fmu(&dir, "shift2", &[], None, "shift2.fmu"), "x", 12.0),
     ];
     for (fmu, nodes, length) in cases {
         let text = scenario(
@@ -295,9 +255,8 @@ fn hand_written_c_fmus_run_as_bodies_with_their_known_capacity() {
             "inputs = [\"u\"]\namplitude = 1.0",
             nodes,
             1,
-            10,
-            51,
-        );
+        )
+        .toml();
         let record = run_scenario(&dir, fmu.file_stem().unwrap().to_str().unwrap(), &text, &[]);
         let c = capacities(&record);
         assert!(
@@ -596,15 +555,11 @@ fn an_fmi2_random_input_export_validates_and_drives_a_scenario() {
             "delay-line",
             "taps = 20",
             "inputs = [\"u\"]\namplitude = 1.0",
-            "\"y\"",
+            "y",
             1,
-            10,
-            51,
         )
-        .replace(
-            "plugin = \"random-input\"",
-            &format!("plugin = \"{input}\""),
-        )
+        .input(&format!("plugin = \"{input}\""))
+        .toml()
     };
     let native = run_scenario(&dir, "native-input", &text("random-input"), &[]);
     let record = run_scenario(&dir, "fmi2-input", &text(&path), &[]);
@@ -1028,4 +983,73 @@ fn a_planted_fmu_cache_entry_never_runs() {
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("is damaged"), "{stderr}");
     assert!(stdout.contains("delay-line"), "{stdout}");
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    /// A short scenario around `plugin` with NARMA and Legendre tasks.
+    fn old(
+        plugin: &str,
+        parameters: &str,
+        drive: &str,
+        nodes: &str,
+        samples: u32,
+        degrees: u32,
+        delays: u32,
+    ) -> String {
+        format!(
+            r#"name = "fmi"
+seed = 5
+[model]
+plugin = "{plugin}"
+parameters = {{ {parameters} }}
+[input]
+plugin = "random-input"
+[drive]
+{drive}
+[timing]
+tau = 1.0
+samples_per_step = {samples}
+[readout]
+nodes = [{nodes}]
+lambda = "auto"
+[phases]
+washout = 100
+train = 1000
+eval = 1000
+[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = {degrees}, delays = {delays} }}
+"#
+        )
+    }
+
+    let arm_drive = "inputs = [\"pressure[0]\", \"pressure[1]\", \"pressure[2]\"]\namplitude = 6.0\noffset = 100e3\nunit = 100e3";
+    let unit = "inputs = [\"u\"]\namplitude = 1.0";
+    for (m, p, d, n, k) in [
+        ("cc-arm", "", arm_drive, "tip[0..9]", 2u32),
+        ("esn", "n = 40", unit, "x[0..40]", 1),
+        ("delay-line", "taps = 30", unit, "y", 1),
+        ("/x/cc-arm-3.fmu", "", arm_drive, "tip[0..9]", 2),
+        ("/x/shift3.fmu", "gain = 2.0", unit, "x", 1),
+    ] {
+        common::same(
+            &old(m, p, d, &format!("\"{n}\""), k, 10, 51),
+            &scenario(m, p, d, n, k).toml(),
+        );
+    }
+    for input in ["random-input", "/x/ri2.fmu"] {
+        common::same(
+            &old("delay-line", "taps = 20", unit, "\"y\"", 1, 10, 51).replace(
+                "plugin = \"random-input\"",
+                &format!("plugin = \"{input}\""),
+            ),
+            &scenario("delay-line", "taps = 20", unit, "y", 1)
+                .input(&format!("plugin = \"{input}\""))
+                .toml(),
+        );
+    }
 }

@@ -8,6 +8,9 @@
 //! the scenario needed more samples; `inspect` shows what import skips; a
 //! binary that aborts while loading gets an error, not a dead process.
 
+mod common;
+
+use common::{Scenario, Task};
 use physrc_tests::{compile_c, run_physrc, scratch, workspace_root};
 use serde_json::Value;
 use std::io::Write;
@@ -153,32 +156,14 @@ fn a_terminate_request_ends_simulate_normally_with_the_row_it_reached() {
 
 /// `physrc run` of a one-trial scenario on `model`; the trial's record.
 fn trial(dir: &Path, name: &str, model: &Path) -> Value {
-    let text = format!(
-        r#"name = "{name}"
-seed = 5
-[model]
-plugin = "{}"
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x"]
-lambda = "auto"
-[phases]
-washout = 20
-train = 100
-eval = 100
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-"#,
-        model.display()
-    );
+    let text = Scenario::around(&model.display().to_string())
+        .name(name)
+        .seed(5)
+        .nodes(&["x"])
+        .lambda("\"auto\"")
+        .phases(20, 100, 100)
+        .tasks([Task::legendre(10, 51)])
+        .toml();
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
     let out = dir.join(format!("{name}-out"));
@@ -468,4 +453,47 @@ fn an_fmu_whose_outputs_physrc_cannot_map_is_not_applicable_not_failed() {
         r.stdout
     );
     assert!(!r.stdout.contains("FAIL"), "{}", r.stdout);
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    let (name, model) = ("t", Path::new("/x/a.fmu"));
+    let text = format!(
+        r#"name = "{name}"
+seed = 5
+[model]
+plugin = "{}"
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x"]
+lambda = "auto"
+[phases]
+washout = 20
+train = 100
+eval = 100
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+"#,
+        model.display()
+    );
+    common::same(
+        &text,
+        &Scenario::around(&model.display().to_string())
+            .name(name)
+            .seed(5)
+            .nodes(&["x"])
+            .lambda("\"auto\"")
+            .phases(20, 100, 100)
+            .tasks([Task::legendre(10, 51)])
+            .toml(),
+    );
 }

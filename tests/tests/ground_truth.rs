@@ -5,14 +5,11 @@
 
 mod common;
 
-use common::{build, tempdir};
+use common::{build, tempdir, Scenario, Task};
 use serde_json::Value;
 use std::process::Command;
 
-/// A scenario around a model, with NARMA and Legendre tasks.
-fn scenario(model: &str, model_params: &str, drive: &str, nodes: &str, lambda: &str) -> String {
-    common::reservoir_scenario(model, model_params, drive, nodes, lambda, "")
-}
+const AUTO: &str = "\"auto\"";
 
 /// Run a scenario and return its one trial record.
 fn run(name: &str, text: &str) -> Value {
@@ -38,19 +35,16 @@ fn target<'a>(record: &'a Value, name: &str) -> &'a Value {
 }
 
 /// The 64-tap delay line read whole, λ by cross-validation.
-fn delay_line() -> String {
-    scenario(
-        "delay-line",
-        "taps = 64",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"y\"",
-        "\"auto\"",
-    )
+fn delay_line() -> Scenario {
+    Scenario::around("delay-line")
+        .parameters("taps = 64")
+        .nodes(&["y"])
+        .lambda(AUTO)
 }
 
 #[test]
 fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
-    let text = delay_line();
+    let text = delay_line().toml();
     let record = run("delay-line", &text);
     let c = capacity(&record, "capacity");
     assert!((c[0] - 51.0).abs() < 0.01, "C_1 = {}", c[0]);
@@ -62,7 +56,7 @@ fn delay_line_recalls_exactly_51_delays_and_nothing_nonlinear() {
 fn delay_line_without_washout_still_recalls_51_delays() {
     // Every reservoir and target starts from the same zero history, so the
     // first 50 steps need no washout to be recalled exactly.
-    let text = delay_line() + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n";
+    let text = delay_line().phases(0, 2000, 2500).toml();
     let record = run("delay-line-washout-0", &text);
     let c = capacity(&record, "capacity");
     assert_eq!(format!("{:.3}", c[0]), "51.000", "C_1 = {}", c[0]);
@@ -71,13 +65,12 @@ fn delay_line_without_washout_still_recalls_51_delays() {
 #[test]
 fn narma2_regressors_fit_narma2_exactly() {
     // Weight 1 so the oracle sees u_k itself; λ = 0: plain least squares.
-    let text = scenario(
-        "narma2-regressors",
-        "scale = 0.2",
-        "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]",
-        "\"x\"",
-        "0",
-    );
+    let text = Scenario::around("narma2-regressors")
+        .parameters("scale = 0.2")
+        .drive("inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]")
+        .nodes(&["x"])
+        .lambda("0")
+        .toml();
     let record = run("narma2", &text);
     let nmse = target(&record, "NARMA2")["readout"]["nmse_var"]
         .as_f64()
@@ -92,13 +85,11 @@ fn narma2_regressors_fit_narma2_exactly() {
 
 #[test]
 fn input_independent_noise_has_no_memory() {
-    let text = scenario(
-        "noise",
-        "seed = 5",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"x\"",
-        "\"auto\"",
-    );
+    let text = Scenario::around("noise")
+        .parameters("seed = 5")
+        .nodes(&["x"])
+        .lambda(AUTO)
+        .toml();
     let record = run("noise", &text);
     let raw = capacity(&record, "capacity_raw");
     let c = capacity(&record, "capacity");
@@ -113,13 +104,12 @@ fn input_independent_noise_has_no_memory() {
 
 #[test]
 fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
-    let text = scenario(
-        "esn",
-        "n = 100, spectral_radius = 0.9, seed = 3",
-        "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5",
-        "\"x[0..100]\"",
-        "\"auto\"",
-    );
+    let text = Scenario::around("esn")
+        .parameters("n = 100, spectral_radius = 0.9, seed = 3")
+        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .nodes(&["x[0..100]"])
+        .lambda(AUTO)
+        .toml();
     let record = run("esn", &text);
     let c = capacity(&record, "capacity");
     assert!((5.0..=40.0).contains(&c[0]), "ESN C_1 = {}", c[0]);
@@ -137,18 +127,18 @@ fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
 /// them (each target is fitted on its own).
 #[test]
 fn selected_narma_targets_are_exactly_those_named() {
-    let full = scenario(
-        "delay-line",
-        "taps = 20",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"y\"",
-        "1e-6",
-    );
-    let selected = full.replacen(
-        "plugin = \"narma\"\n",
-        "plugin = \"narma\"\noutputs = [\"NARMA10\", \"NARMA2\"]\n",
-        1,
-    );
+    let full = Scenario::around("delay-line")
+        .parameters("taps = 20")
+        .nodes(&["y"])
+        .lambda("1e-6");
+    let selected = full
+        .clone()
+        .tasks([
+            Task::narma().outputs(&["NARMA10", "NARMA2"]),
+            Task::legendre(10, 51),
+        ])
+        .toml();
+    let full = full.toml();
     assert_ne!(full, selected);
     let all = run("select-all", &full);
     let some = run("select-two", &selected);
@@ -174,13 +164,11 @@ fn selected_narma_targets_are_exactly_those_named() {
 #[test]
 fn renaming_and_out_of_range_nodes_are_located_errors() {
     let (physrc, _) = build();
-    let base = scenario(
-        "delay-line",
-        "taps = 20",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"y[20]\"",
-        "1e-6",
-    );
+    let base = Scenario::around("delay-line")
+        .parameters("taps = 20")
+        .nodes(&["y[20]"])
+        .lambda("1e-6")
+        .toml();
     let dir = tempdir("selection-errors");
     let plan = |name: &str, text: &str| {
         let file = dir.join(format!("{name}.toml"));
@@ -212,5 +200,88 @@ fn renaming_and_out_of_range_nodes_are_located_errors() {
     assert!(
         e.contains(&format!("names.toml:{line}:")),
         "located at line {line}: {e}"
+    );
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    let old = |m: &str, p: &str, d: &str, n: &str, l: &str| {
+        common::old_reservoir_scenario(m, p, d, n, l, "")
+    };
+    let unit = "inputs = [\"u\"]\namplitude = 1.0";
+    common::same(
+        &old("delay-line", "taps = 64", unit, "\"y\"", "\"auto\""),
+        &delay_line().toml(),
+    );
+    common::same(
+        &(old("delay-line", "taps = 64", unit, "\"y\"", "\"auto\"")
+            + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n"),
+        &delay_line().phases(0, 2000, 2500).toml(),
+    );
+    common::same(
+        &old(
+            "narma2-regressors",
+            "scale = 0.2",
+            "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]",
+            "\"x\"",
+            "0",
+        ),
+        &Scenario::around("narma2-regressors")
+            .parameters("scale = 0.2")
+            .drive("inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]")
+            .nodes(&["x"])
+            .lambda("0")
+            .toml(),
+    );
+    common::same(
+        &old("noise", "seed = 5", unit, "\"x\"", "\"auto\""),
+        &Scenario::around("noise")
+            .parameters("seed = 5")
+            .nodes(&["x"])
+            .lambda(AUTO)
+            .toml(),
+    );
+    common::same(
+        &old(
+            "esn",
+            "n = 100, spectral_radius = 0.9, seed = 3",
+            "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5",
+            "\"x[0..100]\"",
+            "\"auto\"",
+        ),
+        &Scenario::around("esn")
+            .parameters("n = 100, spectral_radius = 0.9, seed = 3")
+            .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+            .nodes(&["x[0..100]"])
+            .lambda(AUTO)
+            .toml(),
+    );
+    let full = old("delay-line", "taps = 20", unit, "\"y\"", "1e-6");
+    let b = Scenario::around("delay-line")
+        .parameters("taps = 20")
+        .nodes(&["y"])
+        .lambda("1e-6");
+    common::same(&full, &b.toml());
+    common::same(
+        &full.replacen(
+            "plugin = \"narma\"\n",
+            "plugin = \"narma\"\noutputs = [\"NARMA10\", \"NARMA2\"]\n",
+            1,
+        ),
+        &b.clone()
+            .tasks([
+                Task::narma().outputs(&["NARMA10", "NARMA2"]),
+                Task::legendre(10, 51),
+            ])
+            .toml(),
+    );
+    common::same(
+        &old("delay-line", "taps = 20", unit, "\"y[20]\"", "1e-6"),
+        &Scenario::around("delay-line")
+            .parameters("taps = 20")
+            .nodes(&["y[20]"])
+            .lambda("1e-6")
+            .toml(),
     );
 }

@@ -7,38 +7,22 @@
 
 mod common;
 
+use common::Scenario;
 use serde_json::Value;
 
 fn arm_scenario(extra_readout: &str) -> String {
-    format!(
-        r#"seed = 2018
-[model]
-plugin = "cc-arm"
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["pressure[0]", "pressure[1]", "pressure[2]"]
-amplitude = 1.0
-offset = 100e3
-unit = 100e3
-[timing]
-tau = 0.5
-samples_per_step = 10
-[readout]
-nodes = ["tip[0..9]"]
-lambda = "auto"
-{extra_readout}
-[phases]
-washout = 500
-train = 2000
-eval = 2500
-[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-"#
-    )
+    Scenario::around("cc-arm")
+        .seed(2018)
+        .drive(
+            "inputs = [\"pressure[0]\", \"pressure[1]\", \"pressure[2]\"]\n\
+             amplitude = 1.0\noffset = 100e3\nunit = 100e3",
+        )
+        .timing(0.5, 10)
+        .nodes(&["tip[0..9]"])
+        .lambda("\"auto\"")
+        .readout(extra_readout)
+        .phases(500, 2000, 2500)
+        .toml()
 }
 
 fn numbers(record: &Value) -> (Vec<(String, f64, f64)>, Vec<f64>) {
@@ -88,14 +72,12 @@ fn gram_and_svd_solvers_agree_on_every_mf_and_nmse_on_the_arm_at_a_1() {
 /// The 64-tap delay line (C_1 = 51 exactly when read clean) read through
 /// sensor noise: the capacity falls, by the same amount on every run.
 fn noisy_delay_line(noise: &str) -> String {
-    common::reservoir_scenario(
-        "delay-line",
-        "taps = 64",
-        "inputs = [\"u\"]\namplitude = 1.0",
-        "\"y\"",
-        &format!("\"auto\"\nnoise = {noise}"),
-        "",
-    )
+    Scenario::around("delay-line")
+        .parameters("taps = 64")
+        .nodes(&["y"])
+        .lambda("\"auto\"")
+        .readout(&format!("noise = {noise}"))
+        .toml()
 }
 
 #[test]
@@ -118,4 +100,59 @@ fn sensor_noise_lowers_the_delay_lines_capacity_reproducibly() {
     );
     assert_eq!(c1(&noisy), c1(&again));
     assert_ne!(c1(&noisy), c1(&other));
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    fn old_arm(extra_readout: &str) -> String {
+        format!(
+            r#"seed = 2018
+[model]
+plugin = "cc-arm"
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["pressure[0]", "pressure[1]", "pressure[2]"]
+amplitude = 1.0
+offset = 100e3
+unit = 100e3
+[timing]
+tau = 0.5
+samples_per_step = 10
+[readout]
+nodes = ["tip[0..9]"]
+lambda = "auto"
+{extra_readout}
+[phases]
+washout = 500
+train = 2000
+eval = 2500
+[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+"#
+        )
+    }
+
+    for e in ["solver = \"gram\"", "solver = \"svd\""] {
+        common::same(&old_arm(e), &arm_scenario(e));
+    }
+    for noise in [
+        "{ std = 0.0 }",
+        "{ relative = 0.3 }",
+        "{ relative = 0.3, seed = 1 }",
+    ] {
+        let old = common::old_reservoir_scenario(
+            "delay-line",
+            "taps = 64",
+            "inputs = [\"u\"]\namplitude = 1.0",
+            "\"y\"",
+            &format!("\"auto\"\nnoise = {noise}"),
+            "",
+        );
+        common::same(&old, &noisy_delay_line(noise));
+    }
 }

@@ -6,6 +6,9 @@
 //! several trials, located errors for bad recordings, and saved readouts
 //! applied with `physrc predict` reproducing a trial's eval NMSE.
 
+mod common;
+
+use common::{Scenario, Task};
 use physrc_prng::Xoshiro256StarStar;
 use physrc_tests::{run_physrc, scratch};
 use serde_json::Value;
@@ -229,17 +232,13 @@ fn independent(u: &[f64], rows: &[Vec<f64>]) -> Independent {
     Independent { narma2_nmse, mf }
 }
 
-const TASKS: &str = r#"seed = 5
-[readout]
-lambda = 1e-6
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2"]
-[[task]]
-plugin = "legendre"
-outputs = ["p[0..153]"]
-capacity = { degrees = 3, delays = 51 }
-"#;
+/// The readout and tasks `analyse` applies to a recording.
+fn analysis() -> Scenario {
+    Scenario::on_data().seed(5).lambda("1e-6").tasks([
+        Task::narma().outputs(&["NARMA2"]),
+        Task::legendre(3, 51).outputs(&["p[0..153]"]),
+    ])
+}
 
 fn records(out: &Path) -> Vec<Value> {
     let mut records: Vec<Value> = std::fs::read_to_string(out.join("trials.jsonl"))
@@ -300,7 +299,7 @@ fn check_against(record: &Value, truth: &Independent) {
 
 fn analyse(dir: &Path, data: &[&Path], extra: &[&str], out: &str) -> physrc_tests::Output {
     let tasks = dir.join("tasks.toml");
-    std::fs::write(&tasks, TASKS).unwrap();
+    std::fs::write(&tasks, analysis().toml()).unwrap();
     let mut args: Vec<String> = vec!["analyse".into()];
     args.extend(data.iter().map(|p| p.display().to_string()));
     for a in [
@@ -372,10 +371,13 @@ fn a_data_scenario_with_several_recordings_runs_one_trial_each() {
         truths.push(independent(&u, &rows));
         write_csv(&dir.join(format!("rec{i}.csv")), &u, &rows);
     }
-    let scenario = format!(
-        "{TASKS}[phases]\nwashout = {WASHOUT}\ntrain = {TRAIN}\neval = {EVAL}\n\
-         [data]\nfile = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"\n"
-    );
+    let scenario = analysis()
+        .phases(WASHOUT, TRAIN, EVAL)
+        .section(
+            "data",
+            "file = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"",
+        )
+        .toml();
     std::fs::write(dir.join("s.toml"), scenario).unwrap();
     let out = dir.join("out");
     let result = run_physrc([
@@ -488,35 +490,17 @@ fn bad_recordings_get_errors_naming_file_column_and_row() {
 /// Runs a small echo state network with a saved readout and dumps; returns
 /// the output folder and its one record.
 fn esn_run(dir: &Path, format: &str, lambda: &str) -> (std::path::PathBuf, Value) {
-    let scenario = format!(
-        r#"seed = 17
-[model]
-plugin = "esn"
-parameters = {{ n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3 }}
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 2
-[readout]
-nodes = ["x"]
-lambda = {lambda}
-[phases]
-washout = 100
-train = 600
-eval = 500
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2", "NARMA5"]
-[dump]
-format = "{format}"
-readouts = true
-"#
-    );
+    let scenario = Scenario::around("esn")
+        .seed(17)
+        .parameters("n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3")
+        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .timing(1.0, 2)
+        .nodes(&["x"])
+        .lambda(lambda)
+        .phases(100, 600, 500)
+        .tasks([Task::narma().outputs(&["NARMA2", "NARMA5"])])
+        .section("dump", &format!("format = \"{format}\"\nreadouts = true"))
+        .toml();
     let path = dir.join(format!("{format}.toml"));
     std::fs::write(&path, scenario).unwrap();
     let out = dir.join(format!("out-{format}"));
@@ -603,38 +587,20 @@ fn a_saved_readout_reproduces_its_trials_eval_nmse_with_predict() {
 
 /// A small ESN scenario with `input` as its `[input]` section and a CSV dump.
 fn replay_scenario(input: &str) -> String {
-    format!(
-        r#"seed = 23
-[model]
-plugin = "esn"
-parameters = {{ n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2 }}
-[input]
-{input}
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x"]
-lambda = 1e-6
-[phases]
-washout = 50
-train = 400
-eval = 300
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2"]
-[[task]]
-plugin = "legendre"
-outputs = ["p[0..51]"]
-capacity = {{ degrees = 1, delays = 51 }}
-[dump]
-csv = true
-"#
-    )
+    Scenario::around("esn")
+        .seed(23)
+        .parameters("n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2")
+        .input(input)
+        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .nodes(&["x"])
+        .lambda("1e-6")
+        .phases(50, 400, 300)
+        .tasks([
+            Task::narma().outputs(&["NARMA2"]),
+            Task::legendre(1, 51).outputs(&["p[0..51]"]),
+        ])
+        .section("dump", "csv = true")
+        .toml()
 }
 
 #[test]
@@ -709,4 +675,128 @@ fn a_replayed_input_drives_the_body_as_the_generator_did() {
         "{}",
         r.stderr
     );
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    const TASKS: &str = r#"seed = 5
+[readout]
+lambda = 1e-6
+[[task]]
+plugin = "narma"
+outputs = ["NARMA2"]
+[[task]]
+plugin = "legendre"
+outputs = ["p[0..153]"]
+capacity = { degrees = 3, delays = 51 }
+"#;
+
+    common::same(TASKS, &analysis().toml());
+    let scenario = format!(
+        "{TASKS}[phases]\nwashout = {WASHOUT}\ntrain = {TRAIN}\neval = {EVAL}\n\
+         [data]\nfile = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"\n"
+    );
+
+    common::same(
+        &scenario,
+        &analysis()
+            .phases(WASHOUT, TRAIN, EVAL)
+            .section(
+                "data",
+                "file = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"",
+            )
+            .toml(),
+    );
+    for (format, lambda) in [("csv", "\"auto\""), ("npz", "1e-5")] {
+        let scenario = format!(
+            r#"seed = 17
+[model]
+plugin = "esn"
+parameters = {{ n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3 }}
+[input]
+plugin = "random-input"
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 2
+[readout]
+nodes = ["x"]
+lambda = {lambda}
+[phases]
+washout = 100
+train = 600
+eval = 500
+[[task]]
+plugin = "narma"
+outputs = ["NARMA2", "NARMA5"]
+[dump]
+format = "{format}"
+readouts = true
+"#
+        );
+
+        common::same(
+            &scenario,
+            &Scenario::around("esn")
+                .seed(17)
+                .parameters(
+                    "n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3",
+                )
+                .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+                .timing(1.0, 2)
+                .nodes(&["x"])
+                .lambda(lambda)
+                .phases(100, 600, 500)
+                .tasks([Task::narma().outputs(&["NARMA2", "NARMA5"])])
+                .section("dump", &format!("format = \"{format}\"\nreadouts = true"))
+                .toml(),
+        );
+    }
+    fn old_replay(input: &str) -> String {
+        format!(
+            r#"seed = 23
+[model]
+plugin = "esn"
+parameters = {{ n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2 }}
+[input]
+{input}
+[drive]
+inputs = ["u"]
+amplitude = 1.0
+offset = -0.5
+[timing]
+tau = 1.0
+samples_per_step = 1
+[readout]
+nodes = ["x"]
+lambda = 1e-6
+[phases]
+washout = 50
+train = 400
+eval = 300
+[[task]]
+plugin = "narma"
+outputs = ["NARMA2"]
+[[task]]
+plugin = "legendre"
+outputs = ["p[0..51]"]
+capacity = {{ degrees = 1, delays = 51 }}
+[dump]
+csv = true
+"#
+        )
+    }
+
+    for input in [
+        "plugin = \"random-input\"",
+        "file = \"drive.csv\"\ncolumn = \"drive\"",
+        "file = \"short.csv\"\ncolumn = \"drive\"",
+        "file = \"drive.csv\"\ncolumn = \"v\"",
+    ] {
+        common::same(&old_replay(input), &replay_scenario(input));
+    }
 }

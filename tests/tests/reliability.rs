@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{build, records, tempdir, workspace_root};
+use common::{build, records, tempdir, workspace_root, Scenario, Task};
 use physrc::plugin::{
     CallError, Component, ComponentDesc, Instance, Library, SearchPath, Start, VarDesc,
 };
@@ -24,7 +24,9 @@ use std::sync::Arc;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-/// A fast scenario on the delay line; tests replace parts of it.
+/// A fast scenario on the delay line; tests replace parts of it. Literal
+/// text, not `common::Scenario`: the broken-scenario test asserts error
+/// positions (line:column) in it, which a reader checks against these lines.
 const BASE: &str = r#"seed = 3
 [model]
 plugin = "delay-line"
@@ -577,17 +579,12 @@ fn a_hanging_trial_is_killed_after_the_trial_timeout() {
 
 /// A sweep of many short ESN trials: long enough to interrupt.
 fn resumable_scenario() -> String {
-    common::esn_scenario(
-        9,
-        20,
-        (20, 1500, 1500),
-        r#"[[task]]
-plugin = "narma"
-[sweep]
-trials = 60
-grid = { "drive.amplitude" = [0.5, 1.0] }
-"#,
-    )
+    Scenario::small_esn(20)
+        .seed(9)
+        .phases(20, 1500, 1500)
+        .tasks([Task::narma()])
+        .sweep(60, r#""drive.amplitude" = [0.5, 1.0]"#)
+        .toml()
 }
 
 /// The uninterrupted run everything interrupted is compared with.
@@ -1962,4 +1959,32 @@ fn same(a: &[f64], b: &[f64]) -> bool {
         && a.iter()
             .zip(b)
             .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    fn old() -> String {
+        common::old_esn_scenario(
+            9,
+            20,
+            (20, 1500, 1500),
+            r#"[[task]]
+plugin = "narma"
+[sweep]
+trials = 60
+grid = { "drive.amplitude" = [0.5, 1.0] }
+"#,
+        )
+    }
+
+    common::same(&old(), &resumable_scenario());
+    common::same(
+        &old().replace("seed = 9", "seed = 10"),
+        &resumable_scenario().replace("seed = 9", "seed = 10"),
+    );
+    assert_ne!(
+        resumable_scenario(),
+        resumable_scenario().replace("seed = 9", "seed = 10")
+    );
 }

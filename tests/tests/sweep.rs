@@ -3,26 +3,20 @@
 
 mod common;
 
-use common::{physrc, records, tempdir};
+use common::{physrc, records, tempdir, Scenario};
 use std::ffi::OsStr;
 use std::path::Path;
 
 /// A small sweep over a fast reservoir: 2 × 2 points, 3 trials each.
 fn sweep() -> String {
-    common::esn_scenario(
-        21,
-        30,
-        (50, 300, 300),
-        r#"[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = { degrees = 10, delays = 51 }
-[sweep]
-trials = 3
-grid = { "drive.amplitude" = [0.5, 1.0], "model.parameters.spectral_radius" = [0.5, 0.9] }
-"#,
-    )
+    Scenario::small_esn(30)
+        .seed(21)
+        .phases(50, 300, 300)
+        .sweep(
+            3,
+            r#""drive.amplitude" = [0.5, 1.0], "model.parameters.spectral_radius" = [0.5, 0.9]"#,
+        )
+        .toml()
 }
 
 fn run(dir: &Path, extra: &[&str]) {
@@ -165,24 +159,17 @@ fn a_closed_stderr_neither_stops_nor_hangs_a_run() {
 /// (`u_range`), on the small echo state network, with the findings report.
 fn robustness_sweep(seed: u64, seeds: Option<&str>) -> String {
     let seed_axis = seeds.map_or(String::new(), |s| format!("seed = [{s}], "));
-    common::esn_scenario(
-        seed,
-        20,
-        (50, 300, 300),
-        &format!(
-            r#"[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-[sweep]
-trials = 2
-grid = {{ {seed_axis}"task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }}
-[report]
-findings = "torres2018"
-"#
-        ),
-    )
+    Scenario::small_esn(20)
+        .seed(seed)
+        .phases(50, 300, 300)
+        .sweep(
+            2,
+            &format!(
+                r#"{seed_axis}"task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0]"#
+            ),
+        )
+        .section("report", "findings = \"torres2018\"")
+        .toml()
 }
 
 #[test]
@@ -268,25 +255,16 @@ fn a_seed_axis_and_the_narma_input_range_sweep_and_feed_the_robustness_table() {
 /// A grid over how a simulation is read (λ, sensor noise, the NARMA input
 /// range) at two amplitudes: 8 readings of each simulation.
 fn readings_sweep() -> String {
-    common::esn_scenario(
-        5,
-        20,
-        (50, 300, 300),
-        r#"[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = { degrees = 10, delays = 51 }
-[sweep]
-trials = 2
-grid = { "readout.lambda" = ["auto", 1e-4], "readout.noise" = [{ relative = 0.0 }, { relative = 1e-3 }], "task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }
-"#,
-    )
-    .replacen(
-        "nodes = [\"x[0..20]\"]",
-        "nodes = [\"x[0..20]\"]\nlambda = \"auto\"\nnoise = { relative = 0.0 }",
-        1,
-    )
+    Scenario::small_esn(20)
+        .seed(5)
+        .lambda("\"auto\"")
+        .readout("noise = { relative = 0.0 }")
+        .phases(50, 300, 300)
+        .sweep(
+            2,
+            r#""readout.lambda" = ["auto", 1e-4], "readout.noise" = [{ relative = 0.0 }, { relative = 1e-3 }], "task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0]"#,
+        )
+        .toml()
 }
 
 #[test]
@@ -556,4 +534,86 @@ fn paired_compare_uses_the_common_trials_and_refuses_other_seeds() {
         )) && stderr.contains("cannot be paired"),
         "{stderr}"
     );
+}
+
+// TEMP-CHECK
+#[test]
+fn temp_check_builder_matches_old_text() {
+    fn old_sweep() -> String {
+        common::old_esn_scenario(
+            21,
+            30,
+            (50, 300, 300),
+            r#"[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = { degrees = 10, delays = 51 }
+[sweep]
+trials = 3
+grid = { "drive.amplitude" = [0.5, 1.0], "model.parameters.spectral_radius" = [0.5, 0.9] }
+"#,
+        )
+    }
+
+    fn old_robustness_sweep(seed: u64, seeds: Option<&str>) -> String {
+        let seed_axis = seeds.map_or(String::new(), |s| format!("seed = [{s}], "));
+        common::old_esn_scenario(
+            seed,
+            20,
+            (50, 300, 300),
+            &format!(
+                r#"[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = {{ degrees = 10, delays = 51 }}
+[sweep]
+trials = 2
+grid = {{ {seed_axis}"task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }}
+[report]
+findings = "torres2018"
+"#
+            ),
+        )
+    }
+
+    fn old_readings_sweep() -> String {
+        common::old_esn_scenario(
+        5,
+        20,
+        (50, 300, 300),
+        r#"[[task]]
+plugin = "narma"
+[[task]]
+plugin = "legendre"
+capacity = { degrees = 10, delays = 51 }
+[sweep]
+trials = 2
+grid = { "readout.lambda" = ["auto", 1e-4], "readout.noise" = [{ relative = 0.0 }, { relative = 1e-3 }], "task.0.parameters.u_range" = [[0.0, 1.0], [-1.0, 1.0]], "drive.amplitude" = [0.5, 1.0] }
+"#,
+    )
+    .replacen(
+        "nodes = [\"x[0..20]\"]",
+        "nodes = [\"x[0..20]\"]\nlambda = \"auto\"\nnoise = { relative = 0.0 }",
+        1,
+    )
+    }
+
+    common::same(&old_sweep(), &sweep());
+    common::same(
+        &old_sweep().replace("seed = 4 }", "seed = 4, leak = 0.7 }"),
+        &sweep().replace("seed = 4 }", "seed = 4, leak = 0.7 }"),
+    );
+    assert_ne!(
+        sweep(),
+        sweep().replace("seed = 4 }", "seed = 4, leak = 0.7 }")
+    );
+    for (seed, seeds) in [(21, Some("21, 7")), (21, None), (7, None)] {
+        common::same(
+            &old_robustness_sweep(seed, seeds),
+            &robustness_sweep(seed, seeds),
+        );
+    }
+    common::same(&old_readings_sweep(), &readings_sweep());
 }

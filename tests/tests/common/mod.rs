@@ -7,6 +7,17 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Once;
 
+mod scenario;
+// Each test binary compiles this module and uses only some of it.
+#[allow(unused_imports)]
+pub use scenario::{Scenario, Task};
+
+/// TEMP-CHECK: old and new scenario text mean the same TOML.
+pub fn same(old: &str, new: &str) {
+    let (a, b): (toml::Value, toml::Value) = (old.parse().unwrap(), new.parse().unwrap());
+    assert_eq!(a, b, "old:\n{old}\nnew:\n{new}");
+}
+
 pub fn target_profile_dir() -> PathBuf {
     // .../target/<profile>/deps/<test-binary>
     let exe = std::env::current_exe().expect("test binary path");
@@ -89,7 +100,7 @@ pub fn physrc(args: &[&std::ffi::OsStr]) -> Output {
 /// A one-trial scenario at the paper's phases around a model read with
 /// `nodes`, with NARMA2..10 and Legendre (degrees 10 × delays 51) tasks;
 /// `tail` is appended (e.g. a `[capacity]` section).
-pub fn reservoir_scenario(
+pub fn old_reservoir_scenario(
     model: &str,
     model_params: &str,
     drive: &str,
@@ -170,7 +181,7 @@ pub fn records(dir: &Path) -> Vec<Value> {
 /// A scenario around a small echo state network (fast trials) with the
 /// paper's input and readout, for tests of run mechanics. `tail` holds the
 /// tasks and the sweep.
-pub fn esn_scenario(
+pub fn old_esn_scenario(
     seed: u64,
     nodes: usize,
     (washout, train, eval): (usize, usize, usize),
