@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::Scenario;
+use common::{Scenario, ESN_DRIVE};
 use serde_json::Value;
 
 /// A one-trial scenario at the paper's phases with a `[capacity]` section.
@@ -100,7 +100,6 @@ fn pure_noise_nodes_stay_below_the_false_positive_budget() {
 }
 
 const ESN: &str = "n = 100, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 7";
-const ESN_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5";
 
 #[test]
 fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task() {
@@ -196,24 +195,4 @@ fn cc_arm_capacity_stays_within_its_rank() {
         "C_tot / r = {} (about 0.5 expected)",
         total / r
     );
-}
-
-// TEMP-CHECK
-#[test]
-fn temp_check_builder_matches_old_text() {
-    let old = |m: &str, p: &str, d: &str, n: &str, c: &str| {
-        common::old_reservoir_scenario(m, p, d, n, "\"auto\"", &format!("[capacity]\n{c}\n"))
-    };
-    for (m, p, d, n, c) in [
-        ("delay-line", "taps = 64", UNIT_DRIVE, "y", ""),
-        ("linear", "", UNIT_DRIVE, "x", ""),
-        ("cross-term", "", UNIT_DRIVE, "x", "strongest = 50"),
-        ("noise", "seed = 5", UNIT_DRIVE, "x", ""),
-        ("esn", ESN, ESN_DRIVE, "x[0..100]", "max_degree = 5"),
-    ] {
-        common::same(
-            &old(m, p, d, &format!("\"{n}\""), c),
-            &scenario(m, p, d, n, c),
-        );
-    }
 }

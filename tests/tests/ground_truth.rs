@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{build, tempdir, Scenario, Task};
+use common::{build, tempdir, Scenario, Task, ESN_DRIVE};
 use serde_json::Value;
 use std::process::Command;
 
@@ -106,7 +106,7 @@ fn input_independent_noise_has_no_memory() {
 fn esn_has_plausible_memory_and_beats_the_input_only_readout() {
     let text = Scenario::around("esn")
         .parameters("n = 100, spectral_radius = 0.9, seed = 3")
-        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .drive(ESN_DRIVE)
         .nodes(&["x[0..100]"])
         .lambda(AUTO)
         .toml();
@@ -200,88 +200,5 @@ fn renaming_and_out_of_range_nodes_are_located_errors() {
     assert!(
         e.contains(&format!("names.toml:{line}:")),
         "located at line {line}: {e}"
-    );
-}
-
-// TEMP-CHECK
-#[test]
-fn temp_check_builder_matches_old_text() {
-    let old = |m: &str, p: &str, d: &str, n: &str, l: &str| {
-        common::old_reservoir_scenario(m, p, d, n, l, "")
-    };
-    let unit = "inputs = [\"u\"]\namplitude = 1.0";
-    common::same(
-        &old("delay-line", "taps = 64", unit, "\"y\"", "\"auto\""),
-        &delay_line().toml(),
-    );
-    common::same(
-        &(old("delay-line", "taps = 64", unit, "\"y\"", "\"auto\"")
-            + "[phases]\nwashout = 0\ntrain = 2000\neval = 2500\n"),
-        &delay_line().phases(0, 2000, 2500).toml(),
-    );
-    common::same(
-        &old(
-            "narma2-regressors",
-            "scale = 0.2",
-            "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]",
-            "\"x\"",
-            "0",
-        ),
-        &Scenario::around("narma2-regressors")
-            .parameters("scale = 0.2")
-            .drive("inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]")
-            .nodes(&["x"])
-            .lambda("0")
-            .toml(),
-    );
-    common::same(
-        &old("noise", "seed = 5", unit, "\"x\"", "\"auto\""),
-        &Scenario::around("noise")
-            .parameters("seed = 5")
-            .nodes(&["x"])
-            .lambda(AUTO)
-            .toml(),
-    );
-    common::same(
-        &old(
-            "esn",
-            "n = 100, spectral_radius = 0.9, seed = 3",
-            "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5",
-            "\"x[0..100]\"",
-            "\"auto\"",
-        ),
-        &Scenario::around("esn")
-            .parameters("n = 100, spectral_radius = 0.9, seed = 3")
-            .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
-            .nodes(&["x[0..100]"])
-            .lambda(AUTO)
-            .toml(),
-    );
-    let full = old("delay-line", "taps = 20", unit, "\"y\"", "1e-6");
-    let b = Scenario::around("delay-line")
-        .parameters("taps = 20")
-        .nodes(&["y"])
-        .lambda("1e-6");
-    common::same(&full, &b.toml());
-    common::same(
-        &full.replacen(
-            "plugin = \"narma\"\n",
-            "plugin = \"narma\"\noutputs = [\"NARMA10\", \"NARMA2\"]\n",
-            1,
-        ),
-        &b.clone()
-            .tasks([
-                Task::narma().outputs(&["NARMA10", "NARMA2"]),
-                Task::legendre(10, 51),
-            ])
-            .toml(),
-    );
-    common::same(
-        &old("delay-line", "taps = 20", unit, "\"y[20]\"", "1e-6"),
-        &Scenario::around("delay-line")
-            .parameters("taps = 20")
-            .nodes(&["y[20]"])
-            .lambda("1e-6")
-            .toml(),
     );
 }

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{Scenario, Task};
+use common::{Scenario, Task, ESN_DRIVE};
 use physrc_prng::Xoshiro256StarStar;
 use physrc_tests::{run_physrc, scratch};
 use serde_json::Value;
@@ -493,7 +493,7 @@ fn esn_run(dir: &Path, format: &str, lambda: &str) -> (std::path::PathBuf, Value
     let scenario = Scenario::around("esn")
         .seed(17)
         .parameters("n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3")
-        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .drive(ESN_DRIVE)
         .timing(1.0, 2)
         .nodes(&["x"])
         .lambda(lambda)
@@ -591,7 +591,7 @@ fn replay_scenario(input: &str) -> String {
         .seed(23)
         .parameters("n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2")
         .input(input)
-        .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+        .drive(ESN_DRIVE)
         .nodes(&["x"])
         .lambda("1e-6")
         .phases(50, 400, 300)
@@ -675,128 +675,4 @@ fn a_replayed_input_drives_the_body_as_the_generator_did() {
         "{}",
         r.stderr
     );
-}
-
-// TEMP-CHECK
-#[test]
-fn temp_check_builder_matches_old_text() {
-    const TASKS: &str = r#"seed = 5
-[readout]
-lambda = 1e-6
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2"]
-[[task]]
-plugin = "legendre"
-outputs = ["p[0..153]"]
-capacity = { degrees = 3, delays = 51 }
-"#;
-
-    common::same(TASKS, &analysis().toml());
-    let scenario = format!(
-        "{TASKS}[phases]\nwashout = {WASHOUT}\ntrain = {TRAIN}\neval = {EVAL}\n\
-         [data]\nfile = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"\n"
-    );
-
-    common::same(
-        &scenario,
-        &analysis()
-            .phases(WASHOUT, TRAIN, EVAL)
-            .section(
-                "data",
-                "file = \"rec*.csv\"\ninput = \"u\"\nnodes = [\"x?\", \"x1?\"]\ntime = \"t\"",
-            )
-            .toml(),
-    );
-    for (format, lambda) in [("csv", "\"auto\""), ("npz", "1e-5")] {
-        let scenario = format!(
-            r#"seed = 17
-[model]
-plugin = "esn"
-parameters = {{ n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3 }}
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 2
-[readout]
-nodes = ["x"]
-lambda = {lambda}
-[phases]
-washout = 100
-train = 600
-eval = 500
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2", "NARMA5"]
-[dump]
-format = "{format}"
-readouts = true
-"#
-        );
-
-        common::same(
-            &scenario,
-            &Scenario::around("esn")
-                .seed(17)
-                .parameters(
-                    "n = 20, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 3",
-                )
-                .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
-                .timing(1.0, 2)
-                .nodes(&["x"])
-                .lambda(lambda)
-                .phases(100, 600, 500)
-                .tasks([Task::narma().outputs(&["NARMA2", "NARMA5"])])
-                .section("dump", &format!("format = \"{format}\"\nreadouts = true"))
-                .toml(),
-        );
-    }
-    fn old_replay(input: &str) -> String {
-        format!(
-            r#"seed = 23
-[model]
-plugin = "esn"
-parameters = {{ n = 15, spectral_radius = 0.8, input_scaling = 1.0, leak = 1.0, seed = 2 }}
-[input]
-{input}
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x"]
-lambda = 1e-6
-[phases]
-washout = 50
-train = 400
-eval = 300
-[[task]]
-plugin = "narma"
-outputs = ["NARMA2"]
-[[task]]
-plugin = "legendre"
-outputs = ["p[0..51]"]
-capacity = {{ degrees = 1, delays = 51 }}
-[dump]
-csv = true
-"#
-        )
-    }
-
-    for input in [
-        "plugin = \"random-input\"",
-        "file = \"drive.csv\"\ncolumn = \"drive\"",
-        "file = \"short.csv\"\ncolumn = \"drive\"",
-        "file = \"drive.csv\"\ncolumn = \"v\"",
-    ] {
-        common::same(&old_replay(input), &replay_scenario(input));
-    }
 }

@@ -1960,31 +1960,3 @@ fn same(a: &[f64], b: &[f64]) -> bool {
             .zip(b)
             .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
-
-// TEMP-CHECK
-#[test]
-fn temp_check_builder_matches_old_text() {
-    fn old() -> String {
-        common::old_esn_scenario(
-            9,
-            20,
-            (20, 1500, 1500),
-            r#"[[task]]
-plugin = "narma"
-[sweep]
-trials = 60
-grid = { "drive.amplitude" = [0.5, 1.0] }
-"#,
-        )
-    }
-
-    common::same(&old(), &resumable_scenario());
-    common::same(
-        &old().replace("seed = 9", "seed = 10"),
-        &resumable_scenario().replace("seed = 9", "seed = 10"),
-    );
-    assert_ne!(
-        resumable_scenario(),
-        resumable_scenario().replace("seed = 9", "seed = 10")
-    );
-}

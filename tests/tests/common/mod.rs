@@ -1,5 +1,6 @@
-//! Helpers shared by the run-level tests: build the workspace and the test
-//! reservoirs once, run `physrc` on scenario text, read trial logs.
+//! Helpers shared by the run-level tests: write scenario text
+//! ([`Scenario`]), build the workspace and the test reservoirs once, run
+//! `physrc` on scenario text, read trial logs.
 #![allow(dead_code)]
 
 use serde_json::Value;
@@ -10,13 +11,7 @@ use std::sync::Once;
 mod scenario;
 // Each test binary compiles this module and uses only some of it.
 #[allow(unused_imports)]
-pub use scenario::{Scenario, Task};
-
-/// TEMP-CHECK: old and new scenario text mean the same TOML.
-pub fn same(old: &str, new: &str) {
-    let (a, b): (toml::Value, toml::Value) = (old.parse().unwrap(), new.parse().unwrap());
-    assert_eq!(a, b, "old:\n{old}\nnew:\n{new}");
-}
+pub use scenario::{Scenario, Task, ESN_DRIVE};
 
 pub fn target_profile_dir() -> PathBuf {
     // .../target/<profile>/deps/<test-binary>
@@ -97,41 +92,6 @@ pub fn physrc(args: &[&std::ffi::OsStr]) -> Output {
         .expect("physrc runs")
 }
 
-/// A one-trial scenario at the paper's phases around a model read with
-/// `nodes`, with NARMA2..10 and Legendre (degrees 10 × delays 51) tasks;
-/// `tail` is appended (e.g. a `[capacity]` section).
-pub fn old_reservoir_scenario(
-    model: &str,
-    model_params: &str,
-    drive: &str,
-    nodes: &str,
-    lambda: &str,
-    tail: &str,
-) -> String {
-    format!(
-        r#"seed = 11
-[model]
-plugin = "{model}"
-parameters = {{ {model_params} }}
-[input]
-plugin = "random-input"
-[drive]
-{drive}
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = [{nodes}]
-lambda = {lambda}
-[[task]]
-plugin = "narma"
-[[task]]
-plugin = "legendre"
-capacity = {{ degrees = 10, delays = 51 }}
-{tail}"#
-    )
-}
-
 /// Run one single-trial scenario `text` (written to a fresh folder named
 /// after `name`) with the oracle reservoirs on the plugin path; return its
 /// record, which must be `ok`, and what `physrc run` printed.
@@ -176,37 +136,4 @@ pub fn records(dir: &Path) -> Vec<Value> {
         )
     });
     records
-}
-
-/// A scenario around a small echo state network (fast trials) with the
-/// paper's input and readout, for tests of run mechanics. `tail` holds the
-/// tasks and the sweep.
-pub fn old_esn_scenario(
-    seed: u64,
-    nodes: usize,
-    (washout, train, eval): (usize, usize, usize),
-    tail: &str,
-) -> String {
-    format!(
-        r#"seed = {seed}
-[model]
-plugin = "esn"
-parameters = {{ n = {nodes}, seed = 4 }}
-[input]
-plugin = "random-input"
-[drive]
-inputs = ["u"]
-amplitude = 1.0
-offset = -0.5
-[timing]
-tau = 1.0
-samples_per_step = 1
-[readout]
-nodes = ["x[0..{nodes}]"]
-[phases]
-washout = {washout}
-train = {train}
-eval = {eval}
-{tail}"#
-    )
 }

@@ -2,6 +2,10 @@
 //! only what it varies; everything else is what most tests share, so a
 //! change to the scenario format is made here once.
 
+/// The echo state networks' drive (as in `scenarios/esn.toml`): the network
+/// sees w·u − 0.5, both signs.
+pub const ESN_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5";
+
 /// A scenario's text. Defaults: `seed = 11`, `random-input`, the drive
 /// `inputs = ["u"]`, `amplitude = 1.0`, τ = 1 s at one sample per step, the
 /// paper's phases (none written), NARMA2..10 and Legendre (degrees 10 ×
@@ -83,7 +87,7 @@ impl Scenario {
     pub fn small_esn(n: usize) -> Self {
         Self::around("esn")
             .parameters(&format!("n = {n}, seed = 4"))
-            .drive("inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5")
+            .drive(ESN_DRIVE)
             .nodes(&[&format!("x[0..{n}]")])
     }
 
