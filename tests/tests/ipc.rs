@@ -7,12 +7,18 @@
 
 mod common;
 
+use common::{Scenario, ESN_DRIVE};
 use serde_json::Value;
 
 /// A one-trial scenario at the paper's phases with a `[capacity]` section.
-fn scenario(model: &str, params: &str, drive: &str, nodes: &str, capacity: &str) -> String {
-    let tail = format!("[capacity]\n{capacity}\n");
-    common::reservoir_scenario(model, params, drive, nodes, "\"auto\"", &tail)
+fn scenario(model: &str, params: &str, drive: &str, node: &str, capacity: &str) -> String {
+    Scenario::around(model)
+        .parameters(params)
+        .drive(drive)
+        .nodes(&[node])
+        .lambda("\"auto\"")
+        .section("capacity", capacity)
+        .toml()
 }
 
 /// Run and return the one record's `ipc` and the whole record.
@@ -42,7 +48,7 @@ const UNIT_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\nweights = [1.0]";
 
 #[test]
 fn delay_line_capacity_is_its_taps_all_degree_one_one_per_delay() {
-    let text = scenario("delay-line", "taps = 64", UNIT_DRIVE, "\"y\"", "");
+    let text = scenario("delay-line", "taps = 64", UNIT_DRIVE, "y", "");
     let (ipc, _) = run("delay-line", &text);
     assert_eq!(ipc["rank"], 64);
     assert!((f(&ipc["total"]) - 64.0).abs() < 1e-6, "{ipc}");
@@ -59,7 +65,7 @@ fn delay_line_capacity_is_its_taps_all_degree_one_one_per_delay() {
 
 #[test]
 fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
-    let text = scenario("linear", "", UNIT_DRIVE, "\"x\"", "");
+    let text = scenario("linear", "", UNIT_DRIVE, "x", "");
     let (ipc, _) = run("linear", &text);
     let (total, r) = (f(&ipc["total"]), f(&ipc["rank"]));
     assert_eq!(r, 8.0);
@@ -73,7 +79,7 @@ fn linear_reservoir_is_all_degree_one_and_fills_its_rank() {
 
 #[test]
 fn cross_term_node_has_capacity_one_for_that_product_only() {
-    let text = scenario("cross-term", "", UNIT_DRIVE, "\"x\"", "strongest = 50");
+    let text = scenario("cross-term", "", UNIT_DRIVE, "x", "strongest = 50");
     let (ipc, _) = run("cross-term", &text);
     let strongest = ipc["strongest"].as_array().unwrap();
     assert_eq!(strongest.len(), 1, "{ipc}");
@@ -85,7 +91,7 @@ fn cross_term_node_has_capacity_one_for_that_product_only() {
 
 #[test]
 fn pure_noise_nodes_stay_below_the_false_positive_budget() {
-    let text = scenario("noise", "seed = 5", UNIT_DRIVE, "\"x\"", "");
+    let text = scenario("noise", "seed = 5", UNIT_DRIVE, "x", "");
     let (ipc, _) = run("noise", &text);
     // p × functions evaluated false positives, each near the threshold (≤ 0.05).
     let budget = (f(&ipc["p_value"]) * f(&ipc["functions_evaluated"])).max(1.0) * 0.05;
@@ -94,11 +100,10 @@ fn pure_noise_nodes_stay_below_the_false_positive_budget() {
 }
 
 const ESN: &str = "n = 100, spectral_radius = 0.9, input_scaling = 1.0, leak = 1.0, seed = 7";
-const ESN_DRIVE: &str = "inputs = [\"u\"]\namplitude = 1.0\noffset = -0.5";
 
 #[test]
 fn tanh_esn_fills_its_nodes_and_its_single_delay_terms_match_the_legendre_task() {
-    let text = scenario("esn", ESN, ESN_DRIVE, "\"x[0..100]\"", "max_degree = 5");
+    let text = scenario("esn", ESN, ESN_DRIVE, "x[0..100]", "max_degree = 5");
     let (ipc, record) = run("esn", &text);
     let total = f(&ipc["total"]);
     let split = list(&ipc["by_degree"]);
