@@ -45,31 +45,18 @@ fn assignment(desc: &ComponentDesc, name: &str, value: &toml::Value) -> Result<A
             items.len()
         ));
     }
-    let mut scalars = Vec::with_capacity(var.length);
+    // `typed` gives each value the variable's own type, so one of the two
+    // lists stays empty.
+    let (mut reals, mut integers) = (Vec::new(), Vec::new());
     for item in items.iter().cycle().take(var.length) {
-        scalars.push(typed(var, &written(item))?);
+        match typed(var, &written(item))? {
+            Scalar::F64(x) => reals.push(x),
+            Scalar::I64(i) => integers.push(i),
+        }
     }
     Ok(match var.var_type {
-        VarType::F64 => Assignment::F64(
-            var.value_ref,
-            scalars
-                .iter()
-                .map(|s| match s {
-                    Scalar::F64(x) => *x,
-                    Scalar::I64(_) => unreachable!("typed as the f64 variable"),
-                })
-                .collect(),
-        ),
-        VarType::I64 => Assignment::I64(
-            var.value_ref,
-            scalars
-                .iter()
-                .map(|s| match s {
-                    Scalar::I64(i) => *i,
-                    Scalar::F64(_) => unreachable!("typed as the i64 variable"),
-                })
-                .collect(),
-        ),
+        VarType::F64 => Assignment::F64(var.value_ref, reals),
+        VarType::I64 => Assignment::I64(var.value_ref, integers),
     })
 }
 
