@@ -53,7 +53,8 @@ pub struct Stats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Evaluations of M, C q̇ and G, one per stage, accepted or not. (The arm
+    /// Evaluations of M, C q̇ and G, one per stage, accepted or not, except
+    /// a retry's first stage, which is kept from the rejected try. (The arm
     /// serves a communication step's first stage from the terms it keeps at
     /// its state and evaluates once at the step's end instead, so through
     /// the arm this is also the number of evaluations done.)
@@ -289,6 +290,7 @@ impl Integrator {
         jump: Option<&Vect>,
     ) -> Result<(), (StepFailure, f64)> {
         let n = sys.dim();
+        self.ws.forget_first_stage();
         if let Some(df) = jump {
             self.h = self.h.min(JUMP_STEP_LIFTED);
             self.since_jump = 0.0;
@@ -560,6 +562,66 @@ mod tests {
         let reference = run(1e-4, 1.0);
         assert!((q[0] - reference).abs() < 1e-4, "{} vs {reference}", q[0]);
         assert!(int.stats.accepted > 10);
+    }
+
+    #[test]
+    fn a_retry_reuses_the_first_stage_and_steps_as_a_fresh_workspace_would() {
+        let mut sys = Toy { k_guess: 1.0 };
+        let mut q = [0.0; MAX_DOF];
+        q[0] = 1.0;
+        q[1] = 0.1;
+        let v = [0.2; MAX_DOF];
+        let rw = RosenbrockW::ros34pw2();
+        let (mut qa, mut va, mut qb, mut vb) = (
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+            [0.0; MAX_DOF],
+        );
+        // A long try (as if rejected), then the retry from the same state.
+        let mut kept = Workspace::default();
+        rw.step::<0, _>(&mut sys, &q, &v, 0.2, &mut kept, &mut qa, &mut va, None)
+            .unwrap();
+        kept.evals = 0;
+        rw.step::<0, _>(&mut sys, &q, &v, 0.05, &mut kept, &mut qa, &mut va, None)
+            .unwrap();
+        assert_eq!(
+            kept.evals,
+            rw.stages as u64 - 1,
+            "the retry evaluated its first stage again"
+        );
+        let mut fresh = Workspace::default();
+        rw.step::<0, _>(&mut sys, &q, &v, 0.05, &mut fresh, &mut qb, &mut vb, None)
+            .unwrap();
+        assert_eq!((qa, va), (qb, vb));
+        assert_eq!((kept.err_q, kept.err_v), (fresh.err_q, fresh.err_v));
+        assert_eq!(
+            kept.error_norm(1.0, 2, 1e-3).to_bits(),
+            fresh.error_norm(1.0, 2, 1e-3).to_bits()
+        );
+    }
+
+    #[test]
+    fn a_new_forcing_is_evaluated_even_from_the_state_a_step_started_at() {
+        // At rest under no force the state does not move at all, so the next
+        // interval's first step starts where the last one's did: the kept
+        // first stage belongs to the old forcing and must not be used.
+        let (mut q, mut v) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        let mut int = Integrator::new(1e-4, 0.01);
+        int.advance(&mut Overdamped { force: 0.0 }, &mut q, &mut v, 0.02, None)
+            .unwrap();
+        assert_eq!((q, v), ([0.0; MAX_DOF], [0.0; MAX_DOF]));
+        let mut fresh = Integrator::new(1e-4, 0.01);
+        fresh.set_next_step(int.next_step());
+        fresh.set_since_jump(int.since_jump());
+        let (mut qf, mut vf) = (q, v);
+        int.advance(&mut Overdamped { force: 1.0 }, &mut q, &mut v, 0.02, None)
+            .unwrap();
+        fresh
+            .advance(&mut Overdamped { force: 1.0 }, &mut qf, &mut vf, 0.02, None)
+            .unwrap();
+        assert!(q[0] != 0.0);
+        assert_eq!((q, v), (qf, vf));
     }
 
     /// M q̈ = F − d q̇ − k q with a constant, coupled M whose two modes

@@ -51,6 +51,10 @@ pub struct Workspace {
     pub evals: u64,
     /// Cholesky factorizations since the driver last collected them.
     pub factorizations: u64,
+    /// The state of the last step's first stage and its g; M there is
+    /// `mass_n`, which only that stage writes. A rejected step's retry
+    /// starts from the same state, so it need not evaluate again.
+    first: Option<(Vect, Vect, Vect)>,
 }
 
 impl Default for Workspace {
@@ -68,6 +72,7 @@ impl Default for Workspace {
             err_v: [0.0; MAX_DOF],
             evals: 0,
             factorizations: 0,
+            first: None,
         }
     }
 }
@@ -136,8 +141,14 @@ impl RosenbrockW {
             // M_n Σ (c_ij/h) u_j: zero at the first stage, which has no u_j.
             let mut mcv = [0.0; MAX_DOF];
             if i == 0 {
-                sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
-                ws.evals += 1;
+                match &ws.first {
+                    Some((fq, fv, fg)) if fq[..n] == q[..n] && fv[..n] == v[..n] => g = *fg,
+                    _ => {
+                        sys.eval(&yq, &yv, &mut ws.mass_n, &mut g);
+                        ws.evals += 1;
+                        ws.first = Some((*q, *v, g));
+                    }
+                }
                 for k in 0..n {
                     ws.mass_s[k][..n].copy_from_slice(&ws.mass_n[k][..n]);
                     ws.mass_s[k][k] += sg * ws.ddiag[k] + sg * sg * ws.kdiag[k];
@@ -218,6 +229,12 @@ impl RosenbrockW {
 }
 
 impl Workspace {
+    /// Forgets the first stage kept for a retry: the system changes (a new
+    /// forcing) whenever the driver is called again.
+    pub fn forget_first_stage(&mut self) {
+        self.first = None;
+    }
+
     /// The scaled norm of the last step's error estimate (≤ 1: accept):
     /// e_qᵀ M_n e_q and e_vᵀ M_n e_v over the reference mass, i.e. the mean
     /// squared displacement and velocity error of the arm's material, against
